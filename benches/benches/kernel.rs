@@ -1,0 +1,47 @@
+//! The lane-batch kernel per controller and integrator, and the Lyapunov solve.
+//! Throughput is reported in lane-steps (elements) per second.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use ridemap::control::{Bounds, DamperLaw, Groundhook, Passive, Skyhook};
+use ridemap::integrators::{LaneBatch, Plant, Scheme};
+use ridemap::model::QuarterCar;
+use ridemap::roads::WhiteRoad;
+use std::hint::black_box;
+
+const POINTS: usize = 256;
+const STEPS: usize = 4096;
+
+fn points() -> Vec<(f64, f64)> {
+    (0..POINTS).map(|i| (1e2 * 1.03f64.powi(i as i32), 1e5 / 1.03f64.powi(i as i32))).collect()
+}
+
+fn bench_law<L: DamperLaw>(c: &mut Criterion) {
+    let plant = Plant { ms: 250.0, mu: 25.0, kt: 1e5 };
+    let mut road = vec![0.0; STEPS];
+    WhiteRoad::new(0.01, 1e-4).unwrap().stream(1, 0).fill(&mut road);
+    let mut group = c.benchmark_group(format!("kernel/{}", L::CONTROL.name()));
+    group.throughput(Throughput::Elements((POINTS * STEPS) as u64));
+    for scheme in [Scheme::Euler, Scheme::Rk4] {
+        let mut batch = LaneBatch::new(plant, &points(), Bounds::default(), 1e-4);
+        group.bench_function(scheme.name(), |b| {
+            b.iter(|| batch.advance::<L>(scheme, black_box(&road), true));
+        });
+    }
+    group.finish();
+}
+
+fn kernels(c: &mut Criterion) {
+    bench_law::<Passive>(c);
+    bench_law::<Skyhook>(c);
+    bench_law::<Groundhook>(c);
+}
+
+fn lyapunov(c: &mut Criterion) {
+    let car = QuarterCar::new(1e4, 1e3).unwrap();
+    c.bench_function("analytic/mean_squares", |b| {
+        b.iter(|| black_box(&car).mean_squares().unwrap())
+    });
+}
+
+criterion_group!(benches, kernels, lyapunov);
+criterion_main!(benches);

@@ -1,0 +1,257 @@
+//! The `ridemap` command line.
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use ridemap::control::{Bounds, Control};
+use ridemap::engine::{self, BurnIn, SimError, SimParams};
+use ridemap::integrators::Scheme;
+use ridemap::model::{PeakSearch, QuarterCarParams};
+use serde_json::json;
+
+mod output;
+
+/// Response maps of a quarter-vehicle suspension (passive, Skyhook, Groundhook).
+#[derive(Debug, Parser)]
+#[command(name = "ridemap", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Exact analytic objectives of the passive car at one (k_s, c_s).
+    Analytic {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Print one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time-domain simulation at one (k_s, c_s): mean squares with standard errors.
+    Simulate(SimulateArgs),
+    /// Response maps over a (k_s, c_s) grid (arrives with the response-map work).
+    Map,
+}
+
+#[derive(Debug, Args)]
+struct CarArgs {
+    /// Suspension stiffness k_s, N/m.
+    #[arg(long, allow_negative_numbers = true)]
+    ks: f64,
+    /// Suspension damping c_s (nominal for semi-active laws), N·s/m.
+    #[arg(long, allow_negative_numbers = true)]
+    cs: f64,
+    /// Sprung mass M_s, kg.
+    #[arg(long, default_value_t = 250.0, allow_negative_numbers = true)]
+    ms: f64,
+    /// Unsprung mass M_u, kg.
+    #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
+    mu: f64,
+    /// Tyre stiffness k_u, N/m.
+    #[arg(long, default_value_t = 1e5, allow_negative_numbers = true)]
+    kt: f64,
+}
+
+impl CarArgs {
+    fn params(&self) -> QuarterCarParams {
+        QuarterCarParams { ms: self.ms, mu: self.mu, kt: self.kt, ks: self.ks, cs: self.cs }
+    }
+}
+
+#[derive(Debug, Args)]
+struct SimulateArgs {
+    #[command(flatten)]
+    car: CarArgs,
+    /// Damper law: passive, skyhook or groundhook.
+    #[arg(long, default_value = "passive")]
+    control: Control,
+    /// Independent runs (roads), at least 2.
+    #[arg(long, default_value_t = 7)]
+    runs: usize,
+    /// Simulated time per run after the burn-in, s.
+    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
+    duration: f64,
+    /// Time step, s.
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+    dt: f64,
+    /// Integrator: euler (the study's) or rk4.
+    #[arg(long, default_value = "euler")]
+    integrator: Scheme,
+    /// Seed of the road streams.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Burn-in before accumulating, s, or `auto` (until the start from rest has died
+    /// out to 1e-3 of the stationary covariance, at most 10 % of the duration).
+    #[arg(long, default_value = "auto", allow_negative_numbers = true)]
+    burn_in: String,
+    /// Semi-active floor, as a factor of c_s.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    floor: f64,
+    /// Semi-active ceiling, as a factor of c_s.
+    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
+    ceiling: f64,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analytic { car, json } => analytic(&car, json),
+        Command::Simulate(args) => simulate(&args),
+        Command::Map => {
+            println!(
+                "ridemap map: the response-map engine comes with the next issue; use \
+                 `ridemap analytic` and `ridemap simulate` meanwhile."
+            );
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(if e.is_input_error() { 2 } else { 1 })
+        }
+    }
+}
+
+fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
+    let car = args.params().build()?;
+    let (rms_h1, ms_acc) = car.mean_squares()?;
+    let search = PeakSearch::default();
+    let road = car.roadhold(&search);
+    let peak = car.peak_h1(&search);
+    let modes = car.modes()?;
+    if json {
+        let modes: Vec<_> = modes
+            .iter()
+            .map(|m| {
+                json!({
+                    "natural_hz": m.natural_hz,
+                    "damping_ratio": m.damping_ratio,
+                    "eigenvalue_re": m.eigenvalue.re,
+                    "eigenvalue_im": m.eigenvalue.im,
+                })
+            })
+            .collect();
+        let v = json!({
+            "rms_h1": rms_h1,
+            "ms_acc": ms_acc,
+            "roadhold": road.value,
+            "roadhold_hz": road.hz,
+            "peak_hz": peak.hz,
+            "modes": modes,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
+        return Ok(());
+    }
+    println!(
+        "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)",
+        args.ks, args.cs, args.ms, args.mu, args.kt
+    );
+    println!(
+        "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n"
+    );
+    let rows = vec![
+        output::row("rms_h1", rms_h1, "rad/s", "∫₀^∞ |H1|² dw = E[x_s²]/S"),
+        output::row("ms_acc", ms_acc, "rad/s⁵", "∫₀^∞ |w² H1|² dw = E[a_s²]/S"),
+        output::row("roadhold", road.value, "-", "max_w |H2 − 1|, tyre deflection / road"),
+        output::row("roadhold_hz", road.hz, "Hz", "where that peak lies"),
+        output::row("peak_hz", peak.hz, "Hz", "where |H1| peaks"),
+    ];
+    output::print_table(&["quantity", "value", "unit", "meaning"], &rows);
+    println!("\nModes (eigenvalues of A):");
+    let rows: Vec<Vec<String>> = modes
+        .iter()
+        .map(|m| {
+            vec![
+                format!("{:.6}", m.natural_hz),
+                format!("{:.6}", m.damping_ratio),
+                format!("{:.6} {:+.6}j", m.eigenvalue.re, m.eigenvalue.im),
+            ]
+        })
+        .collect();
+    output::print_table(&["natural (Hz)", "damping ratio", "eigenvalue (1/s)"], &rows);
+    Ok(())
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), SimError> {
+    let burn_in = if args.burn_in == "auto" {
+        BurnIn::Auto
+    } else {
+        let v: f64 = args.burn_in.parse().map_err(|_| SimError::InvalidSetting {
+            field: "burn-in",
+            value: args.burn_in.clone(),
+            allowed: "a number of seconds ≥ 0, or `auto`".into(),
+        })?;
+        BurnIn::Seconds(v)
+    };
+    let params = SimParams {
+        control: args.control,
+        bounds: Bounds::new(args.floor, args.ceiling)?,
+        scheme: args.integrator,
+        dt: args.dt,
+        duration: args.duration,
+        burn_in,
+        runs: args.runs,
+        seed: args.seed,
+        ..SimParams::default()
+    };
+    let car = args.car.params();
+    let built = car.build()?;
+    let info = engine::simulate(car, &[(args.car.ks, args.car.cs)], &params)?;
+    let p = &info.points[0];
+    let exact = if args.control == Control::Passive { Some(built.mean_squares()?) } else { None };
+    if args.json {
+        let mut v = json!({
+            "ms_disp": p.ms_disp,
+            "ms_disp_se": p.ms_disp_se,
+            "ms_acc": p.ms_acc,
+            "ms_acc_se": p.ms_acc_se,
+        });
+        if let Some((d, a)) = exact {
+            v["ms_disp_exact"] = json!(d);
+            v["ms_acc_exact"] = json!(a);
+        }
+        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
+        return Ok(());
+    }
+    println!(
+        "{} damper, k_s = {} N/m, c_s = {} N·s/m; {} at dt = {} s; {} runs × {} s after a {} s burn-in; seed {}",
+        args.control.name(),
+        args.car.ks,
+        args.car.cs,
+        args.integrator,
+        args.dt,
+        args.runs,
+        args.duration,
+        info.burn_in,
+        args.seed
+    );
+    println!(
+        "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n"
+    );
+    let fmt_exact = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let rows = vec![
+        vec![
+            "ms_disp".into(),
+            format!("{:.6}", p.ms_disp),
+            format!("{:.6}", p.ms_disp_se),
+            fmt_exact(exact.map(|e| e.0)),
+            "rad/s".into(),
+        ],
+        vec![
+            "ms_acc".into(),
+            format!("{:.6}", p.ms_acc),
+            format!("{:.6}", p.ms_acc_se),
+            fmt_exact(exact.map(|e| e.1)),
+            "rad/s⁵".into(),
+        ],
+    ];
+    output::print_table(&["quantity", "estimate", "± se", "exact", "unit"], &rows);
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! Exact long-run mean squares of a *discretised* passive car under the held white road:
+//! the discrete Lyapunov equation `P = Φ P Φᵀ + σ² Γ Γᵀ`. Compared with the continuous
+//! values of `ridemap-model` this is the integrator's bias, predicted exactly.
+
+use std::f64::consts::PI;
+
+use faer::Mat;
+use ridemap_model::{ModelError, QuarterCar, linalg};
+
+use crate::Scheme;
+
+/// Long-run `E[x_s²] / S` and `E[a_s²] / S` of `scheme` at `dt`, with `S = σ² dt / π` the
+/// road's one-sided PSD: the same normalisation as `rms_h1` and `ms_acc`.
+pub fn mean_squares(car: &QuarterCar, scheme: Scheme, dt: f64) -> Result<(f64, f64), ModelError> {
+    let (phi, gamma) = scheme.step_matrices(car, dt);
+    let q = Mat::from_fn(4, 4, |i, j| gamma[i] * gamma[j]);
+    let p = linalg::discrete(&phi, &q)?;
+    let ss = car.state_space();
+    let norm = PI / dt;
+    Ok((
+        norm * linalg::quadratic_form(&ss.c_disp, &p),
+        norm * linalg::quadratic_form(&ss.c_acc, &p),
+    ))
+}
+
+/// Exact expectation of the time-domain estimator itself: `(1/N) Σ_{n=N₀}^{N₀+N−1}
+/// E[x_s(t_n)²] / S` (and the same for `a_s`) for `scheme` started from rest, skipping
+/// `burn_steps = N₀` steps and averaging `steps = N`. The start-up transient is included:
+/// with `P_n = P_∞ − Φⁿ P_∞ Φⁿᵀ`, the sum of the transient terms is `X − Φᴺ X Φᴺᵀ` where
+/// `X = Φ X Φᵀ + Φ^{N₀} P_∞ Φ^{N₀ᵀ}`.
+pub fn estimator_expectation(
+    car: &QuarterCar,
+    scheme: Scheme,
+    dt: f64,
+    burn_steps: u64,
+    steps: u64,
+) -> Result<(f64, f64), ModelError> {
+    let (phi, gamma) = scheme.step_matrices(car, dt);
+    let q = Mat::from_fn(4, 4, |i, j| gamma[i] * gamma[j]);
+    let p_inf = linalg::discrete(&phi, &q)?;
+    let phi_n0 = power(&phi, burn_steps);
+    let y = &phi_n0 * &p_inf * phi_n0.transpose();
+    let x = linalg::discrete(&phi, &y)?;
+    let phi_n = power(&phi, steps);
+    let transient = &x - &phi_n * &x * phi_n.transpose();
+    let mean = &p_inf - transient * (1.0 / steps as f64);
+    let ss = car.state_space();
+    let norm = PI / dt;
+    Ok((
+        norm * linalg::quadratic_form(&ss.c_disp, &mean),
+        norm * linalg::quadratic_form(&ss.c_acc, &mean),
+    ))
+}
+
+/// `Φⁿ` by repeated squaring.
+fn power(phi: &Mat<f64>, mut n: u64) -> Mat<f64> {
+    let mut result = Mat::<f64>::identity(phi.nrows(), phi.ncols());
+    let mut base = phi.clone();
+    while n > 0 {
+        if n & 1 == 1 {
+            result = &result * &base;
+        }
+        base = &base * &base;
+        n >>= 1;
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Direct recursion `P_{n+1} = Φ P_n Φᵀ + Q` from rest, averaged over the window,
+    /// equals the closed form.
+    #[test]
+    fn estimator_expectation_matches_direct_recursion() {
+        let car = QuarterCar::new(1e5, 100.0).unwrap();
+        let (dt, n0, n) = (1e-3, 300u64, 2000u64);
+        let (phi, gamma) = Scheme::Rk4.step_matrices(&car, dt);
+        let q = Mat::from_fn(4, 4, |i, j| gamma[i] * gamma[j]);
+        let mut p = Mat::<f64>::zeros(4, 4);
+        let mut sum = Mat::<f64>::zeros(4, 4);
+        for k in 0..n0 + n {
+            if k >= n0 {
+                sum += &p;
+            }
+            p = &phi * &p * phi.transpose() + &q;
+        }
+        let ss = car.state_space();
+        let want = PI / dt * linalg::quadratic_form(&ss.c_disp, &sum) / n as f64;
+        let (got, _) = estimator_expectation(&car, Scheme::Rk4, dt, n0, n).unwrap();
+        assert!((got / want - 1.0).abs() < 1e-9, "{got} vs {want}");
+        // The transient matters here: the stationary value is clearly different.
+        let (stat, _) = mean_squares(&car, Scheme::Rk4, dt).unwrap();
+        assert!((stat / want - 1.0).abs() > 1e-2);
+    }
+
+    /// As dt → 0 both schemes' stationary mean squares converge to the continuous exact
+    /// values; RK4 is much closer at the same dt.
+    #[test]
+    fn converges_to_the_continuous_solution() {
+        let car = QuarterCar::new(1e4, 1e3).unwrap();
+        let (d, a) = car.mean_squares().unwrap();
+        for scheme in [Scheme::Euler, Scheme::Rk4] {
+            let e = |dt| {
+                let (dd, aa) = mean_squares(&car, scheme, dt).unwrap();
+                ((dd / d - 1.0).abs(), (aa / a - 1.0).abs())
+            };
+            let (e1, e2) = (e(1e-4), e(1e-5));
+            assert!(e2.0 < e1.0 && e2.1 < e1.1, "{scheme}: {e1:?} {e2:?}");
+            assert!(e2.0 < 1e-3 && e2.1 < 1e-2, "{scheme}: {e2:?}");
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! Small dense linear algebra the model needs: Lyapunov equations, solved directly
+//! (Kronecker form + LU with partial pivoting, refined), and the matrix exponential.
+//!
+//! The systems here are 4×4, so the 16×16 Kronecker system is the simplest exact
+//! method; it has no truncation, only round-off.
+
+use faer::Mat;
+use faer::linalg::solvers::Solve;
+
+use crate::ModelError;
+
+/// Solves the continuous Lyapunov equation `A P + P Aᵀ + Q = 0` for `P`.
+///
+/// For a stable `A` and `dx = A x dt + B dW` with unit-intensity white noise `W`,
+/// `P` with `Q = B Bᵀ` is the stationary state covariance, and for an output `y = C x`
+/// `∫₀^∞ |H(w)|² dw = π · C P Cᵀ` (rad/s).
+///
+/// # Errors
+/// [`ModelError::SingularLyapunov`] if `A` has eigenvalues `λᵢ + λⱼ = 0`.
+pub fn continuous(a: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>, ModelError> {
+    let n = a.nrows();
+    // vec(A P + P Aᵀ) = (I ⊗ A + A ⊗ I) vec(P), column-major vec.
+    let k = Mat::<f64>::from_fn(n * n, n * n, |r, c| {
+        let (i, j) = (r % n, r / n);
+        let (k, l) = (c % n, c / n);
+        let mut v = 0.0;
+        if j == l {
+            v += a[(i, k)];
+        }
+        if i == k {
+            v += a[(j, l)];
+        }
+        v
+    });
+    solve_vec(&k, q, -1.0)
+}
+
+/// Solves the discrete Lyapunov (Stein) equation `P = Φ P Φᵀ + Q` for `P`.
+///
+/// For `x_{n+1} = Φ x_n + Γ w_n` with independent unit-variance `w_n`, `P` with
+/// `Q = Γ Γᵀ` is the stationary covariance of `x_n`.
+///
+/// # Errors
+/// [`ModelError::SingularLyapunov`] if `Φ` has eigenvalues with `λᵢ λⱼ = 1`.
+pub fn discrete(phi: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>, ModelError> {
+    let n = phi.nrows();
+    // vec(P - Φ P Φᵀ) = (I - Φ ⊗ Φ) vec(P).
+    let k = Mat::<f64>::from_fn(n * n, n * n, |r, c| {
+        let (i, j) = (r % n, r / n);
+        let (k, l) = (c % n, c / n);
+        let id = if r == c { 1.0 } else { 0.0 };
+        id - phi[(j, l)] * phi[(i, k)]
+    });
+    solve_vec(&k, q, 1.0)
+}
+
+fn solve_vec(k: &Mat<f64>, q: &Mat<f64>, sign: f64) -> Result<Mat<f64>, ModelError> {
+    let n = q.nrows();
+    let rhs = Mat::<f64>::from_fn(n * n, 1, |r, _| sign * q[(r % n, r / n)]);
+    let lu = k.partial_piv_lu();
+    let mut sol = lu.solve(&rhs);
+    // The 16×16 system is ill-conditioned when the poles spread over decades (the soft,
+    // heavily damped corner has poles from 1e-3 to 4e3 1/s): iterative refinement
+    // recovers the digits that one LU solve loses.
+    for _ in 0..3 {
+        let residual = &rhs - k * &sol;
+        sol += lu.solve(&residual);
+    }
+    let p = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (sol[(i + j * n, 0)] + sol[(j + i * n, 0)]));
+    if (0..n).all(|j| (0..n).all(|i| p[(i, j)].is_finite())) {
+        Ok(p)
+    } else {
+        Err(ModelError::SingularLyapunov)
+    }
+}
+
+/// `c M cᵀ` for a row vector `c` given as a slice.
+pub fn quadratic_form(c: &[f64], m: &Mat<f64>) -> f64 {
+    let n = c.len();
+    let mut s = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            s += c[i] * m[(i, j)] * c[j];
+        }
+    }
+    s
+}
+
+/// `e^{A t}` by scaling and squaring of a degree-18 Taylor series on `A t / 2^s` with
+/// `‖A t / 2^s‖₁ ≤ 1/2`: accurate to round-off for the small, stable systems here.
+pub fn expm(a: &Mat<f64>, t: f64) -> Mat<f64> {
+    let n = a.nrows();
+    let norm =
+        (0..n).map(|i| (0..n).map(|j| (a[(i, j)] * t).abs()).sum::<f64>()).fold(0.0, f64::max);
+    let squarings = if norm > 0.5 { (norm / 0.5).log2().ceil() as i32 } else { 0 };
+    let x = Mat::from_fn(n, n, |i, j| a[(i, j)] * t / 2f64.powi(squarings));
+    let mut sum = Mat::<f64>::identity(n, n);
+    let mut term = Mat::<f64>::identity(n, n);
+    for k in 1..=18 {
+        term = &term * &x * (1.0 / k as f64);
+        sum += &term;
+    }
+    for _ in 0..squarings {
+        sum = &sum * &sum;
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Scalar case: `2 a p + q = 0` ⇒ `p = -q / (2a)`; discrete `p = q / (1 - φ²)`.
+    #[test]
+    fn scalar_cases_by_hand() {
+        let a = Mat::from_fn(1, 1, |_, _| -3.0);
+        let q = Mat::from_fn(1, 1, |_, _| 2.0);
+        assert!((continuous(&a, &q).unwrap()[(0, 0)] - 1.0 / 3.0).abs() < 1e-15);
+        let phi = Mat::from_fn(1, 1, |_, _| 0.5);
+        assert!((discrete(&phi, &q).unwrap()[(0, 0)] - 2.0 / 0.75).abs() < 1e-14);
+    }
+
+    /// Damped oscillator x'' + 2ζω x' + ω² x = w: var(x) = 1 / (4 ζ ω³).
+    #[test]
+    fn oscillator_variance_matches_closed_form() {
+        let (zeta, w) = (0.2, 3.0);
+        let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+            (0, 1) => 1.0,
+            (1, 0) => -w * w,
+            (1, 1) => -2.0 * zeta * w,
+            _ => 0.0,
+        });
+        let q = Mat::from_fn(2, 2, |i, j| if i == 1 && j == 1 { 1.0 } else { 0.0 });
+        let p = continuous(&a, &q).unwrap();
+        let want = 1.0 / (4.0 * zeta * w.powi(3));
+        assert!((p[(0, 0)] - want).abs() < 1e-14 * want.max(1.0));
+        assert!(p[(0, 1)].abs() < 1e-14);
+    }
+
+    /// Damped oscillator from x = 1, v = 0: x(t) = e^{-ζωt}(cos ω_d t + ζω/ω_d sin ω_d t).
+    #[test]
+    fn expm_matches_damped_oscillator() {
+        let (zeta, w): (f64, f64) = (0.1, 20.0);
+        let a = Mat::from_fn(2, 2, |i, j| match (i, j) {
+            (0, 1) => 1.0,
+            (1, 0) => -w * w,
+            (1, 1) => -2.0 * zeta * w,
+            _ => 0.0,
+        });
+        let wd = w * (1.0 - zeta * zeta).sqrt();
+        for t in [0.01, 0.3, 2.0] {
+            let e = expm(&a, t);
+            let want = (-zeta * w * t).exp() * ((wd * t).cos() + zeta * w / wd * (wd * t).sin());
+            assert!((e[(0, 0)] - want).abs() < 1e-12, "t={t}: {} vs {want}", e[(0, 0)]);
+        }
+    }
+}
