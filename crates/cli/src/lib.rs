@@ -12,6 +12,7 @@
 //! - Same seed, same bits: run `r` always draws road `(seed, r)`, and a lane's arithmetic
 //!   does not depend on its batch or thread.
 
+pub mod bench;
 pub mod engine;
 
 pub use ridemap_control as control;

@@ -33,6 +33,24 @@ enum Command {
     Simulate(SimulateArgs),
     /// Response maps over a (k_s, c_s) grid (arrives with the response-map work).
     Map,
+    /// The kernel alone over one shared road: lane-steps per second.
+    Bench {
+        /// Damper law: passive, skyhook or groundhook.
+        #[arg(long, default_value = "passive")]
+        control: Control,
+        /// Grid points (lanes).
+        #[arg(long, default_value_t = 4096)]
+        points: usize,
+        /// Steps per lane.
+        #[arg(long, default_value_t = 1e5)]
+        steps: f64,
+        /// Integrator: euler or rk4.
+        #[arg(long, default_value = "euler")]
+        integrator: Scheme,
+        /// Print one JSON object instead of a line.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -102,6 +120,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analytic { car, json } => analytic(&car, json),
         Command::Simulate(args) => simulate(&args),
+        Command::Bench { control, points, steps, integrator, json } => {
+            bench(control, points, steps, integrator, json)
+        }
         Command::Map => {
             println!(
                 "ridemap map: the response-map engine comes with the next issue; use \
@@ -117,6 +138,47 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
+}
+
+fn bench(
+    control: Control,
+    points: usize,
+    steps: f64,
+    scheme: Scheme,
+    json: bool,
+) -> Result<(), SimError> {
+    if !(1.0..=1e13).contains(&steps) {
+        return Err(SimError::InvalidSetting {
+            field: "steps",
+            value: steps.to_string(),
+            allowed: "a whole number in [1, 1e13]".into(),
+        });
+    }
+    let info = ridemap::bench::run(control, scheme, points, steps.round() as u64)?;
+    if json {
+        let v = json!({
+            "lane_steps_per_s": info.lane_steps_per_s,
+            "seconds": info.seconds,
+            "points": info.points,
+            "steps": info.steps,
+            "control": control.name(),
+            "integrator": scheme.name(),
+            "threads": rayon::current_num_threads(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
+    } else {
+        println!(
+            "{} {}: {} points × {} steps in {:.3} s = {:.4e} lane-steps/s on {} threads",
+            control.name(),
+            scheme,
+            info.points,
+            info.steps,
+            info.seconds,
+            info.lane_steps_per_s,
+            rayon::current_num_threads()
+        );
+    }
+    Ok(())
 }
 
 fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {

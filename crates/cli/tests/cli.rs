@@ -63,3 +63,23 @@ fn simulate_json_has_exactly_the_documented_fields() {
     let v = json(&ridemap(&args));
     assert_eq!(v.as_object().unwrap().len(), 4, "no exact values for a semi-active law");
 }
+
+#[test]
+fn bench_reports_its_throughput_fields() {
+    let v = json(&ridemap(&[
+        "bench",
+        "--control",
+        "skyhook",
+        "--points",
+        "20",
+        "--steps",
+        "2000",
+        "--json",
+    ]));
+    assert_eq!(v["points"], 20);
+    assert_eq!(v["steps"], 2000);
+    assert_eq!(v["control"], "skyhook");
+    let (rate, secs) = (v["lane_steps_per_s"].as_f64().unwrap(), v["seconds"].as_f64().unwrap());
+    assert!((rate * secs / 40_000.0 - 1.0).abs() < 1e-9, "rate × seconds = lane-steps");
+    assert_eq!(ridemap(&["bench", "--points", "0"]).status.code(), Some(2));
+}
