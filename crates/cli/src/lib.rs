@@ -14,6 +14,7 @@
 
 pub mod bench;
 pub mod engine;
+pub mod map;
 
 pub use ridemap_control as control;
 pub use ridemap_integrators as integrators;

@@ -31,8 +31,10 @@ enum Command {
     },
     /// Time-domain simulation at one (k_s, c_s): mean squares with standard errors.
     Simulate(SimulateArgs),
-    /// Response maps over a (k_s, c_s) grid (arrives with the response-map work).
-    Map,
+    /// Response maps over a (k_s, c_s) grid. With no arguments, the study's configuration:
+    /// 41 × 41 log grid over [1e2, 1e5]², Euler at dt = 1e-4 s, 7 runs × 600 s (Groundhook
+    /// 1200 s), bounds 0.5 / 1.5, all three controllers.
+    Map(MapArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
         /// Damper law: passive, skyhook or groundhook.
@@ -115,6 +117,37 @@ struct SimulateArgs {
     json: bool,
 }
 
+#[derive(Debug, Args)]
+struct MapArgs {
+    /// TOML file setting any of the map's settings (see `MapConfig`); flags override it.
+    #[arg(long)]
+    config: Option<std::path::PathBuf>,
+    /// Grid points per axis (default 41).
+    #[arg(long)]
+    points: Option<usize>,
+    /// Runs (roads) per cell (default 7).
+    #[arg(long)]
+    runs: Option<usize>,
+    /// Simulated time per run, s, for every controller (default 600; Groundhook 1200).
+    #[arg(long, allow_negative_numbers = true)]
+    duration: Option<f64>,
+    /// Groundhook's simulated time per run, s (default 1200, or --duration if given).
+    #[arg(long, allow_negative_numbers = true)]
+    groundhook_duration: Option<f64>,
+    /// Comma-separated controllers (default passive,skyhook,groundhook).
+    #[arg(long, value_delimiter = ',')]
+    controllers: Option<Vec<String>>,
+    /// Seed of the road streams (default 1).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Output directory (default ridemap-out); an existing one is refused without --force.
+    #[arg(long)]
+    out: Option<String>,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    force: bool,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -123,13 +156,7 @@ fn main() -> ExitCode {
         Command::Bench { control, points, steps, integrator, json } => {
             bench(control, points, steps, integrator, json)
         }
-        Command::Map => {
-            println!(
-                "ridemap map: the response-map engine comes with the next issue; use \
-                 `ridemap analytic` and `ridemap simulate` meanwhile."
-            );
-            Ok(())
-        }
+        Command::Map(args) => map(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -138,6 +165,64 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
+}
+
+fn map(args: &MapArgs) -> Result<(), SimError> {
+    use ridemap::map::{self, MapConfig};
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|e| SimError::InvalidSetting {
+                field: "config",
+                value: path.display().to_string(),
+                allowed: format!("a readable TOML file ({e})"),
+            })?;
+            MapConfig::from_toml(&text, &path.display().to_string())?
+        }
+        None => MapConfig::default(),
+    };
+    if let Some(v) = args.points {
+        cfg.points = v;
+    }
+    if let Some(v) = args.runs {
+        cfg.runs = v;
+    }
+    if let Some(v) = args.duration {
+        cfg.duration = v;
+        cfg.groundhook_duration = v;
+    }
+    if let Some(v) = args.groundhook_duration {
+        cfg.groundhook_duration = v;
+    }
+    if let Some(v) = &args.controllers {
+        cfg.controllers = v.clone();
+    }
+    if let Some(v) = args.seed {
+        cfg.seed = v;
+    }
+    if let Some(v) = &args.out {
+        cfg.out = v.clone();
+    }
+    cfg.validate()?;
+    let out = std::path::PathBuf::from(&cfg.out);
+    map::check_out(&out, args.force)?;
+    eprintln!(
+        "ridemap map: {} × {} cells, {} runs, controllers {}, {} at dt = {} s",
+        cfg.points,
+        cfg.points,
+        cfg.runs,
+        cfg.controllers.join(","),
+        cfg.integrator,
+        cfg.dt
+    );
+    let result = map::evaluate(&cfg, |done, total| {
+        eprintln!("  {:5.1} % of {:.3e} lane-steps", 100.0 * done / total, total);
+    })?;
+    let files = map::write(&result, &out, args.force)?;
+    println!("wrote {} files to {} in {:.1} s:", files.len(), out.display(), result.seconds);
+    for f in files {
+        println!("  {}", f.display());
+    }
+    Ok(())
 }
 
 fn bench(

@@ -1,0 +1,14 @@
+//! `ridemap map`: response maps over a (k_s, c_s) grid.
+//!
+//! Settings ([`MapConfig`], defaults = the study's), evaluation ([`evaluate`]: exact
+//! passive objectives and time-domain mean squares per controller, common random numbers
+//! across cells and controllers), and output ([`write`], atomic). Spectral objectives,
+//! figures and optimum tables build on this.
+
+mod config;
+mod run;
+mod write;
+
+pub use config::MapConfig;
+pub use run::{ControllerMap, Exact, MapResult, evaluate};
+pub use write::{check_out, write};

@@ -1,0 +1,59 @@
+//! `ridemap map` end to end on a small grid.
+
+use std::process::Command;
+
+fn ridemap(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ridemap")).args(args).output().expect("run ridemap")
+}
+
+#[test]
+fn small_map_writes_its_files_and_refuses_to_overwrite() {
+    let dir = std::env::temp_dir().join(format!("ridemap-map-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.to_str().unwrap();
+    let args = ["map", "--points", "3", "--runs", "2", "--duration", "5", "--out", out];
+    let r = ridemap(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 3 * 9, "header + 3 controllers × 9 cells");
+    assert!(lines[0].starts_with("controller,k_s,c_s,ms_disp,ms_disp_se,ms_acc,ms_acc_se"));
+    assert!(!csv.contains("NaN") && !csv.contains("inf"));
+    // Passive rows carry the exact value of the analytic solution at their cell.
+    let first: Vec<&str> = lines[1].split(',').collect();
+    assert_eq!(first[0], "passive");
+    let (ks, cs): (f64, f64) = (first[1].parse().unwrap(), first[2].parse().unwrap());
+    let exact = ridemap::model::QuarterCar::new(ks, cs).unwrap().rms_h1().unwrap();
+    assert_eq!(first[7].parse::<f64>().unwrap(), exact);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["config"]["points"], 3);
+    assert_eq!(manifest["seed"], 1);
+
+    let again = ridemap(&args);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert!(ridemap(&forced).status.success());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_settings_exit_2_and_write_nothing() {
+    let dir = std::env::temp_dir().join(format!("ridemap-map-bad-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    for (args, field) in [
+        (vec!["--points", "1"], "`points` = 1"),
+        (vec!["--runs", "1"], "`runs` = 1"),
+        (vec!["--controllers", "passive,sky"], "`controllers` = sky"),
+        (vec!["--duration", "-3"], "`duration` = -3"),
+    ] {
+        let mut a = vec!["map", "--out", out];
+        a.extend(args.iter());
+        let r = ridemap(&a);
+        assert_eq!(r.status.code(), Some(2), "{a:?}");
+        assert!(String::from_utf8_lossy(&r.stderr).contains(field), "{a:?}");
+        assert!(!dir.exists(), "{a:?} left output behind");
+    }
+}
