@@ -9,9 +9,36 @@
 //! - FFTs are unnormalised (RustFFT); the scaling is applied here: for a segment of `L`
 //!   samples with window `v` and `U = Σ v² / L`, `G(w_k) = 2 dt |X_k|² / (2π L U)` for
 //!   `0 < k < L/2` (the DC and Nyquist bins are not doubled).
+//! - A cross-spectrum `G_zx` is `conj(Z) X`, so a transfer estimate `G_zx / G_zz` runs
+//!   from `z` (input) to `x` (output), with `e^{−j w t}` phase convention: a delay `d`
+//!   has phase `−w d`.
+//!
+//! # Contents
+//! - [`Welch`]: auto- and cross-spectra ([`Spectrum`]); [`Spectrum::accumulate`]
+//!   averages runs segment-weighted.
+//! - [`TransferEstimate`], [`Transfer`]: the H1 transfer estimate and coherence, band
+//!   integrals of `|H|²` and peaks.
+//! - [`PaperEstimate`]: the published study's full-record FFT-ratio estimator, kept for
+//!   comparison.
+//! - [`DecimatorDesign`], [`Decimator`]: anti-alias filtering and downsampling by an
+//!   integer factor, streaming, bit-identical whatever the block size.
 //!
 //! The crate knows nothing about suspensions.
 
+mod bins;
+mod decimate;
+mod error;
+mod fir;
+mod paper;
+mod spectrum;
+#[cfg(test)]
+mod testsignal;
+mod transfer;
 mod welch;
 
-pub use welch::{SpectralError, Spectrum, Welch, Window};
+pub use decimate::{Decimator, DecimatorDesign};
+pub use error::SpectralError;
+pub use paper::PaperEstimate;
+pub use spectrum::Spectrum;
+pub use transfer::{Transfer, TransferEstimate};
+pub use welch::{Welch, Window};

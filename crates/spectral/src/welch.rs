@@ -3,33 +3,9 @@ use std::sync::Arc;
 
 use num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
-use thiserror::Error;
 
-/// Why a spectrum could not be estimated.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum SpectralError {
-    /// The record is shorter than one segment.
-    #[error("record of {len} samples is shorter than one segment of {segment_len}")]
-    TooShort {
-        /// Samples in the record.
-        len: usize,
-        /// Samples per segment.
-        segment_len: usize,
-    },
-    /// A parameter is out of range.
-    #[error("`{field}` = {value} is out of range: {allowed}")]
-    InvalidParameter {
-        /// The parameter's name.
-        field: &'static str,
-        /// The rejected value.
-        value: f64,
-        /// What is allowed.
-        allowed: &'static str,
-    },
-    /// Two records of different lengths were given for a cross-spectrum.
-    #[error("records differ in length: {0} and {1}")]
-    LengthMismatch(usize, usize),
-}
+use crate::error::{SpectralError, check_dt};
+use crate::spectrum::Spectrum;
 
 /// Taper applied to each segment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -58,34 +34,12 @@ impl Default for Welch {
     }
 }
 
-/// A one-sided spectrum per rad/s on the bins `w_k = 2π k / (L dt)`, `k = 0..=L/2`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Spectrum<T> {
-    /// Bin spacing in rad/s.
-    pub dw: f64,
-    /// Spectral values, one per bin.
-    pub values: Vec<T>,
-    /// Number of segments averaged.
-    pub segments: usize,
-}
-
-impl<T: Copy> Spectrum<T> {
-    /// Angular frequency of bin `k`, rad/s.
-    pub fn w(&self, k: usize) -> f64 {
-        self.dw * k as f64
-    }
-    /// Frequency of bin `k`, Hz.
-    pub fn hz(&self, k: usize) -> f64 {
-        self.w(k) / (2.0 * PI)
-    }
-}
-
-impl Spectrum<f64> {
-    /// `∫ G dw` over the bins, trapezoid-free rectangle rule (the periodogram's own
-    /// Parseval sum): the mean square the spectrum accounts for.
-    pub fn integral(&self) -> f64 {
-        self.values.iter().sum::<f64>() * self.dw
-    }
+/// Unscaled per-bin sums over the segments of a record pair `(z, x)`.
+struct Sums {
+    zz: Vec<f64>,
+    zx: Vec<Complex64>,
+    xx: Vec<f64>,
+    segments: usize,
 }
 
 impl Welch {
@@ -124,88 +78,124 @@ impl Welch {
     /// One-sided auto-spectrum of `x` (per rad/s).
     ///
     /// # Errors
-    /// [`SpectralError::TooShort`] when `x` holds less than one segment.
+    /// [`SpectralError::TooShort`] when `x` holds less than one segment;
+    /// [`SpectralError::InvalidParameter`] for a bad parameter or `dt`.
     pub fn psd(&self, x: &[f64], dt: f64) -> Result<Spectrum<f64>, SpectralError> {
-        let s = self.csd(x, x, dt)?;
-        Ok(Spectrum {
-            dw: s.dw,
-            values: s.values.iter().map(|c| c.re).collect(),
-            segments: s.segments,
-        })
+        let s = self.sums(x, None, dt)?;
+        Ok(self.scaled(&s.zz, s.segments, dt))
     }
 
     /// One-sided cross-spectrum `G_xy = conj(X) Y` scaling (per rad/s).
     ///
     /// # Errors
-    /// [`SpectralError::TooShort`] or [`SpectralError::LengthMismatch`].
+    /// [`SpectralError::TooShort`], [`SpectralError::LengthMismatch`] or
+    /// [`SpectralError::InvalidParameter`].
     pub fn csd(&self, x: &[f64], y: &[f64], dt: f64) -> Result<Spectrum<Complex64>, SpectralError> {
+        if std::ptr::eq(x, y) {
+            // One FFT per segment instead of two; `conj(X) X` is real anyway.
+            let s = self.psd(x, dt)?;
+            let values = s.values.iter().map(|&g| Complex64::new(g, 0.0)).collect();
+            return Ok(Spectrum { dw: s.dw, values, segments: s.segments });
+        }
+        let s = self.sums(x, Some(y), dt)?;
+        Ok(self.scaled(&s.zx, s.segments, dt))
+    }
+
+    /// `(G_zz, G_zx, G_xx)` of an input `z` and output `x` from one pass (two FFTs per
+    /// segment), bit-identical to [`Welch::psd`] and [`Welch::csd`] called separately.
+    /// Use it to accumulate runs with [`Spectrum::accumulate`] before
+    /// [`crate::TransferEstimate::from_spectra`].
+    ///
+    /// # Errors
+    /// As [`Welch::csd`].
+    #[allow(clippy::type_complexity)]
+    pub fn spectra(
+        &self,
+        z: &[f64],
+        x: &[f64],
+        dt: f64,
+    ) -> Result<(Spectrum<f64>, Spectrum<Complex64>, Spectrum<f64>), SpectralError> {
+        let s = self.sums(z, Some(x), dt)?;
+        Ok((
+            self.scaled(&s.zz, s.segments, dt),
+            self.scaled(&s.zx, s.segments, dt),
+            self.scaled(&s.xx, s.segments, dt),
+        ))
+    }
+
+    fn sums(&self, z: &[f64], x: Option<&[f64]>, dt: f64) -> Result<Sums, SpectralError> {
         self.check()?;
-        if x.len() != y.len() {
-            return Err(SpectralError::LengthMismatch(x.len(), y.len()));
+        check_dt(dt)?;
+        if let Some(x) = x
+            && x.len() != z.len()
+        {
+            return Err(SpectralError::LengthMismatch(z.len(), x.len()));
         }
         let l = self.segment_len;
-        if x.len() < l {
-            return Err(SpectralError::TooShort { len: x.len(), segment_len: l });
+        if z.len() < l {
+            return Err(SpectralError::TooShort { len: z.len(), segment_len: l });
         }
         let win = self.window_values();
-        let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
         let fft: Arc<dyn Fft<f64>> = FftPlanner::new().plan_fft_forward(l);
         let nb = l / 2 + 1;
-        let mut acc = vec![Complex64::new(0.0, 0.0); nb];
-        let (mut bx, mut by) = (vec![Complex64::default(); l], vec![Complex64::default(); l]);
-        let same = std::ptr::eq(x, y);
+        let mut s = Sums {
+            zz: vec![0.0; nb],
+            zx: vec![Complex64::default(); if x.is_some() { nb } else { 0 }],
+            xx: vec![0.0; if x.is_some() { nb } else { 0 }],
+            segments: 0,
+        };
+        let (mut bz, mut bx) = (vec![Complex64::default(); l], vec![Complex64::default(); l]);
         let hop = self.hop();
-        let mut segments = 0;
         let mut start = 0;
-        while start + l <= x.len() {
+        while start + l <= z.len() {
             for i in 0..l {
-                bx[i] = Complex64::new(x[start + i] * win[i], 0.0);
+                bz[i] = Complex64::new(z[start + i] * win[i], 0.0);
             }
-            fft.process(&mut bx);
-            if !same {
-                for i in 0..l {
-                    by[i] = Complex64::new(y[start + i] * win[i], 0.0);
-                }
-                fft.process(&mut by);
-            }
-            let yy = if same { &bx } else { &by };
+            fft.process(&mut bz);
             for k in 0..nb {
-                acc[k] += bx[k].conj() * yy[k];
+                s.zz[k] += bz[k].norm_sqr();
             }
-            segments += 1;
+            if let Some(x) = x {
+                for i in 0..l {
+                    bx[i] = Complex64::new(x[start + i] * win[i], 0.0);
+                }
+                fft.process(&mut bx);
+                for k in 0..nb {
+                    s.zx[k] += bz[k].conj() * bx[k];
+                    s.xx[k] += bx[k].norm_sqr();
+                }
+            }
+            s.segments += 1;
             start += hop;
         }
+        Ok(s)
+    }
+
+    /// Applies the one-sided per-rad/s scaling of the crate docs to per-bin sums.
+    fn scaled<T>(&self, sums: &[T], segments: usize, dt: f64) -> Spectrum<T>
+    where
+        T: Copy + std::ops::Mul<f64, Output = T>,
+    {
+        let l = self.segment_len;
+        let win = self.window_values();
+        let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
         let scale = dt / (PI * l as f64 * u * segments as f64);
-        let values = acc
+        let values = sums
             .iter()
             .enumerate()
-            .map(|(k, a)| {
+            .map(|(k, &a)| {
                 let edge = k == 0 || (l.is_multiple_of(2) && k == l / 2);
                 a * if edge { 0.5 * scale } else { scale }
             })
             .collect();
-        Ok(Spectrum { dw: 2.0 * PI / (l as f64 * dt), values, segments })
+        Spectrum { dw: 2.0 * PI / (l as f64 * dt), values, segments }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Deterministic N(0,1) samples from a small LCG + Box–Muller, so these tests need no
-    /// RNG crate.
-    fn gaussian(n: usize, mut state: u64) -> Vec<f64> {
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
-        (0..n)
-            .map(|_| {
-                let (a, b) = (next(), next());
-                (-2.0 * a.ln()).sqrt() * (2.0 * PI * b).cos()
-            })
-            .collect()
-    }
+    use crate::testsignal::gaussian;
 
     /// A sinusoid of amplitude A has mean square A²/2; Welch's Parseval sum recovers it
     /// and the peak sits in the bin of its frequency.
@@ -271,11 +261,51 @@ mod tests {
         }
     }
 
+    /// The one-pass triple is the separate calls, bit for bit, so a caller may mix them.
+    #[test]
+    fn spectra_equal_separate_calls_bitwise() {
+        let dt = 1e-2;
+        let z = gaussian(20_000, 3);
+        let x: Vec<f64> = z.iter().zip(gaussian(20_000, 4)).map(|(a, b)| a + 0.5 * b).collect();
+        let welch = Welch { segment_len: 256, ..Welch::default() };
+        let (gzz, gzx, gxx) = welch.spectra(&z, &x, dt).unwrap();
+        assert_eq!(gzz, welch.psd(&z, dt).unwrap());
+        assert_eq!(gzx, welch.csd(&z, &x, dt).unwrap());
+        assert_eq!(gxx, welch.psd(&x, dt).unwrap());
+    }
+
+    /// With no overlap and records a whole number of segments long, the segments of two
+    /// records are exactly those of their concatenation, so accumulating the two spectra
+    /// must reproduce the spectrum of the concatenation (to rounding).
+    #[test]
+    fn accumulating_runs_averages_all_their_segments() {
+        let dt = 1e-3;
+        let welch = Welch { segment_len: 128, overlap: 0.0, ..Welch::default() };
+        let (a, b) = (gaussian(128 * 3, 11), gaussian(128 * 5, 12));
+        let whole = welch.psd(&[a.clone(), b.clone()].concat(), dt).unwrap();
+        let mut acc = Spectrum { dw: 0.0, values: Vec::new(), segments: 0 };
+        acc.accumulate(&welch.psd(&a, dt).unwrap()).unwrap();
+        acc.accumulate(&welch.psd(&b, dt).unwrap()).unwrap();
+        assert_eq!(acc.segments, 8);
+        assert_eq!(acc.dw, whole.dw);
+        for (g, w) in acc.values.iter().zip(&whole.values) {
+            assert!((g - w).abs() <= 1e-12 * w.abs(), "{g} vs {w}");
+        }
+        let cross = welch.csd(&a, &a.iter().map(|v| -v).collect::<Vec<_>>(), dt).unwrap();
+        let mut c2 = cross.clone();
+        c2.accumulate(&cross).unwrap();
+        assert_eq!(c2.segments, 6);
+        let other = Welch { segment_len: 64, ..welch }.psd(&a, dt).unwrap();
+        let err = acc.accumulate(&other).unwrap_err();
+        assert!(err.to_string().contains("`dw`"), "{err}");
+    }
+
     #[test]
     fn bad_parameters_are_named() {
         let w = Welch { overlap: 1.0, ..Welch::default() };
         assert!(w.psd(&[0.0; 10_000], 1.0).unwrap_err().to_string().contains("`overlap` = 1"));
         let w = Welch::default();
         assert!(matches!(w.psd(&[0.0; 10], 1.0), Err(SpectralError::TooShort { .. })));
+        assert!(w.psd(&[0.0; 10_000], 0.0).unwrap_err().to_string().contains("`dt` = 0"));
     }
 }

@@ -6,6 +6,7 @@
 //! figures and optimum tables build on this.
 
 mod config;
+pub mod figures;
 mod run;
 mod write;
 

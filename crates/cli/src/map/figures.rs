@@ -1,0 +1,299 @@
+//! Figures of a map, as PNG and SVG: a top view (heat map on log axes, colour bar, minimum
+//! marked) and an isometric 3-D surface. The font is embedded (DejaVu Sans, see
+//! `assets/DejaVuSans-LICENSE.txt`), so no system fonts are needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use ridemap_optimize::Grid;
+
+const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded file is a valid TrueType font; failure here is a build defect.
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("embedded font is not a valid TrueType file"));
+    });
+}
+
+/// What one figure shows.
+#[derive(Debug, Clone)]
+pub struct Figure<'a> {
+    /// Title line.
+    pub title: String,
+    /// Colour-bar / z-axis label, with units.
+    pub label: String,
+    /// The grid.
+    pub grid: &'a Grid,
+    /// Values in grid order (k_s slow).
+    pub values: &'a [f64],
+    /// Mark the minimum.
+    pub mark_min: bool,
+}
+
+/// Why a figure could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("could not draw {path}: {message}")]
+pub struct FigureError {
+    path: String,
+    message: String,
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> FigureError {
+    FigureError { path: path.display().to_string(), message: e.to_string() }
+}
+
+/// Writes `<stem>.png` and `<stem>.svg` of the top view.
+///
+/// # Errors
+/// [`FigureError`] naming the file.
+// The closures are needed: a generic fn item is not higher-ranked over the backend's
+// lifetime, a closure coerces to one that is.
+#[allow(clippy::redundant_closure)]
+pub fn heatmap(fig: &Figure, dir: &Path, stem: &str) -> Result<(), FigureError> {
+    both(fig, dir, stem, |a, f| draw_heatmap(a, f), |a, f| draw_heatmap(a, f))
+}
+
+/// Writes `<stem>.png` and `<stem>.svg` of the isometric surface.
+///
+/// # Errors
+/// [`FigureError`] naming the file.
+// The closures are needed: a generic fn item is not higher-ranked over the backend's
+// lifetime, a closure coerces to one that is.
+#[allow(clippy::redundant_closure)]
+pub fn surface(fig: &Figure, dir: &Path, stem: &str) -> Result<(), FigureError> {
+    both(fig, dir, stem, |a, f| draw_surface(a, f), |a, f| draw_surface(a, f))
+}
+
+const SIZE: (u32, u32) = (900, 700);
+
+fn both(
+    fig: &Figure,
+    dir: &Path,
+    stem: &str,
+    png: for<'b> fn(
+        DrawingArea<BitMapBackend<'b>, Shift>,
+        &Figure,
+    ) -> DrawResult<BitMapBackend<'b>>,
+    svg: for<'b> fn(DrawingArea<SVGBackend<'b>, Shift>, &Figure) -> DrawResult<SVGBackend<'b>>,
+) -> Result<(), FigureError> {
+    register_font();
+    let (png_path, svg_path) = (dir.join(format!("{stem}.png")), dir.join(format!("{stem}.svg")));
+    png(BitMapBackend::new(&png_path, SIZE).into_drawing_area(), fig)
+        .map_err(|e| err(&png_path, e))?;
+    svg(SVGBackend::new(&svg_path, SIZE).into_drawing_area(), fig)
+        .map_err(|e| err(&svg_path, e))?;
+    Ok(())
+}
+
+/// Whether to colour (and stack) on a log scale: positive values spanning over a decade
+/// and a half, where a linear scale would paint all but the extreme cells one colour.
+fn log_scale(values: &[f64]) -> bool {
+    let (lo, hi) = range(values);
+    lo > 0.0 && hi / lo > 30.0
+}
+
+fn range(values: &[f64]) -> (f64, f64) {
+    let lo = values.iter().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    if lo < hi { (lo, hi) } else { (lo - 0.5, lo + 0.5) }
+}
+
+fn colour(t: f64) -> RGBColor {
+    ViridisRGB::get_color(t.clamp(0.0, 1.0))
+}
+
+/// Cell edges on a log axis: geometric midpoints, extended half a step at the ends.
+fn edges(centres: &[f64]) -> Vec<f64> {
+    let n = centres.len();
+    let mut e = Vec::with_capacity(n + 1);
+    e.push(centres[0] * (centres[0] / centres[1]).sqrt());
+    for i in 0..n - 1 {
+        e.push((centres[i] * centres[i + 1]).sqrt());
+    }
+    e.push(centres[n - 1] * (centres[n - 1] / centres[n - 2]).sqrt());
+    e
+}
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let (main, bar) = root.split_horizontally(740);
+    let (ks, cs) = (fig.grid.ks.values(), fig.grid.cs.values());
+    let (ke, ce) = (edges(&ks), edges(&cs));
+    let (lo, hi) = range(fig.values);
+    let log = log_scale(fig.values);
+    let t = |v: f64| if log { (v / lo).ln() / (hi / lo).ln() } else { (v - lo) / (hi - lo) };
+    let mut chart = ChartBuilder::on(&main)
+        .caption(&fig.title, (FAMILY, 20))
+        .margin(10)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d((ke[0]..ke[ks.len()]).log_scale(), (ce[0]..ce[cs.len()]).log_scale())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("k_s (N/m)")
+        .y_desc("c_s (N·s/m)")
+        .label_style((FAMILY, 14))
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .draw()?;
+    let nc = cs.len();
+    chart.draw_series((0..ks.len()).flat_map(|i| (0..nc).map(move |j| (i, j))).map(|(i, j)| {
+        let v = fig.values[i * nc + j];
+        let fill = if v.is_finite() { colour(t(v)).filled() } else { WHITE.filled() };
+        Rectangle::new([(ke[i], ce[j]), (ke[i + 1], ce[j + 1])], fill)
+    }))?;
+    if fig.mark_min
+        && let Some((idx, _)) = fig
+            .values
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.is_finite())
+            .min_by(|a, b| a.1.total_cmp(b.1))
+    {
+        let (x, y) = (ks[idx / nc], cs[idx % nc]);
+        chart.draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))?;
+        chart.draw_series(std::iter::once(Text::new(
+            format!("  min {:.4} at ({x:.3e}, {y:.3e})", fig.values[idx]),
+            (x * 1.05, y * 1.08),
+            (FAMILY, 14).into_font().color(&RED),
+        )))?;
+    }
+    let (bar, bar_label) = bar.split_horizontally(80);
+    bar_label.draw(&Text::new(
+        fig.label.clone(),
+        (20, 200),
+        (FAMILY, 14).into_font().transform(FontTransform::Rotate90),
+    ))?;
+    let steps = 100;
+    let at = |a: f64| if log { lo * (hi / lo).powf(a) } else { lo + a * (hi - lo) };
+    let gradient = (0..steps).map(|k| {
+        let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
+        Rectangle::new([(0.0, at(a)), (1.0, at(b))], colour(a).filled())
+    });
+    let fmt = |v: &f64| format!("{v:.3e}");
+    let builder = |area| {
+        let mut b = ChartBuilder::on(area);
+        b.margin_top(40).margin_bottom(60).y_label_area_size(0).right_y_label_area_size(60);
+        b
+    };
+    if log {
+        let mut cb = builder(&bar).build_cartesian_2d(0.0..1.0, (lo..hi).log_scale())?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style((FAMILY, 12))
+            .y_label_formatter(&fmt)
+            .draw()?;
+        cb.draw_series(gradient)?;
+    } else {
+        let mut cb = builder(&bar).build_cartesian_2d(0.0..1.0, lo..hi)?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style((FAMILY, 12))
+            .y_label_formatter(&fmt)
+            .draw()?;
+        cb.draw_series(gradient)?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let (ks, cs) = (fig.grid.ks.values(), fig.grid.cs.values());
+    let (lk, lc): (Vec<f64>, Vec<f64>) =
+        (ks.iter().map(|v| v.log10()).collect(), cs.iter().map(|v| v.log10()).collect());
+    let log = log_scale(fig.values);
+    let height: Vec<f64> = fig.values.iter().map(|&v| if log { v.log10() } else { v }).collect();
+    let (lo, hi) = range(&height);
+    let nc = cs.len();
+    let (title, plot) = root.split_vertically(40);
+    title.draw(&Text::new(fig.title.clone(), (20, 10), (FAMILY, 20)))?;
+    let mut chart = ChartBuilder::on(&plot).margin(30).build_cartesian_3d(
+        lk[0]..lk[lk.len() - 1],
+        lo..hi,
+        lc[0]..lc[nc - 1],
+    )?;
+    // Seen from the soft, lightly damped corner, so the k_s axis runs along the right and
+    // the c_s axis along the left edge.
+    chart.with_projection(|mut p| {
+        p.pitch = 0.35;
+        p.yaw = -0.6;
+        p.scale = 0.8;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .label_style((FAMILY, 12))
+        .x_formatter(&|v| format!("{v:.1}"))
+        .z_formatter(&|v| format!("{v:.1}"))
+        .y_formatter(&|v| format!("{v:.3}"))
+        .draw()?;
+    let index = |x: f64, z: f64| {
+        let i = lk.iter().position(|&v| v == x).unwrap_or(0);
+        let j = lc.iter().position(|&v| v == z).unwrap_or(0);
+        height[i * nc + j]
+    };
+    chart.draw_series(
+        SurfaceSeries::xoz(lk.iter().copied(), lc.iter().copied(), |x, z| {
+            let v = index(x, z);
+            if v.is_finite() { v } else { lo }
+        })
+        .style_func(&|&v| colour((v - lo) / (hi - lo)).mix(0.9).filled()),
+    )?;
+    let vertical = if log { format!("log10 of {}", fig.label) } else { fig.label.clone() };
+    root.draw(&Text::new(
+        format!("vertical: {vertical}; left axis: log10 c_s (N·s/m); right axis: log10 k_s (N/m)"),
+        (20, 665),
+        (FAMILY, 13),
+    ))?;
+    root.present()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridemap_optimize::LogAxis;
+
+    /// Both views of a known bowl are written as non-empty PNG and SVG files, the PNG
+    /// with its signature and the SVG mentioning the title.
+    #[test]
+    fn writes_png_and_svg() {
+        let grid =
+            Grid { ks: LogAxis::new(1e2, 1e5, 7).unwrap(), cs: LogAxis::new(1e2, 1e5, 7).unwrap() };
+        let values: Vec<f64> = grid
+            .cells()
+            .iter()
+            .map(|&(k, c)| (k.log10() - 3.0).powi(2) + (c.log10() - 4.0).powi(2))
+            .collect();
+        let dir = std::env::temp_dir().join(format!("ridemap-fig-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fig = Figure {
+            title: "bowl".into(),
+            label: "value (-)".into(),
+            grid: &grid,
+            values: &values,
+            mark_min: true,
+        };
+        heatmap(&fig, &dir, "top").unwrap();
+        surface(&fig, &dir, "iso").unwrap();
+        for stem in ["top", "iso"] {
+            let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
+            assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+            let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+            assert!(svg.contains("bowl"));
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
