@@ -32,6 +32,9 @@ pub enum SimError {
     /// The scheme is unstable at a point, or a run blew up.
     #[error(transparent)]
     Integrator(#[from] IntegratorError),
+    /// A spectral setting is invalid.
+    #[error(transparent)]
+    Spectral(#[from] ridemap_spectral::SpectralError),
 }
 
 impl SimError {

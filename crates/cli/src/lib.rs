@@ -13,7 +13,9 @@
 //!   does not depend on its batch or thread.
 
 pub mod bench;
+pub mod cells;
 pub mod engine;
+pub mod format;
 pub mod map;
 
 pub use ridemap_control as control;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use ridemap::control::{Bounds, Control};
 use ridemap::engine::{self, BurnIn, SimError, SimParams};
+use ridemap::format::sig;
 use ridemap::integrators::Scheme;
 use ridemap::model::{PeakSearch, QuarterCarParams};
 use serde_json::json;
@@ -214,9 +215,16 @@ fn map(args: &MapArgs) -> Result<(), SimError> {
         cfg.integrator,
         cfg.dt
     );
-    let result = map::evaluate(&cfg, |done, total| {
-        eprintln!("  {:5.1} % of {:.3e} lane-steps", 100.0 * done / total, total);
-    })?;
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {percent:>3}% lane-steps, ETA {eta}",
+        )
+        .expect("a valid template"),
+    );
+    let result = map::evaluate(&cfg, |total| bar.set_length(total), &|n| bar.inc(n));
+    bar.finish_and_clear();
+    let result = result?;
     let files = map::write(&result, &out, args.force)?;
     println!("wrote {} files to {} in {:.1} s:", files.len(), out.display(), result.seconds);
     for f in files {
@@ -382,19 +390,19 @@ fn simulate(args: &SimulateArgs) -> Result<(), SimError> {
     println!(
         "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n"
     );
-    let fmt_exact = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.6}"));
+    let fmt_exact = |v: Option<f64>| v.map_or("-".to_string(), |v| sig(v, 6));
     let rows = vec![
         vec![
             "ms_disp".into(),
-            format!("{:.6}", p.ms_disp),
-            format!("{:.6}", p.ms_disp_se),
+            sig(p.ms_disp, 6),
+            sig(p.ms_disp_se, 2),
             fmt_exact(exact.map(|e| e.0)),
             "rad/s".into(),
         ],
         vec![
             "ms_acc".into(),
-            format!("{:.6}", p.ms_acc),
-            format!("{:.6}", p.ms_acc_se),
+            sig(p.ms_acc, 6),
+            sig(p.ms_acc_se, 2),
             fmt_exact(exact.map(|e| e.1)),
             "rad/s⁵".into(),
         ],

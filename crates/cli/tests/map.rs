@@ -11,20 +11,49 @@ fn small_map_writes_its_files_and_refuses_to_overwrite() {
     let dir = std::env::temp_dir().join(format!("ridemap-map-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.to_str().unwrap();
-    let args = ["map", "--points", "3", "--runs", "2", "--duration", "5", "--out", out];
+    let args = ["map", "--points", "3", "--runs", "2", "--duration", "12", "--out", out];
     let r = ridemap(&args);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 1 + 3 * 9, "header + 3 controllers × 9 cells");
-    assert!(lines[0].starts_with("controller,k_s,c_s,ms_disp,ms_disp_se,ms_acc,ms_acc_se"));
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let mut want = vec!["controller", "k_s", "c_s"];
+    let names = ["rms_h1", "roadhold", "roadhold_hz", "peak_hz", "ms_disp", "ms_acc"];
+    let se: Vec<String> = names.iter().map(|n| format!("{n}_se")).collect();
+    let ex: Vec<String> = names.iter().map(|n| format!("{n}_exact")).collect();
+    for (n, s) in names.iter().zip(&se) {
+        want.extend([*n, s.as_str()]);
+    }
+    want.extend(ex.iter().map(String::as_str));
+    want.push("coherence");
+    assert_eq!(header, want);
     assert!(!csv.contains("NaN") && !csv.contains("inf"));
     // Passive rows carry the exact value of the analytic solution at their cell.
     let first: Vec<&str> = lines[1].split(',').collect();
     assert_eq!(first[0], "passive");
     let (ks, cs): (f64, f64) = (first[1].parse().unwrap(), first[2].parse().unwrap());
     let exact = ridemap::model::QuarterCar::new(ks, cs).unwrap().rms_h1().unwrap();
-    assert_eq!(first[7].parse::<f64>().unwrap(), exact);
+    let col = header.iter().position(|h| *h == "rms_h1_exact").unwrap();
+    assert_eq!(first[col].parse::<f64>().unwrap(), exact);
+    for f in [
+        "optimum.csv",
+        "summary.md",
+        "npy/passive_rms_h1.npy",
+        "npy/k_s.npy",
+        "figures/skyhook_roadhold_top.png",
+        "figures/passive_rms_h1_reldiff_iso.svg",
+    ] {
+        assert!(dir.join(f).metadata().unwrap().len() > 0, "{f}");
+    }
+    // The .npy grid holds the CSV's numbers in (k_s, c_s) order.
+    let npy = std::fs::read(dir.join("npy/passive_rms_h1_exact.npy")).unwrap();
+    let arr = npyz::NpyFile::new(&npy[..]).unwrap();
+    assert_eq!(arr.shape(), &[3, 3]);
+    let v: Vec<f64> = arr.into_vec().unwrap();
+    assert_eq!(v[0], exact);
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(summary.contains("as % of the passive value") && summary.contains("Position"));
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["config"]["points"], 3);

@@ -21,6 +21,6 @@ mod scheme;
 pub mod stability;
 pub mod stationary;
 
-pub use batch::{LANES, LaneBatch, Plant};
+pub use batch::{Isa, LANES, LaneBatch, Plant};
 pub use scheme::Scheme;
 pub use stability::IntegratorError;

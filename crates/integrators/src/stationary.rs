@@ -5,7 +5,7 @@
 use std::f64::consts::PI;
 
 use faer::Mat;
-use ridemap_model::{ModelError, QuarterCar, linalg};
+use ridemap_model::{Complex64, ModelError, QuarterCar, linalg};
 
 use crate::Scheme;
 
@@ -52,6 +52,25 @@ pub fn estimator_expectation(
     ))
 }
 
+/// Frequency response of the discretised passive scheme from the held road to the state,
+/// `C (e^{jw dt} I − Φ)⁻¹ Γ · e^{jw dt/2}`: the `e^{jw dt/2}` puts the held sample at the
+/// middle of its step, as a spectral estimate that aligns records in continuous time
+/// sees it. Returns the responses of `[x_s, x_u, v_s, v_u]` at `w` (rad/s). Compared with
+/// the model's `H1`, `H2` this is the integrator's bias on the transfer functions.
+pub fn frequency_response(car: &QuarterCar, scheme: Scheme, dt: f64, w: f64) -> [Complex64; 4] {
+    use faer::linalg::solvers::Solve;
+    let (phi, gamma) = scheme.step_matrices(car, dt);
+    let zeta = Complex64::from_polar(1.0, w * dt);
+    let m = Mat::<Complex64>::from_fn(4, 4, |i, j| {
+        let d = if i == j { zeta } else { Complex64::new(0.0, 0.0) };
+        d - phi[(i, j)]
+    });
+    let g = Mat::<Complex64>::from_fn(4, 1, |i, _| gamma[i].into());
+    let x = m.partial_piv_lu().solve(&g);
+    let half = Complex64::from_polar(1.0, 0.5 * w * dt);
+    std::array::from_fn(|i| x[(i, 0)] * half)
+}
+
 /// `Φⁿ` by repeated squaring.
 fn power(phi: &Mat<f64>, mut n: u64) -> Mat<f64> {
     let mut result = Mat::<f64>::identity(phi.nrows(), phi.ncols());
@@ -93,6 +112,29 @@ mod tests {
         // The transient matters here: the stationary value is clearly different.
         let (stat, _) = mean_squares(&car, Scheme::Rk4, dt).unwrap();
         assert!((stat / want - 1.0).abs() > 1e-2);
+    }
+
+    /// The scheme's response tends to the closed-form H1, H2 as dt → 0.
+    #[test]
+    fn frequency_response_converges_to_the_closed_form() {
+        let car = QuarterCar::new(1e4, 500.0).unwrap();
+        for scheme in [Scheme::Euler, Scheme::Rk4] {
+            let err = |dt: f64| {
+                [2.0, 20.0, 70.0]
+                    .iter()
+                    .map(|&w| {
+                        let r = frequency_response(&car, scheme, dt, w);
+                        (r[0] - car.h1(w)).norm() / car.h1(w).norm()
+                            + (r[1] - car.h2(w)).norm() / car.h2(w).norm()
+                    })
+                    .fold(0.0, f64::max)
+            };
+            let (e1, e2) = (err(1e-3), err(5e-4));
+            // The held road itself differs from a continuous input by sinc(w dt / 2) =
+            // 1 − (w dt)²/24 + …, so no scheme agrees better than second order.
+            let want = scheme.order().min(2) as f64;
+            assert!((e1 / e2).log2() > want - 0.2, "{scheme}: {e1:e} {e2:e}");
+        }
     }
 
     /// As dt → 0 both schemes' stationary mean squares converge to the continuous exact

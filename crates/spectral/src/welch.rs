@@ -34,12 +34,26 @@ impl Default for Welch {
     }
 }
 
-/// Unscaled per-bin sums over the segments of a record pair `(z, x)`.
+/// Unscaled per-bin sums over the segments of an input `z` and outputs `x`.
 struct Sums {
     zz: Vec<f64>,
-    zx: Vec<Complex64>,
-    xx: Vec<f64>,
+    zx: Vec<Vec<Complex64>>,
+    xx: Vec<Vec<f64>>,
     segments: usize,
+}
+
+/// A segment length's window and FFT plan, built once per thread: estimating many
+/// records of one length (a map's cells) would otherwise spend its time planning and
+/// evaluating cosines.
+struct Plan {
+    len: usize,
+    window: Window,
+    values: Arc<Vec<f64>>,
+    fft: Arc<dyn Fft<f64>>,
+}
+
+thread_local! {
+    static PLAN: std::cell::RefCell<Option<Plan>> = const { std::cell::RefCell::new(None) };
 }
 
 impl Welch {
@@ -71,6 +85,28 @@ impl Welch {
         }
     }
 
+    fn plan(&self) -> (Arc<Vec<f64>>, Arc<dyn Fft<f64>>) {
+        PLAN.with(|cell| {
+            let mut cache = cell.borrow_mut();
+            match &*cache {
+                Some(p) if p.len == self.segment_len && p.window == self.window => {
+                    (p.values.clone(), p.fft.clone())
+                }
+                _ => {
+                    let values = Arc::new(self.window_values());
+                    let fft = FftPlanner::new().plan_fft_forward(self.segment_len);
+                    *cache = Some(Plan {
+                        len: self.segment_len,
+                        window: self.window,
+                        values: values.clone(),
+                        fft: fft.clone(),
+                    });
+                    (values, fft)
+                }
+            }
+        })
+    }
+
     fn hop(&self) -> usize {
         (((1.0 - self.overlap) * self.segment_len as f64).round() as usize).max(1)
     }
@@ -81,7 +117,7 @@ impl Welch {
     /// [`SpectralError::TooShort`] when `x` holds less than one segment;
     /// [`SpectralError::InvalidParameter`] for a bad parameter or `dt`.
     pub fn psd(&self, x: &[f64], dt: f64) -> Result<Spectrum<f64>, SpectralError> {
-        let s = self.sums(x, None, dt)?;
+        let s = self.sums(x, &[], dt)?;
         Ok(self.scaled(&s.zz, s.segments, dt))
     }
 
@@ -97,8 +133,8 @@ impl Welch {
             let values = s.values.iter().map(|&g| Complex64::new(g, 0.0)).collect();
             return Ok(Spectrum { dw: s.dw, values, segments: s.segments });
         }
-        let s = self.sums(x, Some(y), dt)?;
-        Ok(self.scaled(&s.zx, s.segments, dt))
+        let s = self.sums(x, &[y], dt)?;
+        Ok(self.scaled(&s.zx[0], s.segments, dt))
     }
 
     /// `(G_zz, G_zx, G_xx)` of an input `z` and output `x` from one pass (two FFTs per
@@ -115,54 +151,73 @@ impl Welch {
         x: &[f64],
         dt: f64,
     ) -> Result<(Spectrum<f64>, Spectrum<Complex64>, Spectrum<f64>), SpectralError> {
-        let s = self.sums(z, Some(x), dt)?;
-        Ok((
-            self.scaled(&s.zz, s.segments, dt),
-            self.scaled(&s.zx, s.segments, dt),
-            self.scaled(&s.xx, s.segments, dt),
-        ))
+        let (zz, mut outs) = self.spectra_many(z, &[x], dt)?;
+        let (zx, xx) = outs.pop().expect("one output");
+        Ok((zz, zx, xx))
     }
 
-    fn sums(&self, z: &[f64], x: Option<&[f64]>, dt: f64) -> Result<Sums, SpectralError> {
+    /// `G_zz` and, for every output `x_j`, `(G_zx_j, G_x_jx_j)` from one pass: the input's
+    /// FFT is taken once per segment and shared, so `n` outputs cost `n + 1` FFTs per
+    /// segment. Bit-identical to [`Welch::spectra`] on each pair.
+    ///
+    /// # Errors
+    /// As [`Welch::csd`].
+    #[allow(clippy::type_complexity)]
+    pub fn spectra_many(
+        &self,
+        z: &[f64],
+        xs: &[&[f64]],
+        dt: f64,
+    ) -> Result<(Spectrum<f64>, Vec<(Spectrum<Complex64>, Spectrum<f64>)>), SpectralError> {
+        let s = self.sums(z, xs, dt)?;
+        let outs =
+            s.zx.iter()
+                .zip(&s.xx)
+                .map(|(zx, xx)| (self.scaled(zx, s.segments, dt), self.scaled(xx, s.segments, dt)))
+                .collect();
+        Ok((self.scaled(&s.zz, s.segments, dt), outs))
+    }
+
+    fn sums(&self, z: &[f64], xs: &[&[f64]], dt: f64) -> Result<Sums, SpectralError> {
         self.check()?;
         check_dt(dt)?;
-        if let Some(x) = x
-            && x.len() != z.len()
-        {
-            return Err(SpectralError::LengthMismatch(z.len(), x.len()));
+        for x in xs {
+            if x.len() != z.len() {
+                return Err(SpectralError::LengthMismatch(z.len(), x.len()));
+            }
         }
         let l = self.segment_len;
         if z.len() < l {
             return Err(SpectralError::TooShort { len: z.len(), segment_len: l });
         }
-        let win = self.window_values();
-        let fft: Arc<dyn Fft<f64>> = FftPlanner::new().plan_fft_forward(l);
+        let (win, fft) = self.plan();
         let nb = l / 2 + 1;
         let mut s = Sums {
             zz: vec![0.0; nb],
-            zx: vec![Complex64::default(); if x.is_some() { nb } else { 0 }],
-            xx: vec![0.0; if x.is_some() { nb } else { 0 }],
+            zx: vec![vec![Complex64::default(); nb]; xs.len()],
+            xx: vec![vec![0.0; nb]; xs.len()],
             segments: 0,
         };
         let (mut bz, mut bx) = (vec![Complex64::default(); l], vec![Complex64::default(); l]);
+        let mut scratch = vec![Complex64::default(); fft.get_inplace_scratch_len()];
         let hop = self.hop();
         let mut start = 0;
         while start + l <= z.len() {
             for i in 0..l {
                 bz[i] = Complex64::new(z[start + i] * win[i], 0.0);
             }
-            fft.process(&mut bz);
+            fft.process_with_scratch(&mut bz, &mut scratch);
             for k in 0..nb {
                 s.zz[k] += bz[k].norm_sqr();
             }
-            if let Some(x) = x {
+            for (j, x) in xs.iter().enumerate() {
                 for i in 0..l {
                     bx[i] = Complex64::new(x[start + i] * win[i], 0.0);
                 }
-                fft.process(&mut bx);
+                fft.process_with_scratch(&mut bx, &mut scratch);
                 for k in 0..nb {
-                    s.zx[k] += bz[k].conj() * bx[k];
-                    s.xx[k] += bx[k].norm_sqr();
+                    s.zx[j][k] += bz[k].conj() * bx[k];
+                    s.xx[j][k] += bx[k].norm_sqr();
                 }
             }
             s.segments += 1;
@@ -177,7 +232,7 @@ impl Welch {
         T: Copy + std::ops::Mul<f64, Output = T>,
     {
         let l = self.segment_len;
-        let win = self.window_values();
+        let (win, _) = self.plan();
         let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
         let scale = dt / (PI * l as f64 * u * segments as f64);
         let values = sums

@@ -162,7 +162,12 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         let (x, y) = (ks[idx / nc], cs[idx % nc]);
         chart.draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))?;
         chart.draw_series(std::iter::once(Text::new(
-            format!("  min {:.4} at ({x:.3e}, {y:.3e})", fig.values[idx]),
+            format!(
+                "  min {} at ({}, {})",
+                crate::format::sig(fig.values[idx], 4),
+                crate::format::sig(x, 3),
+                crate::format::sig(y, 3)
+            ),
             (x * 1.05, y * 1.08),
             (FAMILY, 14).into_font().color(&RED),
         )))?;
@@ -179,7 +184,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
         Rectangle::new([(0.0, at(a)), (1.0, at(b))], colour(a).filled())
     });
-    let fmt = |v: &f64| format!("{v:.3e}");
+    let fmt = |v: &f64| crate::format::sig(*v, 3);
     let builder = |area| {
         let mut b = ChartBuilder::on(area);
         b.margin_top(40).margin_bottom(60).y_label_area_size(0).right_y_label_area_size(60);
@@ -237,7 +242,7 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         .label_style((FAMILY, 12))
         .x_formatter(&|v| format!("{v:.1}"))
         .z_formatter(&|v| format!("{v:.1}"))
-        .y_formatter(&|v| format!("{v:.3}"))
+        .y_formatter(&|v| crate::format::sig(*v, 3))
         .draw()?;
     let index = |x: f64, z: f64| {
         let i = lk.iter().position(|&v| v == x).unwrap_or(0);

@@ -12,4 +12,4 @@ mod write;
 
 pub use config::MapConfig;
 pub use run::{ControllerMap, Exact, MapResult, evaluate};
-pub use write::{check_out, write};
+pub use write::{MINIMISED, OBJECTIVES, OptimumRow, check_out, optima, write};

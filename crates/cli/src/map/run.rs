@@ -8,7 +8,8 @@ use ridemap_integrators::{Scheme, stability};
 use ridemap_model::{PeakSearch, QuarterCarParams};
 use ridemap_optimize::{Grid, LogAxis};
 
-use crate::engine::{self, BurnIn, PointEstimate, SimError, SimParams};
+use crate::cells::{CellEstimate, SpectralSettings, estimate_cells_with_progress};
+use crate::engine::{BurnIn, SimError, SimParams};
 use crate::map::MapConfig;
 
 /// Exact passive objectives of one cell (MISSION §2–§3).
@@ -36,7 +37,11 @@ pub struct ControllerMap {
     /// Burn-in used, s.
     pub burn_in: f64,
     /// One estimate per cell, in grid order.
-    pub cells: Vec<PointEstimate>,
+    pub cells: Vec<CellEstimate>,
+    /// Highest frequency of the spectral objectives, Hz.
+    pub max_hz: f64,
+    /// Welch bin spacing, Hz.
+    pub resolution_hz: f64,
     /// Wall time, s.
     pub seconds: f64,
 }
@@ -82,14 +87,16 @@ impl MapConfig {
 }
 
 /// Evaluates every requested controller over the grid. Every cell's stability is
-/// checked for every controller before any simulation starts. `progress(done, total)`
-/// is called after each controller with counts of lane-steps.
+/// checked for every controller before any simulation starts. `start(total)` is called
+/// once with the lane-steps to do (burn-in included), then `progress(done)` from the
+/// worker threads as batches finish their runs.
 ///
 /// # Errors
 /// Invalid settings, an unstable cell (named), or a blow-up (named).
 pub fn evaluate(
     cfg: &MapConfig,
-    mut progress: impl FnMut(f64, f64),
+    start: impl FnOnce(u64),
+    progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MapResult, SimError> {
     cfg.validate()?;
     let t0 = Instant::now();
@@ -124,9 +131,10 @@ pub fn evaluate(
     let duration_of = |law: Control| {
         if law == Control::Groundhook { cfg.groundhook_duration } else { cfg.duration }
     };
-    let total: f64 = controls.iter().map(|&l| duration_of(l)).sum::<f64>() / cfg.dt
+    // The automatic burn-in is at most 10 % of a run.
+    let total: f64 = controls.iter().map(|&l| 1.1 * duration_of(l)).sum::<f64>() / cfg.dt
         * (cells.len() * cfg.runs) as f64;
-    let mut done = 0.0;
+    start(total as u64);
     let mut maps = Vec::with_capacity(controls.len());
     for &control in &controls {
         let t = Instant::now();
@@ -141,14 +149,20 @@ pub fn evaluate(
             seed: cfg.seed,
             ..SimParams::default()
         };
-        let info = engine::simulate(car, &cells, &params)?;
-        done += params.duration / cfg.dt * (cells.len() * cfg.runs) as f64;
-        progress(done, total);
+        let info = estimate_cells_with_progress(
+            car,
+            &cells,
+            &params,
+            &SpectralSettings::default(),
+            progress,
+        )?;
         maps.push(ControllerMap {
             control,
             duration: params.duration,
             burn_in: info.burn_in,
-            cells: info.points,
+            cells: info.cells,
+            max_hz: info.max_hz,
+            resolution_hz: info.resolution_hz,
             seconds: t.elapsed().as_secs_f64(),
         });
     }

@@ -1,0 +1,404 @@
+//! Every objective of a map cell from one pass over the roads: time-domain mean squares
+//! and a Welch transfer estimate on records decimated on the fly.
+//!
+//! Decimation: the kernel records triangular averages of `x_s`, `x_u` over `2D` steps,
+//! one every `D` (a boxcar of `D` convolved with one of `D + 1`: two multiply-adds per step
+//! and lane); the shared road goes through a proper anti-alias decimator
+//! (`ridemap_spectral::DecimatorDesign`, ≥ 80 dB against aliasing into the passband),
+//! once per run. The cheap filter lets a little out-of-band *response* alias in, which is
+//! uncorrelated with the decimated road and so adds variance, not bias, to
+//! `H = G_zx / G_zz`. The two filters' passband responses and the time offset between the
+//! records are known exactly and divided out: `H = Ĥ · F(f) / B(f) · e^{−jwτ}`.
+//!
+//! Tasks are batches of lanes; a task runs all its roads in order, so pooled spectra are
+//! summed in a fixed order and the bits do not depend on the thread count.
+
+use std::f64::consts::PI;
+
+use num_complex::Complex64;
+use rayon::prelude::*;
+use ridemap_control::{Control, DamperLaw, Groundhook, Passive, Skyhook};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Plant, stability};
+use ridemap_model::QuarterCarParams;
+use ridemap_roads::WhiteRoad;
+use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
+
+use crate::engine::{BurnIn, SimError, SimParams, mean_se};
+
+/// How the transfer functions are estimated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralSettings {
+    /// Decimation factor from the simulation step to the spectral records. By default,
+    /// 200 (dt = 1e-4 s → 50 Hz records).
+    pub decimation: usize,
+    /// Longest Welch segment in decimated samples; the segment used is the largest power
+    /// of two that fits twice in a run's record (so each run gives at least three
+    /// half-overlapping segments), up to this. Resolution matters more than averaging
+    /// here: for a passive car the coherence is ~1, so even few segments give a precise
+    /// `H`, while a resonance narrower than a few bins is smoothed by the window. By
+    /// default, 32768 (655 s at 50 Hz: 0.0015 Hz bins); a 600 s run uses 16384
+    /// (0.0031 Hz bins, 40 for the 0.1 Hz body mode of k_s = 100 N/m).
+    pub segment_len: usize,
+    /// Highest frequency used, as a fraction of the records' Nyquist frequency. By
+    /// default, 0.8 (20 Hz at 50 Hz records; the decimator's passband).
+    pub band: f64,
+}
+
+impl Default for SpectralSettings {
+    fn default() -> Self {
+        Self { decimation: 200, segment_len: 32768, band: 0.8 }
+    }
+}
+
+/// An estimate with its standard error over runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// The value (from spectra pooled over all runs for spectral objectives; the mean
+    /// over runs for mean squares).
+    pub value: f64,
+    /// Standard error: sd of the per-run values / √runs.
+    pub se: f64,
+}
+
+/// Every objective of one cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellEstimate {
+    /// Suspension stiffness, N/m.
+    pub ks: f64,
+    /// Nominal damping, N·s/m.
+    pub cs: f64,
+    /// `E[x_s²] / S`, rad/s.
+    pub ms_disp: Estimate,
+    /// `E[a_s²] / S`, rad/s⁵.
+    pub ms_acc: Estimate,
+    /// `∫₀^{w_max} |Ĥ1|² dw`, rad/s.
+    pub rms_h1: Estimate,
+    /// `max |Ĥ2 − 1|`.
+    pub roadhold: Estimate,
+    /// Where that peak lies, Hz.
+    pub roadhold_hz: Estimate,
+    /// Where `|Ĥ1|` peaks, Hz.
+    pub peak_hz: Estimate,
+    /// Mean coherence z → x_s over the band (1 for a linear system).
+    pub coherence: f64,
+    /// Per-run values `[rms_h1, roadhold, roadhold_hz, peak_hz, ms_disp, ms_acc]`, in run
+    /// order: run `r` of every cell and controller saw the same road, so ratios between
+    /// them are paired comparisons.
+    pub per_run: Vec<[f64; 6]>,
+}
+
+/// The result of [`estimate_cells`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellsInfo {
+    /// One estimate per point, in order.
+    pub cells: Vec<CellEstimate>,
+    /// Burn-in used, s.
+    pub burn_in: f64,
+    /// Highest frequency in the spectral objectives, Hz.
+    pub max_hz: f64,
+    /// Welch bin spacing used, Hz.
+    pub resolution_hz: f64,
+}
+
+/// Every objective at every point, `params.runs` roads each.
+///
+/// # Errors
+/// Invalid settings, an unstable point (checked before any work), a record too short for
+/// one Welch segment, or a blow-up (naming the point).
+pub fn estimate_cells(
+    car: QuarterCarParams,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    spec: &SpectralSettings,
+) -> Result<CellsInfo, SimError> {
+    estimate_cells_with_progress(car, points, params, spec, &|_| {})
+}
+
+/// As [`estimate_cells`], calling `progress(lane_steps)` from the worker threads as each
+/// batch finishes a run (burn-in included).
+///
+/// # Errors
+/// As [`estimate_cells`].
+pub fn estimate_cells_with_progress(
+    car: QuarterCarParams,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    spec: &SpectralSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CellsInfo, SimError> {
+    params.validate()?;
+    let design = DecimatorDesign::new(spec.decimation, spec.band)?;
+    let mut cars = Vec::with_capacity(points.len());
+    for &(ks, cs) in points {
+        let c = QuarterCarParams { ks, cs, ..car }.build()?;
+        stability::check(&c, params.control, params.bounds, params.scheme, params.dt)?;
+        cars.push(c);
+    }
+    let d = spec.decimation as u64;
+    let burn_in = match params.burn_in {
+        BurnIn::Seconds(b) => b,
+        BurnIn::Auto => {
+            let mut t: f64 = 0.0;
+            for c in &cars {
+                t = t.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
+            }
+            t
+        }
+    };
+    // Whole decimation blocks, so the road's decimator and the records stay aligned.
+    let burn_steps = ((burn_in / params.dt).round() as u64).div_ceil(d) * d;
+    let steps = ((params.duration / params.dt).round() as u64) / d * d;
+    // The triangular average needs two blocks for its first output.
+    let samples = (steps / d) as usize - 1;
+    const MIN_SEGMENT: usize = 256;
+    let segment_len = (1usize << (samples * 2 / 3).max(1).ilog2()).min(spec.segment_len);
+    if segment_len < MIN_SEGMENT {
+        return Err(SimError::InvalidSetting {
+            field: "duration",
+            value: params.duration.to_string(),
+            allowed: format!(
+                "must be ≥ {} s so that each run holds spectral segments of {MIN_SEGMENT} samples",
+                2.0 * MIN_SEGMENT as f64 * spec.decimation as f64 * params.dt
+            ),
+        });
+    }
+    let threads = rayon::current_num_threads().max(1);
+    let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
+    let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
+    let correction = correction(&design, params.dt, spec.decimation, segment_len);
+    let job = BatchJob {
+        car,
+        params,
+        spec,
+        design: &design,
+        burn_steps,
+        steps,
+        samples,
+        segment_len,
+        correction: &correction,
+        progress,
+    };
+    let results: Vec<Result<Vec<CellEstimate>, SimError>> =
+        batches.par_iter().map(|b| job.run(b)).collect();
+    let mut cells = Vec::with_capacity(points.len());
+    for r in results {
+        cells.extend(r?);
+    }
+    let dt_d = params.dt * spec.decimation as f64;
+    Ok(CellsInfo {
+        cells,
+        burn_in: burn_steps as f64 * params.dt,
+        max_hz: spec.band * 0.5 / dt_d,
+        resolution_hz: 1.0 / (segment_len as f64 * dt_d),
+    })
+}
+
+/// `F(f) / B(f) · e^{−jwτ}` on the Welch bins `k / (L dt_d)`, `k = 0..=L/2`.
+fn correction(
+    design: &DecimatorDesign,
+    dt: f64,
+    decimation: usize,
+    segment_len: usize,
+) -> Vec<Complex64> {
+    let d = decimation as f64;
+    // x output m is centred on step (m+1)D − ½ of the recording, states taken before
+    // their step's road sample acts; z output m is the road at step mD delayed by the
+    // decimator, and a held sample acts half a step late: τ = (D − 1 + delay) dt.
+    let tau = (d - 1.0 + design.delay_input_samples()) * dt;
+    let boxcar =
+        |f: f64, n: f64| if f == 0.0 { 1.0 } else { (PI * f * n).sin() / (n * (PI * f).sin()) };
+    let dw = 2.0 * PI / (segment_len as f64 * d * dt);
+    (0..=segment_len / 2)
+        .map(|k| {
+            let w = dw * k as f64;
+            let f = w / (2.0 * PI) * dt;
+            let tri = boxcar(f, d) * boxcar(f, d + 1.0);
+            design.response(f) / tri * Complex64::from_polar(1.0, -w * tau)
+        })
+        .collect()
+}
+
+struct BatchJob<'a> {
+    car: QuarterCarParams,
+    params: &'a SimParams,
+    spec: &'a SpectralSettings,
+    design: &'a DecimatorDesign,
+    burn_steps: u64,
+    steps: u64,
+    samples: usize,
+    segment_len: usize,
+    correction: &'a [Complex64],
+    progress: &'a (dyn Fn(u64) + Sync),
+}
+
+/// Per-lane spectra pooled over runs.
+struct Pooled {
+    zz: Spectrum<f64>,
+    zs: Spectrum<Complex64>,
+    ss: Spectrum<f64>,
+    zu: Spectrum<Complex64>,
+    uu: Spectrum<f64>,
+}
+
+/// The spectral objectives of one transfer pair.
+#[derive(Clone, Copy)]
+struct Objectives {
+    rms_h1: f64,
+    roadhold: f64,
+    roadhold_hz: f64,
+    peak_hz: f64,
+    coherence: f64,
+}
+
+const BLOCK: usize = 8000;
+
+impl BatchJob<'_> {
+    fn run(&self, pts: &[(f64, f64)]) -> Result<Vec<CellEstimate>, SimError> {
+        let p = self.params;
+        let plant = Plant { ms: self.car.ms, mu: self.car.mu, kt: self.car.kt };
+        let road = WhiteRoad::new(p.sigma, p.dt)?;
+        let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
+        let dt_d = p.dt * self.spec.decimation as f64;
+        let mut pooled: Vec<Option<Pooled>> = (0..pts.len()).map(|_| None).collect();
+        let mut per_run: Vec<Vec<([f64; 2], Objectives)>> =
+            vec![Vec::with_capacity(p.runs); pts.len()];
+        let norm = 1.0 / (self.steps as f64 * road.one_sided_psd());
+        for r in 0..p.runs {
+            let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
+            batch.record_every(self.spec.decimation);
+            let mut stream = road.stream(p.seed, r as u64);
+            let mut dec = Decimator::new(self.design);
+            let mut zd = Vec::with_capacity(
+                (self.burn_steps + self.steps) as usize / self.spec.decimation + 1,
+            );
+            match p.control {
+                Control::Passive => {
+                    self.advance::<Passive>(&mut batch, &mut stream, &mut dec, &mut zd)
+                }
+                Control::Skyhook => {
+                    self.advance::<Skyhook>(&mut batch, &mut stream, &mut dec, &mut zd)
+                }
+                Control::Groundhook => {
+                    self.advance::<Groundhook>(&mut batch, &mut stream, &mut dec, &mut zd)
+                }
+            }
+            (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
+            let skip = (self.burn_steps / self.spec.decimation as u64) as usize;
+            let z = &zd[skip..skip + self.samples];
+            let records = batch.take_records();
+            for (l, &(ks, cs)) in pts.iter().enumerate() {
+                if batch.state(l).iter().any(|v| !v.is_finite()) {
+                    return Err(IntegratorError::BlowUp { ks, cs }.into());
+                }
+                let (xs, xu) = (&records[l].0[..self.samples], &records[l].1[..self.samples]);
+                let (zz, mut outs) = welch.spectra_many(z, &[xs, xu], dt_d)?;
+                let (zu, uu) = outs.pop().expect("two outputs");
+                let (zs, ss) = outs.pop().expect("two outputs");
+                let run_pool = Pooled { zz, zs, ss, zu, uu };
+                let obj = self.objectives(&run_pool, ks, cs)?;
+                let (sx, sa) = batch.sums(l);
+                per_run[l].push(([sx * norm, sa * norm], obj));
+                match &mut pooled[l] {
+                    None => pooled[l] = Some(run_pool),
+                    Some(acc) => {
+                        acc.zz.accumulate(&run_pool.zz)?;
+                        acc.zs.accumulate(&run_pool.zs)?;
+                        acc.ss.accumulate(&run_pool.ss)?;
+                        acc.zu.accumulate(&run_pool.zu)?;
+                        acc.uu.accumulate(&run_pool.uu)?;
+                    }
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(pts.len());
+        for (l, &(ks, cs)) in pts.iter().enumerate() {
+            let all = self.objectives(pooled[l].as_ref().expect("runs ≥ 2"), ks, cs)?;
+            let runs = &per_run[l];
+            let td = |k: usize| {
+                let (m, se) = mean_se(runs.iter().map(|r| r.0[k]));
+                Estimate { value: m, se }
+            };
+            let sp = |value: f64, f: fn(&Objectives) -> f64| Estimate {
+                value,
+                se: mean_se(runs.iter().map(|r| f(&r.1))).1,
+            };
+            out.push(CellEstimate {
+                ks,
+                cs,
+                ms_disp: td(0),
+                ms_acc: td(1),
+                rms_h1: sp(all.rms_h1, |o| o.rms_h1),
+                roadhold: sp(all.roadhold, |o| o.roadhold),
+                roadhold_hz: sp(all.roadhold_hz, |o| o.roadhold_hz),
+                peak_hz: sp(all.peak_hz, |o| o.peak_hz),
+                coherence: all.coherence,
+                per_run: runs
+                    .iter()
+                    .map(|(td, o)| [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz, td[0], td[1]])
+                    .collect(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn advance<L: DamperLaw>(
+        &self,
+        batch: &mut LaneBatch,
+        stream: &mut ridemap_roads::RoadStream,
+        dec: &mut Decimator,
+        zd: &mut Vec<f64>,
+    ) {
+        let mut buf = vec![0.0; BLOCK];
+        for (total, on) in [(self.burn_steps, false), (self.steps, true)] {
+            let mut left = total;
+            while left > 0 {
+                let n = left.min(BLOCK as u64) as usize;
+                stream.fill(&mut buf[..n]);
+                dec.process(&buf[..n], zd);
+                if on {
+                    batch.advance_recording::<L>(self.params.scheme, &buf[..n], true);
+                } else {
+                    batch.advance::<L>(self.params.scheme, &buf[..n], false);
+                }
+                left -= n as u64;
+            }
+        }
+    }
+
+    /// Corrects a raw estimate for the two decimation filters and the records' time
+    /// offset (see the module docs), with factors computed once per map.
+    fn correct(&self, t: &mut Transfer) {
+        for (h, c) in t.h.iter_mut().zip(self.correction) {
+            *h *= c;
+        }
+    }
+
+    fn objectives(&self, s: &Pooled, ks: f64, cs: f64) -> Result<Objectives, SimError> {
+        let mut h1 = TransferEstimate::from_spectra(&s.zz, &s.zs, &s.ss)?;
+        let mut h2 = TransferEstimate::from_spectra(&s.zz, &s.zu, &s.uu)?;
+        self.correct(&mut h1);
+        self.correct(&mut h2);
+        let w_max = self.spec.band * PI / (self.params.dt * self.spec.decimation as f64);
+        // Static gain: at w = 0 the body follows the road whatever the damper does.
+        let rms_h1 = h1.band_integral_sq(w_max, Some(1.0));
+        let (roadhold, w_road) = h2.peak(h2.dw, w_max, |h| (h - 1.0).norm());
+        let (_, w_peak) = h1.peak(0.0, w_max, |h| h.norm());
+        let band: Vec<f64> = (1..h1.coherence.len())
+            .filter(|&k| h1.w(k) <= w_max)
+            .map(|k| h1.coherence[k])
+            .collect();
+        let coherence = band.iter().sum::<f64>() / band.len().max(1) as f64;
+        let o = Objectives {
+            rms_h1,
+            roadhold,
+            roadhold_hz: w_road / (2.0 * PI),
+            peak_hz: w_peak / (2.0 * PI),
+            coherence,
+        };
+        if [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz].iter().all(|v| v.is_finite()) {
+            Ok(o)
+        } else {
+            Err(IntegratorError::BlowUp { ks, cs }.into())
+        }
+    }
+}

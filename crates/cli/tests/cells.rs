@@ -1,0 +1,86 @@
+//! Spectral objectives of passive cells against exact references: a reduced version of
+//! the map's accuracy check (issue 3 item 5). The reference for each cell is the exact
+//! answer *of the discretised scheme* (its frequency response and stationary mean
+//! square), whose difference from the continuous analytic solution is the documented
+//! integrator bias; both are printed.
+
+use ridemap::cells::{SpectralSettings, estimate_cells};
+use ridemap::engine::SimParams;
+use ridemap::integrators::{Scheme, stationary};
+use ridemap::model::{PeakSearch, QuarterCarParams};
+
+#[test]
+fn passive_spectral_objectives_match_the_exact_solution() {
+    let car = QuarterCarParams::default();
+    let pts = [(1e2, 1e2), (1e2, 1e5), (1e3, 1e3), (1e4, 3e3), (1e5, 1e3), (1e5, 1e2), (1e5, 1e5)];
+    for scheme in [Scheme::Euler, Scheme::Rk4] {
+        let params = SimParams { scheme, runs: 3, duration: 1400.0, ..SimParams::default() };
+        let spec = SpectralSettings::default();
+        let info = estimate_cells(car, &pts, &params, &spec).unwrap();
+        let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
+        for c in &info.cells {
+            let exact = QuarterCarParams { ks: c.ks, cs: c.cs, ..car }.build().unwrap();
+            let rms = exact.rms_h1().unwrap();
+            let road = exact.roadhold(&search);
+            let w_max = 2.0 * std::f64::consts::PI * info.max_hz;
+            // The estimator integrates up to the band edge: so does the reference
+            // (Simpson over the scheme's exact response).
+            let n = 200_000;
+            let h = w_max / n as f64;
+            let rms_scheme = (0..=n)
+                .map(|i| {
+                    let wt = if i == 0 || i == n {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
+                    let w = i as f64 * h;
+                    wt * stationary::frequency_response(&exact, scheme, params.dt, w)[0].norm_sqr()
+                })
+                .sum::<f64>()
+                * h
+                / 3.0;
+            let road_scheme = search.run(|w| {
+                (stationary::frequency_response(&exact, scheme, params.dt, w)[1] - 1.0).norm()
+            });
+            let at = format!("{scheme} at (k_s, c_s) = ({}, {})", c.ks, c.cs);
+            eprintln!(
+                "{at}: rms_h1 {:.5} ± {:.1e} vs scheme {rms_scheme:.5} (exact {rms:.5}); \
+                 roadhold {:.5} vs scheme {:.5} (exact {:.5}) at {:.3} Hz; coherence {:.5}",
+                c.rms_h1.value,
+                c.rms_h1.se,
+                c.roadhold.value,
+                road_scheme.value,
+                road.value,
+                c.roadhold_hz.value,
+                c.coherence
+            );
+            // The window smooths a resonance narrower than a few bins: E[Ĥ] = H ∗ K, and
+            // |H ∗ K|² < |H|² ∗ K. The loss is second order in (bin width / half-power
+            // half-width b) of the least damped pole of the scheme; allow 2 (Δf / b)².
+            let (phi, _) = scheme.step_matrices(&exact, params.dt);
+            let b_hz = phi
+                .eigenvalues()
+                .unwrap()
+                .iter()
+                .map(|l| -l.norm().ln() / params.dt / (2.0 * std::f64::consts::PI))
+                .fold(f64::INFINITY, f64::min);
+            let resolution = 2.0 * (info.resolution_hz / b_hz).powi(2);
+            let err = (c.rms_h1.value - rms_scheme).abs();
+            assert!(
+                err < 3.0 * c.rms_h1.se + resolution * rms_scheme,
+                "{at}: rms_h1 off by {err:e} (se {:e}, resolution allowance {resolution:e})",
+                c.rms_h1.se
+            );
+            assert!((c.roadhold.value / road_scheme.value - 1.0).abs() < 0.02, "{at}: roadhold");
+            // A flat peak fixes its value far better than its place: check that the
+            // scheme's response at the estimated frequency is within 2 % of its peak.
+            let w_est = 2.0 * std::f64::consts::PI * c.roadhold_hz.value;
+            let there =
+                (stationary::frequency_response(&exact, scheme, params.dt, w_est)[1] - 1.0).norm();
+            assert!(there / road_scheme.value > 0.98, "{at}: roadhold_hz {}", c.roadhold_hz.value);
+        }
+    }
+}
