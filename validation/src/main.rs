@@ -10,6 +10,8 @@ use ridemap::engine::{self, SimParams};
 use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::QuarterCarParams;
 
+mod map_accuracy;
+
 /// Largest |z| accepted without an explanation.
 const Z_LIMIT: f64 = 4.0;
 
@@ -73,16 +75,21 @@ fn run() -> Result<bool> {
     let mut quick = false;
     let mut out_dir = PathBuf::from("validation");
     let mut it = args.iter();
-    match it.next().map(String::as_str) {
-        Some("analytic") => {}
-        other => bail!("usage: ridemap-validation analytic [--quick] [--out DIR] (got {other:?})"),
-    }
+    let study = match it.next().map(String::as_str) {
+        Some(s @ ("analytic" | "map-accuracy")) => s.to_string(),
+        other => bail!(
+            "usage: ridemap-validation analytic|map-accuracy [--quick] [--out DIR] (got {other:?})"
+        ),
+    };
     while let Some(a) = it.next() {
         match a.as_str() {
             "--quick" => quick = true,
             "--out" => out_dir = it.next().context("--out needs a directory")?.into(),
             _ => bail!("unknown argument `{a}`: expected --quick or --out DIR"),
         }
+    }
+    if study == "map-accuracy" {
+        return map_accuracy::run(quick, &out_dir);
     }
     let s = if quick { &QUICK } else { &FULL };
     let pts = points();

@@ -8,7 +8,9 @@ const USAGE: &str = "usage: cargo xtask <task> [args]
 
 tasks:
   validate-analytic [--quick]   simulation against the exact analytic solution;
-                                writes validation/analytic.csv (analytic-quick.csv with --quick)";
+                                writes validation/analytic.csv (analytic-quick.csv with --quick)
+  validate-map [--quick]        every passive cell of the default map (9 × 9 with --quick)
+                                against exact references; writes validation/map-accuracy.csv";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -19,6 +21,7 @@ fn main() -> ExitCode {
     let rest: Vec<String> = args.collect();
     match task.as_str() {
         "validate-analytic" => validation("analytic", &rest),
+        "validate-map" => validation("map-accuracy", &rest),
         "-h" | "--help" | "help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS

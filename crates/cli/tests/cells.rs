@@ -57,24 +57,24 @@ fn passive_spectral_objectives_match_the_exact_solution() {
                 c.roadhold_hz.value,
                 c.coherence
             );
-            // The window smooths a resonance narrower than a few bins: E[Ĥ] = H ∗ K, and
-            // |H ∗ K|² < |H|² ∗ K. The loss is second order in (bin width / half-power
-            // half-width b) of the least damped pole of the scheme; allow 2 (Δf / b)².
-            let (phi, _) = scheme.step_matrices(&exact, params.dt);
-            let b_hz = phi
-                .eigenvalues()
-                .unwrap()
-                .iter()
-                .map(|l| -l.norm().ln() / params.dt / (2.0 * std::f64::consts::PI))
-                .fold(f64::INFINITY, f64::min);
-            let resolution = 2.0 * (info.resolution_hz / b_hz).powi(2);
+            // The Hann window's spectral kernel has variance Δf²/3: a resonance of
+            // half-power width W loses β = (4/3)(Δf/W)² of its peak and of its share of
+            // ∫|H|² to leading order; allow twice that for the higher orders.
+            let width = search.half_power_width(
+                |w| (stationary::frequency_response(&exact, scheme, params.dt, w)[1] - 1.0).norm(),
+                road_scheme,
+            );
+            let beta = 4.0 / 3.0 * (info.resolution_hz / width).powi(2);
             let err = (c.rms_h1.value - rms_scheme).abs();
             assert!(
-                err < 3.0 * c.rms_h1.se + resolution * rms_scheme,
-                "{at}: rms_h1 off by {err:e} (se {:e}, resolution allowance {resolution:e})",
+                err < 3.0 * c.rms_h1.se + 2.0 * beta * rms_scheme,
+                "{at}: rms_h1 off by {err:e} (se {:e}, smoothing β {beta:e})",
                 c.rms_h1.se
             );
-            assert!((c.roadhold.value / road_scheme.value - 1.0).abs() < 0.02, "{at}: roadhold");
+            assert!(
+                (c.roadhold.value / road_scheme.value - 1.0).abs() < 0.02 + 2.0 * beta,
+                "{at}: roadhold"
+            );
             // A flat peak fixes its value far better than its place: check that the
             // scheme's response at the estimated frequency is within 2 % of its peak.
             let w_est = 2.0 * std::f64::consts::PI * c.roadhold_hz.value;

@@ -45,16 +45,25 @@ struct Chunk {
 /// estimation.
 #[derive(Debug, Clone, Default)]
 struct ChunkRecord {
-    count: usize,
+    sums: BlockSums,
     blocks: usize,
-    sum_xs: V,
-    sum_xu: V,
-    rise_xs: V,
-    rise_xu: V,
     prev_rise_xs: V,
     prev_rise_xu: V,
     xs: Vec<V>,
     xu: Vec<V>,
+}
+
+/// The running sums of the current block, copied into the kernel's locals for a block of
+/// steps so that they can live in registers.
+#[derive(Debug, Clone, Copy, Default)]
+struct BlockSums {
+    count: usize,
+    sum_xs: V,
+    sum_xu: V,
+    /// Sum of the running sums: `Σ (D − k) x_k`, the block's falling-weight sum, built
+    /// with adds alone.
+    fall_xs: V,
+    fall_xu: V,
 }
 
 /// Which instruction set the kernel runs with.
@@ -269,33 +278,43 @@ fn suspension<L: DamperLaw>(ch: &Chunk, l: usize, xs: f64, xu: f64, vs: f64, vu:
 /// end emits `(rise_prev + (D+1) sum − rise) / (D (D+1))`, the triangular average over this
 /// block and the one before.
 #[inline(always)]
-fn record<const REC: bool>(rec: &mut ChunkRecord, every: usize, xs: &V, xu: &V) {
+fn record<const REC: bool>(
+    sums: &mut BlockSums,
+    rec: &mut ChunkRecord,
+    every: usize,
+    xs: &V,
+    xu: &V,
+) {
     if REC {
-        let weight = (rec.count + 1) as f64;
         for l in 0..LANES {
-            rec.sum_xs[l] += xs[l];
-            rec.sum_xu[l] += xu[l];
-            rec.rise_xs[l] += weight * xs[l];
-            rec.rise_xu[l] += weight * xu[l];
+            sums.sum_xs[l] += xs[l];
+            sums.sum_xu[l] += xu[l];
+            sums.fall_xs[l] += sums.sum_xs[l];
+            sums.fall_xu[l] += sums.sum_xu[l];
         }
-        rec.count += 1;
-        if rec.count == every {
-            let d = every as f64;
-            let norm = 1.0 / (d * (d + 1.0));
-            if rec.blocks > 0 {
-                let tri = |prev: &V, sum: &V, rise: &V| -> V {
-                    std::array::from_fn(|l| (prev[l] + (d + 1.0) * sum[l] - rise[l]) * norm)
-                };
-                rec.xs.push(tri(&rec.prev_rise_xs, &rec.sum_xs, &rec.rise_xs));
-                rec.xu.push(tri(&rec.prev_rise_xu, &rec.sum_xu, &rec.rise_xu));
-            }
-            (rec.prev_rise_xs, rec.prev_rise_xu) = (rec.rise_xs, rec.rise_xu);
-            (rec.sum_xs, rec.sum_xu, rec.rise_xs, rec.rise_xu) =
-                ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            rec.count = 0;
-            rec.blocks += 1;
+        sums.count += 1;
+        if sums.count == every {
+            emit(sums, rec, every);
         }
     }
+}
+
+/// Ends a block: pushes the triangular average over it and the block before. The
+/// block's rising-weight sum `Σ (k+1) x_k` is `(D+1) S − F`; the output is
+/// `rise_prev + F` over `D (D+1)`.
+#[inline(never)]
+fn emit(sums: &mut BlockSums, rec: &mut ChunkRecord, every: usize) {
+    let d = every as f64;
+    let norm = 1.0 / (d * (d + 1.0));
+    if rec.blocks > 0 {
+        let tri = |prev: &V, fall: &V| -> V { std::array::from_fn(|l| (prev[l] + fall[l]) * norm) };
+        rec.xs.push(tri(&rec.prev_rise_xs, &sums.fall_xs));
+        rec.xu.push(tri(&rec.prev_rise_xu, &sums.fall_xu));
+    }
+    rec.prev_rise_xs = std::array::from_fn(|l| (d + 1.0) * sums.sum_xs[l] - sums.fall_xs[l]);
+    rec.prev_rise_xu = std::array::from_fn(|l| (d + 1.0) * sums.sum_xu[l] - sums.fall_xu[l]);
+    *sums = BlockSums::default();
+    rec.blocks += 1;
 }
 
 #[inline(always)]
@@ -310,8 +329,9 @@ fn euler<L: DamperLaw, const ACC: bool, const REC: bool>(
     let (inv_ms, inv_mu, kt) = (1.0 / p.ms, 1.0 / p.mu, p.kt);
     let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
     let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
+    let mut sums = rec.sums;
     for &z in road {
-        record::<REC>(rec, every, &xs, &xu);
+        record::<REC>(&mut sums, rec, every, &xs, &xu);
         for l in 0..LANES {
             let f = suspension::<L>(ch, l, xs[l], xu[l], vs[l], vu[l]);
             let a_s = -f * inv_ms;
@@ -328,6 +348,7 @@ fn euler<L: DamperLaw, const ACC: bool, const REC: bool>(
     }
     (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
     (ch.sum_xs2, ch.sum_as2) = (s1, s2);
+    rec.sums = sums;
 }
 
 #[inline(always)]
@@ -343,8 +364,9 @@ fn rk4<L: DamperLaw, const ACC: bool, const REC: bool>(
     let (h2, h6) = (0.5 * dt, dt / 6.0);
     let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
     let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
+    let mut sums = rec.sums;
     for &z in road {
-        record::<REC>(rec, every, &xs, &xu);
+        record::<REC>(&mut sums, rec, every, &xs, &xu);
         for l in 0..LANES {
             let acc = |xs: f64, xu: f64, vs: f64, vu: f64| {
                 let f = suspension::<L>(ch, l, xs, xu, vs, vu);
@@ -370,6 +392,7 @@ fn rk4<L: DamperLaw, const ACC: bool, const REC: bool>(
     }
     (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
     (ch.sum_xs2, ch.sum_as2) = (s1, s2);
+    rec.sums = sums;
 }
 
 #[cfg(test)]

@@ -77,6 +77,35 @@ impl PeakSearch {
     }
 }
 
+impl PeakSearch {
+    /// Full width (Hz) between the half-power points `f = peak / √2` on either side of
+    /// `peak`, found by stepping out in ratios of 1e-4; `f64::INFINITY` when the response
+    /// does not fall that far within a factor of 4 of the peak frequency on either side (a
+    /// broad peak), or the peak is at 0 Hz.
+    pub fn half_power_width(&self, f: impl Fn(f64) -> f64, peak: Peak) -> f64 {
+        if peak.hz <= 0.0 {
+            return f64::INFINITY;
+        }
+        let level = peak.value / std::f64::consts::SQRT_2;
+        let w0 = 2.0 * PI * peak.hz;
+        let side = |up: bool| {
+            let mut r = 1.0f64;
+            while r < 4.0 {
+                r *= 1.0 + 1e-4;
+                let w = if up { w0 * r } else { w0 / r };
+                if f(w) < level {
+                    return Some(w);
+                }
+            }
+            None
+        };
+        match (side(false), side(true)) {
+            (Some(lo), Some(hi)) => (hi - lo) / (2.0 * PI),
+            _ => f64::INFINITY,
+        }
+    }
+}
+
 impl QuarterCar {
     /// `roadhold`: the peak over w of |H2(w) − 1|, tyre deflection over road height,
     /// and its frequency `roadhold_hz`.
@@ -115,6 +144,20 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A second-order resonance has half-power width 2ζ f₀ (to first order in ζ).
+    #[test]
+    fn half_power_width_of_a_resonance() {
+        let (w0, z) = (10.0, 0.01);
+        let f = |w: f64| {
+            let r = w / w0;
+            1.0 / ((1.0 - r * r).powi(2) + (2.0 * z * r).powi(2)).sqrt()
+        };
+        let s = PeakSearch::default();
+        let width = s.half_power_width(f, s.run(f));
+        let want = 2.0 * z * w0 / (2.0 * PI);
+        assert!((width / want - 1.0).abs() < 0.01, "{width} vs {want}");
     }
 
     #[test]

@@ -138,7 +138,8 @@ impl Welch {
     }
 
     /// `(G_zz, G_zx, G_xx)` of an input `z` and output `x` from one pass (two FFTs per
-    /// segment), bit-identical to [`Welch::psd`] and [`Welch::csd`] called separately.
+    /// segment), equal to [`Welch::psd`] and [`Welch::csd`] called separately up to
+    /// round-off.
     /// Use it to accumulate runs with [`Spectrum::accumulate`] before
     /// [`crate::TransferEstimate::from_spectra`].
     ///
@@ -157,8 +158,9 @@ impl Welch {
     }
 
     /// `G_zz` and, for every output `x_j`, `(G_zx_j, G_x_jx_j)` from one pass: the input's
-    /// FFT is taken once per segment and shared, so `n` outputs cost `n + 1` FFTs per
-    /// segment. Bit-identical to [`Welch::spectra`] on each pair.
+    /// FFT is taken once per segment and shared, and outputs go two to a complex FFT, so
+    /// `n` outputs cost `1 + ⌈n/2⌉` FFTs per segment. Equal to [`Welch::spectra`] on each
+    /// pair up to round-off (the two-for-one split adds and subtracts bins).
     ///
     /// # Errors
     /// As [`Welch::csd`].
@@ -210,14 +212,25 @@ impl Welch {
             for k in 0..nb {
                 s.zz[k] += bz[k].norm_sqr();
             }
-            for (j, x) in xs.iter().enumerate() {
+            // Two real outputs share one complex FFT: with c = FFT(x + j y),
+            // X_k = (c_k + conj(c_{L−k})) / 2 and Y_k = (c_k − conj(c_{L−k})) / (2j).
+            for (pair, chunk) in xs.chunks(2).enumerate() {
                 for i in 0..l {
-                    bx[i] = Complex64::new(x[start + i] * win[i], 0.0);
+                    let re = chunk[0][start + i] * win[i];
+                    let im = chunk.get(1).map_or(0.0, |y| y[start + i] * win[i]);
+                    bx[i] = Complex64::new(re, im);
                 }
                 fft.process_with_scratch(&mut bx, &mut scratch);
                 for k in 0..nb {
-                    s.zx[j][k] += bz[k].conj() * bx[k];
-                    s.xx[j][k] += bx[k].norm_sqr();
+                    let (c, m) = (bx[k], bx[(l - k) % l].conj());
+                    let x = 0.5 * (c + m);
+                    s.zx[2 * pair][k] += bz[k].conj() * x;
+                    s.xx[2 * pair][k] += x.norm_sqr();
+                    if chunk.len() == 2 {
+                        let y = Complex64::new(0.0, -0.5) * (c - m);
+                        s.zx[2 * pair + 1][k] += bz[k].conj() * y;
+                        s.xx[2 * pair + 1][k] += y.norm_sqr();
+                    }
                 }
             }
             s.segments += 1;
@@ -316,17 +329,32 @@ mod tests {
         }
     }
 
-    /// The one-pass triple is the separate calls, bit for bit, so a caller may mix them.
+    /// The one-pass spectra equal the separate calls to round-off, for one output and for
+    /// two sharing a complex FFT (and an odd third on its own).
     #[test]
-    fn spectra_equal_separate_calls_bitwise() {
+    fn spectra_equal_separate_calls() {
         let dt = 1e-2;
         let z = gaussian(20_000, 3);
         let x: Vec<f64> = z.iter().zip(gaussian(20_000, 4)).map(|(a, b)| a + 0.5 * b).collect();
+        let y: Vec<f64> = z.iter().zip(gaussian(20_000, 5)).map(|(a, b)| 0.3 * a - b).collect();
         let welch = Welch { segment_len: 256, ..Welch::default() };
+        let close = |a: &[f64], b: &[f64]| {
+            let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            a.iter().zip(b).all(|(u, v)| (u - v).abs() <= 1e-12 * scale)
+        };
         let (gzz, gzx, gxx) = welch.spectra(&z, &x, dt).unwrap();
         assert_eq!(gzz, welch.psd(&z, dt).unwrap());
-        assert_eq!(gzx, welch.csd(&z, &x, dt).unwrap());
-        assert_eq!(gxx, welch.psd(&x, dt).unwrap());
+        let sep = welch.csd(&z, &x, dt).unwrap();
+        let re = |s: &Spectrum<Complex64>| {
+            s.values.iter().flat_map(|c| [c.re, c.im]).collect::<Vec<_>>()
+        };
+        assert!(close(&re(&gzx), &re(&sep)));
+        assert!(close(&gxx.values, &welch.psd(&x, dt).unwrap().values));
+        let (_, many) = welch.spectra_many(&z, &[&x, &y, &x], dt).unwrap();
+        assert!(close(&re(&many[0].0), &re(&sep)));
+        assert!(close(&re(&many[1].0), &re(&welch.csd(&z, &y, dt).unwrap())));
+        assert!(close(&many[1].1.values, &welch.psd(&y, dt).unwrap().values));
+        assert!(close(&re(&many[2].0), &re(&sep)));
     }
 
     /// With no overlap and records a whole number of segments long, the segments of two

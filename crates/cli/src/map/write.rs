@@ -349,8 +349,11 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     "-".to_string(),
                     |r| {
                         format!(
-                            "({:.4e}, {:.4e}): {:.5} ± {:.2e}",
-                            r.k_s, r.c_s, r.value.value, r.value.se
+                            "({}, {}): {} ± {}",
+                            sig(r.k_s, 4),
+                            sig(r.c_s, 4),
+                            sig(r.value.value, 5),
+                            sig(r.value.se, 2)
                         )
                     },
                 )
