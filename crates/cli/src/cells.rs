@@ -166,16 +166,21 @@ pub fn estimate_cells_with_progress(
     let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
     let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
     let correction = correction(&design, params.dt, spec.decimation, segment_len);
+    let road = WhiteRoad::new(params.sigma, params.dt)?;
+    let roads: Vec<Vec<f64>> = (0..params.runs)
+        .into_par_iter()
+        .map(|r| decimated_road(&road, params.seed, r, &design, burn_steps, steps, samples))
+        .collect();
     let job = BatchJob {
         car,
         params,
         spec,
-        design: &design,
         burn_steps,
         steps,
         samples,
         segment_len,
         correction: &correction,
+        roads: &roads,
         progress,
     };
     let results: Vec<Result<Vec<CellEstimate>, SimError>> =
@@ -222,13 +227,42 @@ struct BatchJob<'a> {
     car: QuarterCarParams,
     params: &'a SimParams,
     spec: &'a SpectralSettings,
-    design: &'a DecimatorDesign,
     burn_steps: u64,
     steps: u64,
     samples: usize,
     segment_len: usize,
     correction: &'a [Complex64],
+    /// Each run's road through the anti-alias decimator, over the recorded window: the
+    /// same for every batch, so decimated once per run.
+    roads: &'a [Vec<f64>],
     progress: &'a (dyn Fn(u64) + Sync),
+}
+
+/// Run `r`'s road decimated by `design`, the `samples` outputs aligned with the records
+/// (after `burn_steps`).
+fn decimated_road(
+    road: &WhiteRoad,
+    seed: u64,
+    r: usize,
+    design: &DecimatorDesign,
+    burn_steps: u64,
+    steps: u64,
+    samples: usize,
+) -> Vec<f64> {
+    let mut stream = road.stream(seed, r as u64);
+    let mut dec = Decimator::new(design);
+    let total = burn_steps + steps;
+    let mut zd = Vec::with_capacity(total as usize / design.factor() + 1);
+    let mut buf = vec![0.0; BLOCK];
+    let mut left = total;
+    while left > 0 {
+        let n = left.min(BLOCK as u64) as usize;
+        stream.fill(&mut buf[..n]);
+        dec.process(&buf[..n], &mut zd);
+        left -= n as u64;
+    }
+    let skip = (burn_steps / design.factor() as u64) as usize;
+    zd[skip..skip + samples].to_vec()
 }
 
 /// Per-lane spectra pooled over runs.
@@ -267,24 +301,13 @@ impl BatchJob<'_> {
             let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
             batch.record_every(self.spec.decimation);
             let mut stream = road.stream(p.seed, r as u64);
-            let mut dec = Decimator::new(self.design);
-            let mut zd = Vec::with_capacity(
-                (self.burn_steps + self.steps) as usize / self.spec.decimation + 1,
-            );
             match p.control {
-                Control::Passive => {
-                    self.advance::<Passive>(&mut batch, &mut stream, &mut dec, &mut zd)
-                }
-                Control::Skyhook => {
-                    self.advance::<Skyhook>(&mut batch, &mut stream, &mut dec, &mut zd)
-                }
-                Control::Groundhook => {
-                    self.advance::<Groundhook>(&mut batch, &mut stream, &mut dec, &mut zd)
-                }
+                Control::Passive => self.advance::<Passive>(&mut batch, &mut stream),
+                Control::Skyhook => self.advance::<Skyhook>(&mut batch, &mut stream),
+                Control::Groundhook => self.advance::<Groundhook>(&mut batch, &mut stream),
             }
             (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
-            let skip = (self.burn_steps / self.spec.decimation as u64) as usize;
-            let z = &zd[skip..skip + self.samples];
+            let z = &self.roads[r][..];
             let records = batch.take_records();
             for (l, &(ks, cs)) in pts.iter().enumerate() {
                 if batch.state(l).iter().any(|v| !v.is_finite()) {
@@ -341,20 +364,13 @@ impl BatchJob<'_> {
         Ok(out)
     }
 
-    fn advance<L: DamperLaw>(
-        &self,
-        batch: &mut LaneBatch,
-        stream: &mut ridemap_roads::RoadStream,
-        dec: &mut Decimator,
-        zd: &mut Vec<f64>,
-    ) {
+    fn advance<L: DamperLaw>(&self, batch: &mut LaneBatch, stream: &mut ridemap_roads::RoadStream) {
         let mut buf = vec![0.0; BLOCK];
         for (total, on) in [(self.burn_steps, false), (self.steps, true)] {
             let mut left = total;
             while left > 0 {
                 let n = left.min(BLOCK as u64) as usize;
                 stream.fill(&mut buf[..n]);
-                dec.process(&buf[..n], zd);
                 if on {
                     batch.advance_recording::<L>(self.params.scheme, &buf[..n], true);
                 } else {

@@ -84,3 +84,24 @@ fn passive_spectral_objectives_match_the_exact_solution() {
         }
     }
 }
+
+/// Same seed, same bits: the cell estimates (batches are sized by the thread count) do
+/// not depend on it, for a semi-active law.
+#[test]
+fn cells_do_not_depend_on_thread_count() {
+    use ridemap::control::Control;
+    let car = QuarterCarParams::default();
+    let pts: Vec<(f64, f64)> =
+        (0..40).map(|i| (1e2 * 1.18f64.powi(i), 1e5 / 1.18f64.powi(i))).collect();
+    let params =
+        SimParams { control: Control::Skyhook, runs: 2, duration: 60.0, ..SimParams::default() };
+    let run =
+        |n: usize| {
+            rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(|| {
+                estimate_cells(car, &pts, &params, &SpectralSettings::default()).unwrap()
+            })
+        };
+    let one = run(1);
+    assert_eq!(run(2), one);
+    assert_eq!(run(8), one);
+}

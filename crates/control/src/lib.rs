@@ -162,9 +162,15 @@ pub trait DamperLaw: Copy + Send + Sync + 'static {
 }
 
 /// `desired` clamped between `a` and `b`, whichever order they come in.
+///
+/// Written with comparisons rather than `f64::max`/`min`: those must return the non-NaN
+/// operand, which costs a compare and a blend per call on x86; a select compiles to one
+/// `maxpd`/`minpd`. The inputs are finite here (a NaN state is caught as a blow-up).
 #[inline(always)]
 pub fn clamp_between(desired: f64, a: f64, b: f64) -> f64 {
-    desired.max(a.min(b)).min(a.max(b))
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    let up = if desired > lo { desired } else { lo };
+    if up < hi { up } else { hi }
 }
 
 /// Linear damper.

@@ -4,10 +4,11 @@ use crate::Scheme;
 
 /// Lanes per chunk. Lanes are stored and advanced in chunks of this many, so that a
 /// chunk's state lives in registers for a whole block of steps. Each step depends on the
-/// last, so one vector of lanes would wait on latency; 32 lanes (four AVX-512 vectors per
-/// variable) keep enough independent work in flight: measured 4.6e9 passive Euler
-/// lane-steps/s on 2 cores against 2.3e9 with 8 lanes and 4.0e9 with 16.
-pub const LANES: usize = 32;
+/// last, so one vector of lanes would wait on latency; 16 lanes (two AVX-512 vectors per
+/// variable) keep independent work in flight without spilling the recorder's sums.
+/// Measured on 2 cores, passive Euler lane-steps/s, plain / recording: 8 lanes 2.3e9 / -,
+/// 16 lanes 4.0e9 / 3.1e9, 32 lanes 4.6e9 / 2.7e9; RK4 plain 8.8e8 at 16, 7.3e8 at 32.
+pub const LANES: usize = 16;
 
 type V = [f64; LANES];
 
@@ -294,7 +295,10 @@ fn record<const REC: bool>(
         }
         sums.count += 1;
         if sums.count == every {
-            emit(sums, rec, every);
+            // By value, so that the sums' address never escapes the hot loop and they can
+            // stay in registers between block ends.
+            emit(*sums, rec, every);
+            *sums = BlockSums::default();
         }
     }
 }
@@ -303,7 +307,7 @@ fn record<const REC: bool>(
 /// block's rising-weight sum `Σ (k+1) x_k` is `(D+1) S − F`; the output is
 /// `rise_prev + F` over `D (D+1)`.
 #[inline(never)]
-fn emit(sums: &mut BlockSums, rec: &mut ChunkRecord, every: usize) {
+fn emit(sums: BlockSums, rec: &mut ChunkRecord, every: usize) {
     let d = every as f64;
     let norm = 1.0 / (d * (d + 1.0));
     if rec.blocks > 0 {
@@ -313,7 +317,6 @@ fn emit(sums: &mut BlockSums, rec: &mut ChunkRecord, every: usize) {
     }
     rec.prev_rise_xs = std::array::from_fn(|l| (d + 1.0) * sums.sum_xs[l] - sums.fall_xs[l]);
     rec.prev_rise_xu = std::array::from_fn(|l| (d + 1.0) * sums.sum_xu[l] - sums.fall_xu[l]);
-    *sums = BlockSums::default();
     rec.blocks += 1;
 }
 
