@@ -43,6 +43,7 @@ fn small_map_writes_its_files_and_refuses_to_overwrite() {
         "npy/k_s.npy",
         "figures/skyhook_roadhold_top.png",
         "figures/passive_rms_h1_reldiff_iso.svg",
+        "figures/passive_roadhold_exact_vs_numerical.png",
     ] {
         assert!(dir.join(f).metadata().unwrap().len() > 0, "{f}");
     }

@@ -34,6 +34,11 @@ pub struct Figure<'a> {
     pub values: &'a [f64],
     /// Mark the minimum.
     pub mark_min: bool,
+    /// Always colour on a linear scale (for signed quantities such as differences);
+    /// otherwise positive values spanning decades get a log scale.
+    pub linear: bool,
+    /// Colour range `(lo, hi)`; by default, the values' own.
+    pub range: Option<(f64, f64)>,
 }
 
 /// Why a figure could not be drawn.
@@ -72,6 +77,39 @@ pub fn surface(fig: &Figure, dir: &Path, stem: &str) -> Result<(), FigureError> 
 
 const SIZE: (u32, u32) = (900, 700);
 
+/// Writes `<stem>.png` and `<stem>.svg` with the top views of `left` and `right` side by
+/// side on one colour scale (the union of their ranges): the analytic map beside the
+/// numerical one.
+///
+/// # Errors
+/// [`FigureError`] naming the file.
+pub fn side_by_side(
+    left: &Figure,
+    right: &Figure,
+    dir: &Path,
+    stem: &str,
+) -> Result<(), FigureError> {
+    register_font();
+    let (a, b) = (range(left.values), range(right.values));
+    let shared = Some((a.0.min(b.0), a.1.max(b.1)));
+    let (l, r) =
+        (Figure { range: shared, ..left.clone() }, Figure { range: shared, ..right.clone() });
+    let size = (2 * SIZE.0, SIZE.1);
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        let (x, y) = root.split_horizontally(SIZE.0);
+        draw_heatmap(x, &l).and_then(|_| draw_heatmap(y, &r)).map_err(|e| err(&png, e))?;
+        root.present().map_err(|e| err(&png, e))?;
+    }
+    let root = SVGBackend::new(&svg, size).into_drawing_area();
+    let (x, y) = root.split_horizontally(SIZE.0);
+    draw_heatmap(x, &l).and_then(|_| draw_heatmap(y, &r)).map_err(|e| err(&svg, e))?;
+    root.present().map_err(|e| err(&svg, e))?;
+    Ok(())
+}
+
 fn both(
     fig: &Figure,
     dir: &Path,
@@ -108,6 +146,29 @@ fn colour(t: f64) -> RGBColor {
     ViridisRGB::get_color(t.clamp(0.0, 1.0))
 }
 
+/// The title, and where the minimum lies when it is marked (×).
+fn caption(fig: &Figure) -> String {
+    let min = fig
+        .values
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_finite())
+        .min_by(|a, b| a.1.total_cmp(b.1));
+    match min {
+        Some((idx, v)) if fig.mark_min => {
+            let nc = fig.grid.cs.len();
+            format!(
+                "{} — × min {} at k_s = {}, c_s = {}",
+                fig.title,
+                crate::format::sig(*v, 4),
+                crate::format::sig(fig.grid.ks.at(idx / nc), 3),
+                crate::format::sig(fig.grid.cs.at(idx % nc), 3)
+            )
+        }
+        _ => fig.title.clone(),
+    }
+}
+
 /// Cell edges on a log axis: geometric midpoints, extended half a step at the ends.
 fn edges(centres: &[f64]) -> Vec<f64> {
     let n = centres.len();
@@ -127,11 +188,11 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     let (main, bar) = root.split_horizontally(740);
     let (ks, cs) = (fig.grid.ks.values(), fig.grid.cs.values());
     let (ke, ce) = (edges(&ks), edges(&cs));
-    let (lo, hi) = range(fig.values);
-    let log = log_scale(fig.values);
+    let (lo, hi) = fig.range.unwrap_or_else(|| range(fig.values));
+    let log = !fig.linear && log_scale(&[lo, hi]);
     let t = |v: f64| if log { (v / lo).ln() / (hi / lo).ln() } else { (v - lo) / (hi - lo) };
     let mut chart = ChartBuilder::on(&main)
-        .caption(&fig.title, (FAMILY, 20))
+        .caption(caption(fig), (FAMILY, 18))
         .margin(10)
         .x_label_area_size(50)
         .y_label_area_size(70)
@@ -161,16 +222,6 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     {
         let (x, y) = (ks[idx / nc], cs[idx % nc]);
         chart.draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))?;
-        chart.draw_series(std::iter::once(Text::new(
-            format!(
-                "  min {} at ({}, {})",
-                crate::format::sig(fig.values[idx], 4),
-                crate::format::sig(x, 3),
-                crate::format::sig(y, 3)
-            ),
-            (x * 1.05, y * 1.08),
-            (FAMILY, 14).into_font().color(&RED),
-        )))?;
     }
     let (bar, bar_label) = bar.split_horizontally(80);
     bar_label.draw(&Text::new(
@@ -218,7 +269,7 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     let (ks, cs) = (fig.grid.ks.values(), fig.grid.cs.values());
     let (lk, lc): (Vec<f64>, Vec<f64>) =
         (ks.iter().map(|v| v.log10()).collect(), cs.iter().map(|v| v.log10()).collect());
-    let log = log_scale(fig.values);
+    let log = !fig.linear && log_scale(fig.values);
     let height: Vec<f64> = fig.values.iter().map(|&v| if log { v.log10() } else { v }).collect();
     let (lo, hi) = range(&height);
     let nc = cs.len();
@@ -290,8 +341,12 @@ mod tests {
             grid: &grid,
             values: &values,
             mark_min: true,
+            linear: false,
+            range: None,
         };
         heatmap(&fig, &dir, "top").unwrap();
+        side_by_side(&fig, &fig, &dir, "pair").unwrap();
+        assert_eq!(&std::fs::read(dir.join("pair.png")).unwrap()[..4], b"\x89PNG");
         surface(&fig, &dir, "iso").unwrap();
         for stem in ["top", "iso"] {
             let png = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();

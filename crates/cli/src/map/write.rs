@@ -389,6 +389,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     let sub = dir.join("figures");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let mut files = Vec::new();
+    let mut pairs = Vec::new();
     let fig_err = |e: figures::FigureError| io_err(&sub, e);
     let mut both = |fig: &Figure, stem: &str| -> Result<(), SimError> {
         figures::heatmap(fig, &sub, &format!("{stem}_top")).map_err(fig_err)?;
@@ -413,6 +414,8 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     grid: &result.grid,
                     values: &values,
                     mark_min: true,
+                    linear: false,
+                    range: None,
                 },
                 &format!("{}_{name}", m.control.name()),
             )?;
@@ -420,20 +423,54 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                 let exact_v: Vec<f64> = result.exact.iter().map(|e| exact(e, name)).collect();
                 let title = format!("passive {name}, exact (analytic)");
                 both(
-                    &Figure { title, label, grid: &result.grid, values: &exact_v, mark_min: true },
+                    &Figure {
+                        title,
+                        label,
+                        grid: &result.grid,
+                        values: &exact_v,
+                        mark_min: true,
+                        linear: false,
+                        range: None,
+                    },
                     &format!("passive_{name}_exact"),
                 )?;
+                let numerical = Figure {
+                    title: format!("passive {name}, numerical"),
+                    label: format!("{name} ({unit})"),
+                    grid: &result.grid,
+                    values: &values,
+                    mark_min: true,
+                    linear: false,
+                    range: None,
+                };
+                let analytic = Figure {
+                    title: format!("passive {name}, exact (analytic)"),
+                    values: &exact_v,
+                    ..numerical.clone()
+                };
+                let stem = format!("passive_{name}_exact_vs_numerical");
+                figures::side_by_side(&analytic, &numerical, &sub, &stem).map_err(fig_err)?;
+                pairs.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
                 let rel: Vec<f64> =
                     values.iter().zip(&exact_v).map(|(n, e)| 100.0 * (n / e - 1.0)).collect();
                 let title = format!("passive {name}: numerical vs exact");
                 let label = "relative difference (%)".to_string();
                 both(
-                    &Figure { title, label, grid: &result.grid, values: &rel, mark_min: false },
+                    &Figure {
+                        title,
+                        label,
+                        grid: &result.grid,
+                        values: &rel,
+                        mark_min: false,
+                        linear: true,
+                        range: None,
+                    },
                     &format!("passive_{name}_reldiff"),
                 )?;
             }
         }
     }
+    files.extend(pairs);
     Ok(files)
 }
 
