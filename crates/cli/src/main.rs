@@ -35,6 +35,7 @@ enum Command {
     /// Response maps over a (k_s, c_s) grid. With no arguments, the study's configuration:
     /// 41 × 41 log grid over [1e2, 1e5]², Euler at dt = 1e-4 s, 7 runs × 600 s (Groundhook
     /// 1200 s), bounds 0.5 / 1.5, all three controllers.
+    #[command(after_long_help = MAP_SETTINGS)]
     Map(MapArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
@@ -117,6 +118,23 @@ struct SimulateArgs {
     #[arg(long)]
     json: bool,
 }
+
+const MAP_SETTINGS: &str = "Settings of a --config TOML file (flags override them), with defaults:
+  points = 41                 grid points per axis, 2..=501
+  ks_min = 1e2, ks_max = 1e5  suspension stiffness range, N/m (log-spaced)
+  cs_min = 1e2, cs_max = 1e5  damping range, N·s/m (log-spaced)
+  runs = 7                    independent roads per cell, ≥ 2
+  duration = 600              s per run, passive and Skyhook
+  groundhook_duration = 1200  s per run, Groundhook
+  dt = 1e-4                   time step, s, in (0, 0.1]
+  integrator = \"euler\"        euler or rk4
+  controllers = [\"passive\", \"skyhook\", \"groundhook\"]
+  floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
+  seed = 1                    road streams
+  ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
+  out = \"ridemap-out\"         output directory
+An unknown key or an out-of-range value is an error naming the key, the value, the
+allowed range and its line in the file.";
 
 #[derive(Debug, Args)]
 struct MapArgs {
