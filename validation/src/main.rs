@@ -11,6 +11,7 @@ use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::QuarterCarParams;
 
 mod map_accuracy;
+mod rk4_dt;
 
 /// Largest |z| accepted without an explanation.
 const Z_LIMIT: f64 = 4.0;
@@ -76,9 +77,9 @@ fn run() -> Result<bool> {
     let mut out_dir = PathBuf::from("validation");
     let mut it = args.iter();
     let study = match it.next().map(String::as_str) {
-        Some(s @ ("analytic" | "map-accuracy")) => s.to_string(),
+        Some(s @ ("analytic" | "map-accuracy" | "rk4-dt")) => s.to_string(),
         other => bail!(
-            "usage: ridemap-validation analytic|map-accuracy [--quick] [--out DIR] (got {other:?})"
+            "usage: ridemap-validation analytic|map-accuracy|rk4-dt [--quick] [--out DIR] (got {other:?})"
         ),
     };
     while let Some(a) = it.next() {
@@ -90,6 +91,9 @@ fn run() -> Result<bool> {
     }
     if study == "map-accuracy" {
         return map_accuracy::run(quick, &out_dir);
+    }
+    if study == "rk4-dt" {
+        return rk4_dt::run(quick, &out_dir);
     }
     let s = if quick { &QUICK } else { &FULL };
     let pts = points();

@@ -10,7 +10,9 @@ tasks:
   validate-analytic [--quick]   simulation against the exact analytic solution;
                                 writes validation/analytic.csv (analytic-quick.csv with --quick)
   validate-map [--quick]        every passive cell of the default map (9 × 9 with --quick)
-                                against exact references; writes validation/map-accuracy.csv";
+                                against exact references; writes validation/map-accuracy.csv
+  rk4-dt [--quick]              the largest RK4 dt as accurate as Euler at 1e-4 (exact, no
+                                simulation); writes validation/rk4-dt.csv";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -22,6 +24,7 @@ fn main() -> ExitCode {
     match task.as_str() {
         "validate-analytic" => validation("analytic", &rest),
         "validate-map" => validation("map-accuracy", &rest),
+        "rk4-dt" => validation("rk4-dt", &rest),
         "-h" | "--help" | "help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS
