@@ -11,6 +11,7 @@ use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::QuarterCarParams;
 
 mod map_accuracy;
+mod normality;
 mod rk4_dt;
 
 /// Largest |z| accepted without an explanation.
