@@ -18,12 +18,12 @@ use std::f64::consts::PI;
 use num_complex::Complex64;
 use rayon::prelude::*;
 use ridemap_control::{Control, DamperLaw, Groundhook, Passive, Skyhook};
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Plant, stability};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Plant};
 use ridemap_model::QuarterCarParams;
 use ridemap_roads::WhiteRoad;
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::engine::{BurnIn, SimError, SimParams, mean_se};
+use crate::engine::{SimError, SimParams, mean_se, prepare};
 
 /// How the transfer functions are estimated.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,25 +126,9 @@ pub fn estimate_cells_with_progress(
     spec: &SpectralSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<CellsInfo, SimError> {
-    params.validate()?;
+    let burn_in = prepare(car, points, params)?;
     let design = DecimatorDesign::new(spec.decimation, spec.band)?;
-    let mut cars = Vec::with_capacity(points.len());
-    for &(ks, cs) in points {
-        let c = QuarterCarParams { ks, cs, ..car }.build()?;
-        stability::check(&c, params.control, params.bounds, params.scheme, params.dt)?;
-        cars.push(c);
-    }
     let d = spec.decimation as u64;
-    let burn_in = match params.burn_in {
-        BurnIn::Seconds(b) => b,
-        BurnIn::Auto => {
-            let mut t: f64 = 0.0;
-            for c in &cars {
-                t = t.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
-            }
-            t
-        }
-    };
     // Whole decimation blocks, so the road's decimator and the records stay aligned.
     let burn_steps = ((burn_in / params.dt).round() as u64).div_ceil(d) * d;
     let steps = ((params.duration / params.dt).round() as u64) / d * d;

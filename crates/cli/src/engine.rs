@@ -181,6 +181,32 @@ impl SimParams {
     }
 }
 
+/// Checks the settings and every point's stability (before any work) and returns the
+/// burn-in in seconds: the fixed one, or for [`BurnIn::Auto`] the longest settling time
+/// over the points (covariance within 1e-3 of stationary), at most 10 % of the duration.
+///
+/// # Errors
+/// Invalid settings or parameters; an unstable scheme at a point.
+pub fn prepare(
+    car: QuarterCarParams,
+    points: &[(f64, f64)],
+    params: &SimParams,
+) -> Result<f64, SimError> {
+    params.validate()?;
+    let mut settle: f64 = 0.0;
+    for &(ks, cs) in points {
+        let c = QuarterCarParams { ks, cs, ..car }.build()?;
+        stability::check(&c, params.control, params.bounds, params.scheme, params.dt)?;
+        if params.burn_in == BurnIn::Auto {
+            settle = settle.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
+        }
+    }
+    Ok(match params.burn_in {
+        BurnIn::Seconds(b) => b,
+        BurnIn::Auto => settle,
+    })
+}
+
 /// Simulates every point `(k_s, c_s)` of `car` (whose own `ks`, `cs` are ignored) over
 /// `params.runs` roads and returns the time-domain estimates.
 ///
@@ -192,24 +218,7 @@ pub fn simulate(
     points: &[(f64, f64)],
     params: &SimParams,
 ) -> Result<SimInfo, SimError> {
-    params.validate()?;
-    let mut cars = Vec::with_capacity(points.len());
-    for &(ks, cs) in points {
-        let c = QuarterCarParams { ks, cs, ..car }.build()?;
-        stability::check(&c, params.control, params.bounds, params.scheme, params.dt)?;
-        cars.push(c);
-    }
-    let burn_in = match params.burn_in {
-        BurnIn::Seconds(b) => b,
-        BurnIn::Auto => {
-            let cap = 0.1 * params.duration;
-            let mut t: f64 = 0.0;
-            for c in &cars {
-                t = t.max(c.settling_time(1e-3, 0.5, cap)?);
-            }
-            t
-        }
-    };
+    let burn_in = prepare(car, points, params)?;
     let road = WhiteRoad::new(params.sigma, params.dt)?;
     let plant = Plant { ms: car.ms, mu: car.mu, kt: car.kt };
     let burn_steps = (burn_in / params.dt).round() as u64;
