@@ -32,7 +32,7 @@ pub struct SpectralSettings {
     /// 200 (dt = 1e-4 s → 50 Hz records).
     pub decimation: usize,
     /// Longest Welch segment in decimated samples; the segment used is the largest power
-    /// of two that fits twice in a run's record (so each run gives at least three
+    /// of two within 2/3 of a run's record (so each run gives at least two
     /// half-overlapping segments), up to this. Resolution matters more than averaging
     /// here: for a passive car the coherence is ~1, so even few segments give a precise
     /// `H`, while a resonance narrower than a few bins is smoothed by the window. By

@@ -320,6 +320,37 @@ fn emit(sums: BlockSums, rec: &mut ChunkRecord, every: usize) {
     rec.blocks += 1;
 }
 
+/// The kernel loop both schemes share: the chunk's state and sums live in locals for the
+/// block; each step records, then advances every lane with `step` (from the lane's state
+/// `[x_s, x_u, v_s, v_u]` and the road sample to the next state and the body acceleration
+/// at the start of the step) and accumulates.
+#[inline(always)]
+fn kernel<const ACC: bool, const REC: bool>(
+    ch: &mut Chunk,
+    rec: &mut ChunkRecord,
+    every: usize,
+    road: &[f64],
+    step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
+) {
+    let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
+    let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
+    let mut sums = rec.sums;
+    for &z in road {
+        record::<REC>(&mut sums, rec, every, &xs, &xu);
+        for l in 0..LANES {
+            let ([x, u, v, w], a_s) = step(ch, l, z, [xs[l], xu[l], vs[l], vu[l]]);
+            if ACC {
+                s1[l] += xs[l] * xs[l];
+                s2[l] += a_s * a_s;
+            }
+            (xs[l], xu[l], vs[l], vu[l]) = (x, u, v, w);
+        }
+    }
+    (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
+    (ch.sum_xs2, ch.sum_as2) = (s1, s2);
+    rec.sums = sums;
+}
+
 #[inline(always)]
 fn euler<L: DamperLaw, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
@@ -330,28 +361,12 @@ fn euler<L: DamperLaw, const ACC: bool, const REC: bool>(
     road: &[f64],
 ) {
     let (inv_ms, inv_mu, kt) = (1.0 / p.ms, 1.0 / p.mu, p.kt);
-    let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
-    let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
-    let mut sums = rec.sums;
-    for &z in road {
-        record::<REC>(&mut sums, rec, every, &xs, &xu);
-        for l in 0..LANES {
-            let f = suspension::<L>(ch, l, xs[l], xu[l], vs[l], vu[l]);
-            let a_s = -f * inv_ms;
-            let a_u = (f + kt * (z - xu[l])) * inv_mu;
-            if ACC {
-                s1[l] += xs[l] * xs[l];
-                s2[l] += a_s * a_s;
-            }
-            xs[l] += dt * vs[l];
-            xu[l] += dt * vu[l];
-            vs[l] += dt * a_s;
-            vu[l] += dt * a_u;
-        }
-    }
-    (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
-    (ch.sum_xs2, ch.sum_as2) = (s1, s2);
-    rec.sums = sums;
+    kernel::<ACC, REC>(ch, rec, every, road, |ch, l, z, [x, u, v, w]| {
+        let f = suspension::<L>(ch, l, x, u, v, w);
+        let a_s = -f * inv_ms;
+        let a_u = (f + kt * (z - u)) * inv_mu;
+        ([x + dt * v, u + dt * w, v + dt * a_s, w + dt * a_u], a_s)
+    });
 }
 
 #[inline(always)]
@@ -365,37 +380,26 @@ fn rk4<L: DamperLaw, const ACC: bool, const REC: bool>(
 ) {
     let (inv_ms, inv_mu, kt) = (1.0 / p.ms, 1.0 / p.mu, p.kt);
     let (h2, h6) = (0.5 * dt, dt / 6.0);
-    let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
-    let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
-    let mut sums = rec.sums;
-    for &z in road {
-        record::<REC>(&mut sums, rec, every, &xs, &xu);
-        for l in 0..LANES {
-            let acc = |xs: f64, xu: f64, vs: f64, vu: f64| {
-                let f = suspension::<L>(ch, l, xs, xu, vs, vu);
-                (-f * inv_ms, (f + kt * (z - xu)) * inv_mu)
-            };
-            let (x0, u0, v0, w0) = (xs[l], xu[l], vs[l], vu[l]);
-            let (a1, b1) = acc(x0, u0, v0, w0);
-            let (x1, u1, v1, w1) = (x0 + h2 * v0, u0 + h2 * w0, v0 + h2 * a1, w0 + h2 * b1);
-            let (a2, b2) = acc(x1, u1, v1, w1);
-            let (x2, u2, v2, w2) = (x0 + h2 * v1, u0 + h2 * w1, v0 + h2 * a2, w0 + h2 * b2);
-            let (a3, b3) = acc(x2, u2, v2, w2);
-            let (x3, u3, v3, w3) = (x0 + dt * v2, u0 + dt * w2, v0 + dt * a3, w0 + dt * b3);
-            let (a4, b4) = acc(x3, u3, v3, w3);
-            if ACC {
-                s1[l] += x0 * x0;
-                s2[l] += a1 * a1;
-            }
-            xs[l] = x0 + h6 * (v0 + 2.0 * (v1 + v2) + v3);
-            xu[l] = u0 + h6 * (w0 + 2.0 * (w1 + w2) + w3);
-            vs[l] = v0 + h6 * (a1 + 2.0 * (a2 + a3) + a4);
-            vu[l] = w0 + h6 * (b1 + 2.0 * (b2 + b3) + b4);
-        }
-    }
-    (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
-    (ch.sum_xs2, ch.sum_as2) = (s1, s2);
-    rec.sums = sums;
+    kernel::<ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
+        let acc = |xs: f64, xu: f64, vs: f64, vu: f64| {
+            let f = suspension::<L>(ch, l, xs, xu, vs, vu);
+            (-f * inv_ms, (f + kt * (z - xu)) * inv_mu)
+        };
+        let (a1, b1) = acc(x0, u0, v0, w0);
+        let (x1, u1, v1, w1) = (x0 + h2 * v0, u0 + h2 * w0, v0 + h2 * a1, w0 + h2 * b1);
+        let (a2, b2) = acc(x1, u1, v1, w1);
+        let (x2, u2, v2, w2) = (x0 + h2 * v1, u0 + h2 * w1, v0 + h2 * a2, w0 + h2 * b2);
+        let (a3, b3) = acc(x2, u2, v2, w2);
+        let (x3, u3, v3, w3) = (x0 + dt * v2, u0 + dt * w2, v0 + dt * a3, w0 + dt * b3);
+        let (a4, b4) = acc(x3, u3, v3, w3);
+        let next = [
+            x0 + h6 * (v0 + 2.0 * (v1 + v2) + v3),
+            u0 + h6 * (w0 + 2.0 * (w1 + w2) + w3),
+            v0 + h6 * (a1 + 2.0 * (a2 + a3) + a4),
+            w0 + h6 * (b1 + 2.0 * (b2 + b3) + b4),
+        ];
+        (next, a1)
+    });
 }
 
 #[cfg(test)]

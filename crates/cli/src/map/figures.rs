@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use ridemap_optimize::Grid;
 
@@ -235,32 +236,39 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
         Rectangle::new([(0.0, at(a)), (1.0, at(b))], colour(a).filled())
     });
-    let fmt = |v: &f64| crate::format::sig(*v, 3);
-    let builder = |area| {
-        let mut b = ChartBuilder::on(area);
-        b.margin_top(40).margin_bottom(60).y_label_area_size(0).right_y_label_area_size(60);
-        b
-    };
     if log {
-        let mut cb = builder(&bar).build_cartesian_2d(0.0..1.0, (lo..hi).log_scale())?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .label_style((FAMILY, 12))
-            .y_label_formatter(&fmt)
-            .draw()?;
-        cb.draw_series(gradient)?;
+        colour_bar(&bar, (lo..hi).log_scale(), gradient)?;
     } else {
-        let mut cb = builder(&bar).build_cartesian_2d(0.0..1.0, lo..hi)?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .label_style((FAMILY, 12))
-            .y_label_formatter(&fmt)
-            .draw()?;
-        cb.draw_series(gradient)?;
+        colour_bar(&bar, lo..hi, gradient)?;
     }
     root.present()?;
+    Ok(())
+}
+
+/// The colour bar: `gradient` on a value axis `y`, linear or log.
+fn colour_bar<DB, Y>(
+    area: &DrawingArea<DB, Shift>,
+    y: Y,
+    gradient: impl Iterator<Item = Rectangle<(f64, f64)>>,
+) -> DrawResult<DB>
+where
+    DB: DrawingBackend,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
+{
+    let mut cb = ChartBuilder::on(area)
+        .margin_top(40)
+        .margin_bottom(60)
+        .y_label_area_size(0)
+        .right_y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, y)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style((FAMILY, 12))
+        .y_label_formatter(&|v| crate::format::sig(*v, 3))
+        .draw()?;
+    cb.draw_series(gradient)?;
     Ok(())
 }
 
