@@ -1,5 +1,6 @@
-//! The validation harness: the time-domain simulation against the exact analytic
-//! solution. Run it through `cargo xtask validate-analytic [--quick]`.
+//! The validation harness's command line: `analytic` (the time-domain simulation against
+//! the exact analytic solution) lives here; the other studies in the library. Run them
+//! through `cargo xtask` (`validate-analytic`, `validate-map`, `rk4-dt`, `convergence`).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,9 +11,7 @@ use ridemap::engine::{self, SimParams};
 use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::QuarterCarParams;
 
-mod map_accuracy;
-mod normality;
-mod rk4_dt;
+use ridemap_validation::{convergence, map_accuracy, rk4_dt};
 
 /// Largest |z| accepted without an explanation.
 const Z_LIMIT: f64 = 4.0;
@@ -78,9 +77,9 @@ fn run() -> Result<bool> {
     let mut out_dir = PathBuf::from("validation");
     let mut it = args.iter();
     let study = match it.next().map(String::as_str) {
-        Some(s @ ("analytic" | "map-accuracy" | "rk4-dt")) => s.to_string(),
+        Some(s @ ("analytic" | "map-accuracy" | "rk4-dt" | "convergence")) => s.to_string(),
         other => bail!(
-            "usage: ridemap-validation analytic|map-accuracy|rk4-dt [--quick] [--out DIR] (got {other:?})"
+            "usage: ridemap-validation analytic|map-accuracy|rk4-dt|convergence [--quick] [--out DIR] (got {other:?})"
         ),
     };
     while let Some(a) = it.next() {
@@ -95,6 +94,20 @@ fn run() -> Result<bool> {
     }
     if study == "rk4-dt" {
         return rk4_dt::run(quick, &out_dir);
+    }
+    if study == "convergence" {
+        let protocol =
+            if quick { convergence::Protocol::quick() } else { convergence::Protocol::full() };
+        let dir = out_dir.join(if quick { "convergence/quick" } else { "convergence" });
+        let (study, _) = convergence::run_and_write(&protocol, &dir)?;
+        println!(
+            "convergence ({}): {} repetitions in {:.0} s; wrote tables.md, cells.csv, reductions.csv, cheapest.csv to {}",
+            protocol.name,
+            protocol.reps,
+            study.seconds,
+            dir.display()
+        );
+        return Ok(true);
     }
     let s = if quick { &QUICK } else { &FULL };
     let pts = points();

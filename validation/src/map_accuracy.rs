@@ -14,7 +14,6 @@
 //! own |H2 − 1| peak and allowed twice over (for the higher orders); cells with β > 1 %
 //! are listed as resolution-limited.
 
-use std::f64::consts::PI;
 use std::path::Path;
 use std::time::Instant;
 
@@ -24,6 +23,8 @@ use ridemap::engine::SimParams;
 use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::{PeakSearch, QuarterCarParams};
 use ridemap::optimize::{Grid, LogAxis};
+
+use crate::reference::SchemeReference;
 
 #[derive(serde::Serialize)]
 struct Row {
@@ -43,13 +44,6 @@ struct Row {
     roadhold_scheme: f64,
     roadhold_exact: f64,
     ok: bool,
-}
-
-/// Simpson's rule for `f` over `[a, b]` with `n` (even) intervals.
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let inner: f64 = (1..n).map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
-    (f(a) + f(b) + inner) * h / 3.0
 }
 
 /// z-score limit. Every cell's se comes from 7 runs (6 degrees of freedom) and the grid
@@ -76,7 +70,6 @@ pub fn run(quick: bool, out_dir: &Path) -> Result<bool> {
     let secs = t0.elapsed().as_secs_f64();
     let burn_steps = (info.burn_in / params.dt).round() as u64;
     let steps = (duration / params.dt).round() as u64 / 200 * 200;
-    let w_max = 2.0 * PI * info.max_hz;
     let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
     let mut rows = Vec::with_capacity(cells.len());
     for c in &info.cells {
@@ -84,19 +77,11 @@ pub fn run(quick: bool, out_dir: &Path) -> Result<bool> {
         let (rms_exact, _) = qc.mean_squares()?;
         let (ms_expected, _) =
             stationary::estimator_expectation(&qc, scheme, params.dt, burn_steps, steps)?;
-        let (stat, _) = stationary::mean_squares(&qc, scheme, params.dt)?;
-        // The band-limited reference: everything the scheme puts below the band edge, i.e.
-        // the stationary mean square less the smooth tail above it.
-        let h1 = |w: f64| stationary::frequency_response(&qc, scheme, params.dt, w)[0].norm_sqr();
-        let tail = simpson(h1, w_max, PI / params.dt, 20_000);
-        let band = stat - tail;
-        let road_scheme = search
-            .run(|w| (stationary::frequency_response(&qc, scheme, params.dt, w)[1] - 1.0).norm());
+        let reference = SchemeReference::new(&qc, scheme, params.dt, info.max_hz)?;
+        let band = reference.band_rms_h1;
+        let road_scheme = reference.roadhold;
         let road_exact = qc.roadhold(&search);
-        let width = search.half_power_width(
-            |w| (stationary::frequency_response(&qc, scheme, params.dt, w)[1] - 1.0).norm(),
-            road_scheme,
-        );
+        let width = reference.roadhold_width_hz;
         let beta = 4.0 / 3.0 * (info.resolution_hz / width).powi(2);
         let z_ms = (c.ms_disp.value - ms_expected) / c.ms_disp.se;
         let ok = z_ms.abs() <= Z

@@ -5,9 +5,8 @@
 //! statistic is instead simulated (Lilliefors' own method) from standard normal samples of
 //! the same size, drawn from seeded road streams, so the p-value is reproducible.
 //!
-//! For the convergence study (issue 4), which is not built yet: until then only the tests
-//! call it.
-#![cfg_attr(not(test), allow(dead_code))]
+//! The convergence study tests thousands of samples of one size, so the null is
+//! simulated once per size ([`LillieforsNull`]) and each test is a lookup.
 
 use ridemap::roads::WhiteRoad;
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -41,23 +40,62 @@ pub fn ks_fitted(x: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The simulated null distribution of [`ks_fitted`] for samples of one size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LillieforsNull {
+    n: usize,
+    sorted: Vec<f64>,
+}
+
+impl LillieforsNull {
+    /// `sims` standard normal samples of `n` values, from seed `seed`.
+    ///
+    /// # Panics
+    /// If `n < 3`.
+    pub fn simulate(n: usize, sims: usize, seed: u64) -> Self {
+        assert!(n >= 3, "a normality test needs at least 3 values");
+        let road = WhiteRoad::new(1.0, 1.0).expect("unit parameters");
+        let mut buf = vec![0.0; n];
+        let mut sorted: Vec<f64> = (0..sims)
+            .map(|i| {
+                road.stream(seed, i as u64).fill(&mut buf);
+                ks_fitted(&buf)
+            })
+            .collect();
+        sorted.sort_by(f64::total_cmp);
+        Self { n, sorted }
+    }
+
+    /// The sample size this null is for.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether no samples were simulated.
+    pub fn is_empty(&self) -> bool {
+        self.sorted.is_empty()
+    }
+
+    /// The test of `x` (of the null's size) against this null.
+    ///
+    /// # Panics
+    /// If `x` has another size or zero spread.
+    pub fn test(&self, x: &[f64]) -> Lilliefors {
+        assert_eq!(x.len(), self.n, "the null was simulated for another sample size");
+        let statistic = ks_fitted(x);
+        let below = self.sorted.partition_point(|&d| d < statistic);
+        let exceed = self.sorted.len() - below;
+        Lilliefors { statistic, p_value: (exceed + 1) as f64 / (self.sorted.len() + 1) as f64 }
+    }
+}
+
 /// Lilliefors-corrected KS test of `x` for normality, with `sims` simulated null samples
 /// from seed `seed`.
 ///
 /// # Panics
 /// If `x` has fewer than 3 values or zero spread.
 pub fn lilliefors(x: &[f64], sims: usize, seed: u64) -> Lilliefors {
-    assert!(x.len() >= 3, "a normality test needs at least 3 values");
-    let statistic = ks_fitted(x);
-    let road = WhiteRoad::new(1.0, 1.0).expect("unit parameters");
-    let mut buf = vec![0.0; x.len()];
-    let exceed = (0..sims)
-        .filter(|&i| {
-            road.stream(seed, i as u64).fill(&mut buf);
-            ks_fitted(&buf) >= statistic
-        })
-        .count();
-    Lilliefors { statistic, p_value: (exceed + 1) as f64 / (sims + 1) as f64 }
+    LillieforsNull::simulate(x.len(), sims, seed).test(x)
 }
 
 #[cfg(test)]

@@ -12,7 +12,11 @@ tasks:
   validate-map [--quick]        every passive cell of the default map (9 × 9 with --quick)
                                 against exact references; writes validation/map-accuracy.csv
   rk4-dt [--quick]              the largest RK4 dt as accurate as Euler at 1e-4 (exact, no
-                                simulation); writes validation/rk4-dt.csv";
+                                simulation); writes validation/rk4-dt.csv
+  convergence [--quick]         the study's convergence protocol (60 repetitions, runs 3…20,
+                                50…1200 s) for every estimator; writes validation/convergence/.
+                                --quick runs the reduced protocol as the snapshot test (insta)
+                                and writes validation/convergence/quick/";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -25,6 +29,18 @@ fn main() -> ExitCode {
         "validate-analytic" => validation("analytic", &rest),
         "validate-map" => validation("map-accuracy", &rest),
         "rk4-dt" => validation("rk4-dt", &rest),
+        "convergence" if rest.iter().any(|a| a == "--quick") => cargo(&[
+            "test",
+            "--release",
+            "--quiet",
+            "-p",
+            "ridemap-validation",
+            "--test",
+            "convergence",
+            "--",
+            "--nocapture",
+        ]),
+        "convergence" => validation("convergence", &rest),
         "-h" | "--help" | "help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS
@@ -44,12 +60,15 @@ fn project_root() -> PathBuf {
 }
 
 fn validation(study: &str, rest: &[String]) -> ExitCode {
+    let mut args = vec!["run", "--release", "--quiet", "-p", "ridemap-validation", "--", study];
+    args.extend(rest.iter().map(String::as_str));
+    cargo(&args)
+}
+
+/// Runs cargo with `args` from the project root, passing its exit code on.
+fn cargo(args: &[&str]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(project_root())
-        .args(["run", "--release", "--quiet", "-p", "ridemap-validation", "--", study])
-        .args(rest)
-        .status();
+    let status = Command::new(cargo).current_dir(project_root()).args(args).status();
     match status {
         Ok(s) if s.success() => ExitCode::SUCCESS,
         Ok(s) => ExitCode::from(s.code().unwrap_or(1).clamp(1, 255) as u8),

@@ -21,7 +21,7 @@ use ridemap_control::{Control, DamperLaw, Groundhook, Passive, Skyhook};
 use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Plant};
 use ridemap_model::QuarterCarParams;
 use ridemap_roads::WhiteRoad;
-use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
+use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, TransferEstimate, Welch};
 
 use crate::engine::{SimError, SimParams, mean_se, prepare};
 
@@ -149,7 +149,7 @@ pub fn estimate_cells_with_progress(
     let threads = rayon::current_num_threads().max(1);
     let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
     let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
-    let correction = correction(&design, params.dt, spec.decimation, segment_len);
+    let correction = decimation_correction(&design, params.dt, spec.decimation, segment_len);
     let road = WhiteRoad::new(params.sigma, params.dt)?;
     let roads: Vec<Vec<f64>> = (0..params.runs)
         .into_par_iter()
@@ -182,8 +182,11 @@ pub fn estimate_cells_with_progress(
     })
 }
 
-/// `F(f) / B(f) · e^{−jwτ}` on the Welch bins `k / (L dt_d)`, `k = 0..=L/2`.
-fn correction(
+/// The factors `F(f) / B(f) · e^{−jwτ}` that turn a raw transfer estimate between the
+/// decimated road and the kernel's triangular-average records into the car's response
+/// (see the module docs), on the bins `k / (L dt_d)`, `k = 0..=L/2`: Welch segments of
+/// `L` samples, or whole records of `L` samples.
+pub fn decimation_correction(
     design: &DecimatorDesign,
     dt: f64,
     decimation: usize,
@@ -222,9 +225,10 @@ struct BatchJob<'a> {
     progress: &'a (dyn Fn(u64) + Sync),
 }
 
-/// Run `r`'s road decimated by `design`, the `samples` outputs aligned with the records
-/// (after `burn_steps`).
-fn decimated_road(
+/// Run `r`'s road decimated by `design`, the `samples` outputs aligned with the kernel's
+/// records (which start after `burn_steps`, a multiple of the factor): `steps` is the
+/// number of recorded steps, the road is drawn for `burn_steps + steps`.
+pub fn decimated_road(
     road: &WhiteRoad,
     seed: u64,
     r: usize,
@@ -249,8 +253,10 @@ fn decimated_road(
     zd[skip..skip + samples].to_vec()
 }
 
-/// Per-lane spectra pooled over runs.
-struct Pooled {
+/// One lane's Welch spectra between the decimated road and its records, of one run or
+/// pooled over runs ([`RunSpectra::accumulate`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpectra {
     zz: Spectrum<f64>,
     zs: Spectrum<Complex64>,
     ss: Spectrum<f64>,
@@ -258,15 +264,116 @@ struct Pooled {
     uu: Spectrum<f64>,
 }
 
-/// The spectral objectives of one transfer pair.
-#[derive(Clone, Copy)]
-struct Objectives {
-    rms_h1: f64,
-    roadhold: f64,
-    roadhold_hz: f64,
-    peak_hz: f64,
-    coherence: f64,
+impl RunSpectra {
+    /// Spectra of the road `z` against the records `x_s`, `x_u` (one length, sampled
+    /// every `dt_d`).
+    ///
+    /// # Errors
+    /// As [`Welch::spectra_many`].
+    pub fn new(
+        welch: &Welch,
+        z: &[f64],
+        xs: &[f64],
+        xu: &[f64],
+        dt_d: f64,
+    ) -> Result<Self, SimError> {
+        let (zz, mut outs) = welch.spectra_many(z, &[xs, xu], dt_d)?;
+        let (zu, uu) = outs.pop().expect("two outputs");
+        let (zs, ss) = outs.pop().expect("two outputs");
+        Ok(Self { zz, zs, ss, zu, uu })
+    }
+
+    /// [`RunSpectra::new`] for many lanes' records `(x_s, x_u)` over one road: the road's
+    /// FFT is taken once per segment for all of them. The same bits as one call each.
+    ///
+    /// # Errors
+    /// As [`Welch::spectra_many`].
+    pub fn many(
+        welch: &Welch,
+        z: &[f64],
+        records: &[(&[f64], &[f64])],
+        dt_d: f64,
+    ) -> Result<Vec<Self>, SimError> {
+        let outputs: Vec<&[f64]> = records.iter().flat_map(|&(xs, xu)| [xs, xu]).collect();
+        let (zz, outs) = welch.spectra_many(z, &outputs, dt_d)?;
+        let mut it = outs.into_iter();
+        let mut next = || it.next().expect("two outputs per record");
+        Ok(records
+            .iter()
+            .map(|_| {
+                let (zs, ss) = next();
+                let (zu, uu) = next();
+                Self { zz: zz.clone(), zs, ss, zu, uu }
+            })
+            .collect())
+    }
+
+    /// Pools another run's spectra into these (segment-weighted).
+    ///
+    /// # Errors
+    /// When the bins differ.
+    pub fn accumulate(&mut self, other: &RunSpectra) -> Result<(), SimError> {
+        self.zz.accumulate(&other.zz)?;
+        self.zs.accumulate(&other.zs)?;
+        self.ss.accumulate(&other.ss)?;
+        self.zu.accumulate(&other.zu)?;
+        self.uu.accumulate(&other.uu)?;
+        Ok(())
+    }
+
+    /// The spectral objectives, with `correction` from [`decimation_correction`] on these
+    /// spectra's bins and the band up to `w_max` rad/s. Not checked for finiteness.
+    ///
+    /// # Errors
+    /// When the spectra's bins are inconsistent.
+    pub fn objectives(
+        &self,
+        correction: &[Complex64],
+        w_max: f64,
+    ) -> Result<SpectralObjectives, SimError> {
+        let mut h1 = TransferEstimate::from_spectra(&self.zz, &self.zs, &self.ss)?;
+        let mut h2 = TransferEstimate::from_spectra(&self.zz, &self.zu, &self.uu)?;
+        for t in [&mut h1, &mut h2] {
+            for (h, c) in t.h.iter_mut().zip(correction) {
+                *h *= c;
+            }
+        }
+        // Static gain: at w = 0 the body follows the road whatever the damper does.
+        let rms_h1 = h1.band_integral_sq(w_max, Some(1.0));
+        // |·| as √(norm²): hypot's care for overflow costs more than the rest of the search.
+        let (roadhold, w_road) = h2.peak(h2.dw, w_max, |h| (h - 1.0).norm_sqr().sqrt());
+        let (_, w_peak) = h1.peak(0.0, w_max, |h| h.norm_sqr().sqrt());
+        let band: Vec<f64> = (1..h1.coherence.len())
+            .filter(|&k| h1.w(k) <= w_max)
+            .map(|k| h1.coherence[k])
+            .collect();
+        let coherence = band.iter().sum::<f64>() / band.len().max(1) as f64;
+        Ok(SpectralObjectives {
+            rms_h1,
+            roadhold,
+            roadhold_hz: w_road / (2.0 * PI),
+            peak_hz: w_peak / (2.0 * PI),
+            coherence,
+        })
+    }
 }
+
+/// The spectral objectives of one transfer pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralObjectives {
+    /// `∫₀^{w_max} |Ĥ1|² dw`, rad/s.
+    pub rms_h1: f64,
+    /// `max |Ĥ2 − 1|`.
+    pub roadhold: f64,
+    /// Where that peak lies, Hz.
+    pub roadhold_hz: f64,
+    /// Where `|Ĥ1|` peaks, Hz.
+    pub peak_hz: f64,
+    /// Mean coherence z → x_s over the band.
+    pub coherence: f64,
+}
+
+type Objectives = SpectralObjectives;
 
 const BLOCK: usize = 8000;
 
@@ -277,7 +384,7 @@ impl BatchJob<'_> {
         let road = WhiteRoad::new(p.sigma, p.dt)?;
         let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
         let dt_d = p.dt * self.spec.decimation as f64;
-        let mut pooled: Vec<Option<Pooled>> = (0..pts.len()).map(|_| None).collect();
+        let mut pooled: Vec<Option<RunSpectra>> = (0..pts.len()).map(|_| None).collect();
         let mut per_run: Vec<Vec<([f64; 2], Objectives)>> =
             vec![Vec::with_capacity(p.runs); pts.len()];
         let norm = 1.0 / (self.steps as f64 * road.one_sided_psd());
@@ -293,27 +400,23 @@ impl BatchJob<'_> {
             (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
             let z = &self.roads[r][..];
             let records = batch.take_records();
-            for (l, &(ks, cs)) in pts.iter().enumerate() {
-                if batch.state(l).iter().any(|v| !v.is_finite()) {
-                    return Err(IntegratorError::BlowUp { ks, cs }.into());
-                }
-                let (xs, xu) = (&records[l].0[..self.samples], &records[l].1[..self.samples]);
-                let (zz, mut outs) = welch.spectra_many(z, &[xs, xu], dt_d)?;
-                let (zu, uu) = outs.pop().expect("two outputs");
-                let (zs, ss) = outs.pop().expect("two outputs");
-                let run_pool = Pooled { zz, zs, ss, zu, uu };
+            if let Some(l) = batch.first_non_finite() {
+                let (ks, cs) = pts[l];
+                return Err(IntegratorError::BlowUp { ks, cs }.into());
+            }
+            let lanes: Vec<(&[f64], &[f64])> = records
+                .iter()
+                .take(pts.len())
+                .map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples]))
+                .collect();
+            let spectra = RunSpectra::many(&welch, z, &lanes, dt_d)?;
+            for ((l, &(ks, cs)), run_pool) in pts.iter().enumerate().zip(spectra) {
                 let obj = self.objectives(&run_pool, ks, cs)?;
                 let (sx, sa) = batch.sums(l);
                 per_run[l].push(([sx * norm, sa * norm], obj));
                 match &mut pooled[l] {
                     None => pooled[l] = Some(run_pool),
-                    Some(acc) => {
-                        acc.zz.accumulate(&run_pool.zz)?;
-                        acc.zs.accumulate(&run_pool.zs)?;
-                        acc.ss.accumulate(&run_pool.ss)?;
-                        acc.zu.accumulate(&run_pool.zu)?;
-                        acc.uu.accumulate(&run_pool.uu)?;
-                    }
+                    Some(acc) => acc.accumulate(&run_pool)?,
                 }
             }
         }
@@ -365,36 +468,9 @@ impl BatchJob<'_> {
         }
     }
 
-    /// Corrects a raw estimate for the two decimation filters and the records' time
-    /// offset (see the module docs), with factors computed once per map.
-    fn correct(&self, t: &mut Transfer) {
-        for (h, c) in t.h.iter_mut().zip(self.correction) {
-            *h *= c;
-        }
-    }
-
-    fn objectives(&self, s: &Pooled, ks: f64, cs: f64) -> Result<Objectives, SimError> {
-        let mut h1 = TransferEstimate::from_spectra(&s.zz, &s.zs, &s.ss)?;
-        let mut h2 = TransferEstimate::from_spectra(&s.zz, &s.zu, &s.uu)?;
-        self.correct(&mut h1);
-        self.correct(&mut h2);
+    fn objectives(&self, s: &RunSpectra, ks: f64, cs: f64) -> Result<Objectives, SimError> {
         let w_max = self.spec.band * PI / (self.params.dt * self.spec.decimation as f64);
-        // Static gain: at w = 0 the body follows the road whatever the damper does.
-        let rms_h1 = h1.band_integral_sq(w_max, Some(1.0));
-        let (roadhold, w_road) = h2.peak(h2.dw, w_max, |h| (h - 1.0).norm());
-        let (_, w_peak) = h1.peak(0.0, w_max, |h| h.norm());
-        let band: Vec<f64> = (1..h1.coherence.len())
-            .filter(|&k| h1.w(k) <= w_max)
-            .map(|k| h1.coherence[k])
-            .collect();
-        let coherence = band.iter().sum::<f64>() / band.len().max(1) as f64;
-        let o = Objectives {
-            rms_h1,
-            roadhold,
-            roadhold_hz: w_road / (2.0 * PI),
-            peak_hz: w_peak / (2.0 * PI),
-            coherence,
-        };
+        let o = s.objectives(self.correction, w_max)?;
         if [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz].iter().all(|v| v.is_finite()) {
             Ok(o)
         } else {

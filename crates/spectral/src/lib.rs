@@ -28,6 +28,7 @@
 mod bins;
 mod decimate;
 mod error;
+mod fft;
 mod fir;
 mod paper;
 mod spectrum;
@@ -38,7 +39,8 @@ mod welch;
 
 pub use decimate::{Decimator, DecimatorDesign};
 pub use error::SpectralError;
-pub use paper::PaperEstimate;
+pub use fft::real_pair_dft;
+pub use paper::{PaperEstimate, Smoothed};
 pub use spectrum::Spectrum;
 pub use transfer::{Transfer, TransferEstimate};
 pub use welch::{Welch, Window};

@@ -3,11 +3,9 @@
 
 use std::f64::consts::PI;
 
-use num_complex::Complex64;
-use rustfft::FftPlanner;
-
 use crate::bins;
 use crate::error::{SpectralError, check_dt};
+use crate::fft::real_pair_dft;
 
 /// The study's estimate of `|H|` from input `z` to output `x`: per run, the FFT of the
 /// whole record of each (no window, no segments) and the ratio `|X_k / Z_k|`; the
@@ -46,13 +44,12 @@ pub struct PaperEstimate {
     pub bandwidth_octaves: f64,
     sum_ratio: Vec<f64>,
     runs: usize,
-    len: usize,
-    dt: f64,
+    dw: f64,
 }
 
 impl Default for PaperEstimate {
     fn default() -> Self {
-        Self { bandwidth_octaves: 1.0 / 6.0, sum_ratio: Vec::new(), runs: 0, len: 0, dt: 0.0 }
+        Self { bandwidth_octaves: 1.0 / 6.0, sum_ratio: Vec::new(), runs: 0, dw: 0.0 }
     }
 }
 
@@ -91,10 +88,9 @@ impl PaperEstimate {
     /// # Errors
     /// [`SpectralError::LengthMismatch`] when `z` and `x` differ in length,
     /// [`SpectralError::TooShort`] below 2 samples, [`SpectralError::Mismatch`] naming
-    /// `bins` or `dt` against the first run, [`SpectralError::InvalidParameter`] for `dt`
+    /// `bins` or `dw` against the first run, [`SpectralError::InvalidParameter`] for `dt`
     /// or `bandwidth_octaves`.
     pub fn add_run(&mut self, z: &[f64], x: &[f64], dt: f64) -> Result<(), SpectralError> {
-        self.check()?;
         check_dt(dt)?;
         if z.len() != x.len() {
             return Err(SpectralError::LengthMismatch(z.len(), x.len()));
@@ -103,31 +99,50 @@ impl PaperEstimate {
         if n < 2 {
             return Err(SpectralError::TooShort { len: n, segment_len: 2 });
         }
+        let (zf, xf) = real_pair_dft(z, x);
+        let ratio: Vec<f64> =
+            zf.iter().zip(&xf).map(|(z, x)| (x.norm_sqr() / z.norm_sqr()).sqrt()).collect();
+        self.add_magnitudes(&ratio, 2.0 * PI / (n as f64 * dt))
+    }
+
+    /// Adds one run's unsmoothed magnitudes `|H(w_k)|` on the bins `w_k = k dw` (rad/s),
+    /// for ratios formed by the caller — e.g. from [`real_pair_dft`] of its records,
+    /// corrected for known filters, or `|H − 1|` for a relative response. Every run must
+    /// have the bins of the first.
+    ///
+    /// # Errors
+    /// [`SpectralError::TooShort`] below 2 bins, [`SpectralError::Mismatch`] naming `bins`
+    /// or `dw` against the first run, [`SpectralError::InvalidParameter`] for a `dw` that
+    /// is not finite and positive, or a bad `bandwidth_octaves`.
+    pub fn add_magnitudes(&mut self, mags: &[f64], dw: f64) -> Result<(), SpectralError> {
+        self.check()?;
+        if !(dw.is_finite() && dw > 0.0) {
+            return Err(SpectralError::InvalidParameter {
+                field: "dw",
+                value: dw,
+                allowed: "must be finite and > 0",
+            });
+        }
+        if mags.len() < 2 {
+            return Err(SpectralError::TooShort { len: mags.len(), segment_len: 2 });
+        }
         if self.runs > 0 {
-            if n != self.len {
+            if mags.len() != self.sum_ratio.len() {
                 return Err(SpectralError::Mismatch {
                     field: "bins",
-                    left: (self.len / 2 + 1) as f64,
-                    right: (n / 2 + 1) as f64,
+                    left: self.sum_ratio.len() as f64,
+                    right: mags.len() as f64,
                 });
             }
-            if dt != self.dt {
-                return Err(SpectralError::Mismatch { field: "dt", left: self.dt, right: dt });
+            if dw != self.dw {
+                return Err(SpectralError::Mismatch { field: "dw", left: self.dw, right: dw });
             }
         } else {
-            self.len = n;
-            self.dt = dt;
-            self.sum_ratio = vec![0.0; n / 2 + 1];
+            self.dw = dw;
+            self.sum_ratio = vec![0.0; mags.len()];
         }
-        let fft = FftPlanner::new().plan_fft_forward(n);
-        let spectrum = |v: &[f64]| {
-            let mut b: Vec<Complex64> = v.iter().map(|&s| Complex64::new(s, 0.0)).collect();
-            fft.process(&mut b);
-            b
-        };
-        let (zf, xf) = (spectrum(z), spectrum(x));
-        for (k, s) in self.sum_ratio.iter_mut().enumerate() {
-            *s += xf[k].norm() / zf[k].norm();
+        for (s, m) in self.sum_ratio.iter_mut().zip(mags) {
+            *s += m;
         }
         self.runs += 1;
         Ok(())
@@ -140,25 +155,50 @@ impl PaperEstimate {
             return (0.0, Vec::new());
         }
         let mean: Vec<f64> = self.sum_ratio.iter().map(|s| s / self.runs as f64).collect();
-        let dw = 2.0 * PI / (self.len as f64 * self.dt);
-        (dw, smooth(&mean, self.bandwidth_octaves))
+        (self.dw, smooth(&mean, self.bandwidth_octaves))
     }
 
-    /// `∫₀^{w_max} |H|² dw` of the smoothed magnitude, by the trapezoid rule over the
-    /// bins (the last partial interval interpolated linearly). The DC bin is used as
-    /// estimated, as the study did.
+    /// The smoothed magnitude averaged over the runs added so far, for evaluating several
+    /// statistics from one smoothing.
+    pub fn smoothed(&self) -> Smoothed {
+        let (dw, values) = self.magnitude();
+        Smoothed { dw, values }
+    }
+
+    /// `∫₀^{w_max} |H|² dw` of the smoothed magnitude; see [`Smoothed::band_integral_sq`].
     pub fn band_integral_sq(&self, w_max: f64) -> f64 {
-        let (dw, m) = self.magnitude();
-        let sq: Vec<f64> = m.iter().map(|v| v * v).collect();
-        bins::trapezoid(&sq, dw, w_max)
+        self.smoothed().band_integral_sq(w_max)
     }
 
-    /// `(|H|, w)` at the largest smoothed magnitude with `w_min ≤ w ≤ w_max` (rad/s),
-    /// refined by the parabola through the three bins around it; `(NaN, NaN)` if no bin
-    /// lies in the range.
+    /// The largest smoothed magnitude in a range; see [`Smoothed::peak`].
     pub fn peak(&self, w_min: f64, w_max: f64) -> (f64, f64) {
-        let (dw, m) = self.magnitude();
-        bins::peak(&m, dw, w_min, w_max)
+        self.smoothed().peak(w_min, w_max)
+    }
+}
+
+/// A [`PaperEstimate`]'s smoothed magnitude `|H(w_k)|` on the bins `w_k = k dw`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Smoothed {
+    /// Bin spacing, rad/s.
+    pub dw: f64,
+    /// `|H|` per bin.
+    pub values: Vec<f64>,
+}
+
+impl Smoothed {
+    /// `∫₀^{w_max} |H|² dw`, by the trapezoid rule over the bins (the last partial
+    /// interval interpolated linearly). The DC bin is used as estimated, as the study
+    /// did.
+    pub fn band_integral_sq(&self, w_max: f64) -> f64 {
+        let sq: Vec<f64> = self.values.iter().map(|v| v * v).collect();
+        bins::trapezoid(&sq, self.dw, w_max)
+    }
+
+    /// `(|H|, w)` at the largest magnitude with `w_min ≤ w ≤ w_max` (rad/s), refined by
+    /// the parabola through the three bins around it; `(NaN, NaN)` if no bin lies in the
+    /// range.
+    pub fn peak(&self, w_min: f64, w_max: f64) -> (f64, f64) {
+        bins::peak(&self.values, self.dw, w_min, w_max)
     }
 }
 
@@ -194,6 +234,7 @@ pub(crate) fn smooth(v: &[f64], octaves: f64) -> Vec<f64> {
 mod tests {
     use super::*;
     use crate::testsignal::{first_order, gaussian, resonator};
+    use num_complex::Complex64;
 
     const DT: f64 = 0.01;
 
@@ -408,7 +449,7 @@ mod tests {
         assert!(e.add_run(&z, &z, -1.0).unwrap_err().to_string().contains("`dt` = -1"));
         e.add_run(&z, &z, DT).unwrap();
         assert!(e.add_run(&z[..32], &z[..32], DT).unwrap_err().to_string().contains("`bins`"));
-        assert!(e.add_run(&z, &z, 2.0 * DT).unwrap_err().to_string().contains("`dt`"));
+        assert!(e.add_run(&z, &z, 2.0 * DT).unwrap_err().to_string().contains("`dw`"));
         assert!(PaperEstimate::new(-1.0).unwrap_err().to_string().contains("`bandwidth_octaves`"));
         assert_eq!(PaperEstimate::default().magnitude(), (0.0, Vec::new()));
         assert!(PaperEstimate::default().peak(0.0, 1.0).0.is_nan());

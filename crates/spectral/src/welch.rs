@@ -2,7 +2,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use num_complex::Complex64;
-use rustfft::{Fft, FftPlanner};
+use rustfft::Fft;
 
 use crate::error::{SpectralError, check_dt};
 use crate::spectrum::Spectrum;
@@ -44,7 +44,8 @@ struct Sums {
 
 /// A segment length's window and FFT plan, built once per thread: estimating many
 /// records of one length (a map's cells) would otherwise spend its time planning and
-/// evaluating cosines.
+/// evaluating cosines. A few lengths are kept, because a study that estimates nested
+/// prefixes of one record alternates between them.
 struct Plan {
     len: usize,
     window: Window,
@@ -52,8 +53,11 @@ struct Plan {
     fft: Arc<dyn Fft<f64>>,
 }
 
+/// Plans kept per thread.
+const PLANS: usize = 8;
+
 thread_local! {
-    static PLAN: std::cell::RefCell<Option<Plan>> = const { std::cell::RefCell::new(None) };
+    static PLAN: std::cell::RefCell<Vec<Plan>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 impl Welch {
@@ -88,22 +92,23 @@ impl Welch {
     fn plan(&self) -> (Arc<Vec<f64>>, Arc<dyn Fft<f64>>) {
         PLAN.with(|cell| {
             let mut cache = cell.borrow_mut();
-            match &*cache {
-                Some(p) if p.len == self.segment_len && p.window == self.window => {
-                    (p.values.clone(), p.fft.clone())
-                }
-                _ => {
-                    let values = Arc::new(self.window_values());
-                    let fft = FftPlanner::new().plan_fft_forward(self.segment_len);
-                    *cache = Some(Plan {
-                        len: self.segment_len,
-                        window: self.window,
-                        values: values.clone(),
-                        fft: fft.clone(),
-                    });
-                    (values, fft)
-                }
+            if let Some(p) =
+                cache.iter().find(|p| p.len == self.segment_len && p.window == self.window)
+            {
+                return (p.values.clone(), p.fft.clone());
             }
+            let values = Arc::new(self.window_values());
+            let fft = crate::fft::forward(self.segment_len);
+            if cache.len() == PLANS {
+                cache.remove(0);
+            }
+            cache.push(Plan {
+                len: self.segment_len,
+                window: self.window,
+                values: values.clone(),
+                fft: fft.clone(),
+            });
+            (values, fft)
         })
     }
 
