@@ -7,18 +7,10 @@ use anyhow::Result;
 use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::{Peak, PeakSearch, QuarterCar};
 
-/// Simpson's rule for `f` over `[a, b]` with `n` (even) intervals.
-pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let inner: f64 = (1..n).map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
-    (f(a) + f(b) + inner) * h / 3.0
-}
-
 /// One passive point's exact scheme answers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SchemeReference {
-    /// `∫₀^{w_max} |H1|²` of the scheme's response: its stationary mean square less the
-    /// smooth tail above the band (rad/s).
+    /// `∫₀^{w_max} |H1|²` of the scheme's response (rad/s).
     pub band_rms_h1: f64,
     /// `max |H2 − 1|` of the scheme's response, and where.
     pub roadhold: Peak,
@@ -34,18 +26,15 @@ impl SchemeReference {
     /// # Errors
     /// When the scheme's Lyapunov equation cannot be solved.
     pub fn new(car: &QuarterCar, scheme: Scheme, dt: f64, max_hz: f64) -> Result<Self> {
-        let w_max = 2.0 * PI * max_hz;
-        let response = |w: f64| stationary::frequency_response(car, scheme, dt, w);
-        let (stat, _) = stationary::mean_squares(car, scheme, dt)?;
-        let tail = simpson(|w| response(w)[0].norm_sqr(), w_max, PI / dt, 20_000);
+        let response = stationary::SchemeResponse::new(car, scheme, dt);
         let search = PeakSearch { max_hz, ..PeakSearch::default() };
-        let road = |w: f64| (response(w)[1] - 1.0).norm();
+        let road = |w: f64| (response.at(w)[1] - 1.0).norm();
         let roadhold = search.run(road);
         Ok(Self {
-            band_rms_h1: stat - tail,
+            band_rms_h1: stationary::band_mean_square(car, scheme, dt, 2.0 * PI * max_hz)?,
             roadhold,
             roadhold_width_hz: search.half_power_width(road, roadhold),
-            peak_h1: search.run(|w| response(w)[0].norm()),
+            peak_h1: search.run(|w| response.at(w)[0].norm()),
         })
     }
 }

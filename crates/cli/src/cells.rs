@@ -98,6 +98,10 @@ pub struct CellsInfo {
     pub max_hz: f64,
     /// Welch bin spacing used, Hz.
     pub resolution_hz: f64,
+    /// Burn-in steps before the records.
+    pub burn_steps: u64,
+    /// Recorded (and accumulated) steps per run.
+    pub steps: u64,
 }
 
 /// Every objective at every point, `params.runs` roads each.
@@ -179,6 +183,8 @@ pub fn estimate_cells_with_progress(
         burn_in: burn_steps as f64 * params.dt,
         max_hz: spec.band * 0.5 / dt_d,
         resolution_hz: 1.0 / (segment_len as f64 * dt_d),
+        burn_steps,
+        steps,
     })
 }
 

@@ -132,6 +132,8 @@ const MAP_SETTINGS: &str = "Settings of a --config TOML file (flags override the
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
   seed = 1                    road streams
   ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
+  variance_reduction = \"none\" none or control-variate: semi-active cells corrected
+                              by the passive car on the same roads (exact passive known)
   out = \"ridemap-out\"         output directory
 An unknown key or an out-of-range value is an error naming the key, the value, the
 allowed range and its line in the file.";
@@ -159,6 +161,9 @@ struct MapArgs {
     /// Seed of the road streams (default 1).
     #[arg(long)]
     seed: Option<u64>,
+    /// Semi-active variance reduction: none or control-variate (default none).
+    #[arg(long)]
+    variance_reduction: Option<String>,
     /// Output directory (default ridemap-out); an existing one is refused without --force.
     #[arg(long)]
     out: Option<String>,
@@ -220,6 +225,9 @@ fn map(args: &MapArgs) -> Result<(), SimError> {
     }
     if let Some(v) = &args.out {
         cfg.out = v.clone();
+    }
+    if let Some(v) = &args.variance_reduction {
+        cfg.variance_reduction = v.clone();
     }
     cfg.validate()?;
     let out = std::path::PathBuf::from(&cfg.out);

@@ -78,6 +78,7 @@ fn bad_settings_exit_2_and_write_nothing() {
         (vec!["--runs", "1"], "`runs` = 1"),
         (vec!["--controllers", "passive,sky"], "`controllers` = sky"),
         (vec!["--duration", "-3"], "`duration` = -3"),
+        (vec!["--variance-reduction", "magic"], "`variance_reduction` = magic"),
     ] {
         let mut a = vec!["map", "--out", out];
         a.extend(args.iter());

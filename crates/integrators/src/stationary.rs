@@ -58,17 +58,68 @@ pub fn estimator_expectation(
 /// sees it. Returns the responses of `[x_s, x_u, v_s, v_u]` at `w` (rad/s). Compared with
 /// the model's `H1`, `H2` this is the integrator's bias on the transfer functions.
 pub fn frequency_response(car: &QuarterCar, scheme: Scheme, dt: f64, w: f64) -> [Complex64; 4] {
-    use faer::linalg::solvers::Solve;
-    let (phi, gamma) = scheme.step_matrices(car, dt);
-    let zeta = Complex64::from_polar(1.0, w * dt);
-    let m = Mat::<Complex64>::from_fn(4, 4, |i, j| {
-        let d = if i == j { zeta } else { Complex64::new(0.0, 0.0) };
-        d - phi[(i, j)]
-    });
-    let g = Mat::<Complex64>::from_fn(4, 1, |i, _| gamma[i].into());
-    let x = m.partial_piv_lu().solve(&g);
-    let half = Complex64::from_polar(1.0, 0.5 * w * dt);
-    std::array::from_fn(|i| x[(i, 0)] * half)
+    SchemeResponse::new(car, scheme, dt).at(w)
+}
+
+/// [`frequency_response`] with the step matrices built once, for evaluating many
+/// frequencies.
+#[derive(Debug, Clone)]
+pub struct SchemeResponse {
+    phi: Mat<f64>,
+    gamma: [f64; 4],
+    dt: f64,
+}
+
+impl SchemeResponse {
+    /// The response of `scheme` at `dt` for `car`.
+    pub fn new(car: &QuarterCar, scheme: Scheme, dt: f64) -> Self {
+        let (phi, gamma) = scheme.step_matrices(car, dt);
+        Self { phi, gamma: std::array::from_fn(|i| gamma[i]), dt }
+    }
+
+    /// The responses of `[x_s, x_u, v_s, v_u]` at `w` (rad/s).
+    pub fn at(&self, w: f64) -> [Complex64; 4] {
+        use faer::linalg::solvers::Solve;
+        let zeta = Complex64::from_polar(1.0, w * self.dt);
+        let m = Mat::<Complex64>::from_fn(4, 4, |i, j| {
+            let d = if i == j { zeta } else { Complex64::new(0.0, 0.0) };
+            d - self.phi[(i, j)]
+        });
+        let g = Mat::<Complex64>::from_fn(4, 1, |i, _| self.gamma[i].into());
+        let x = m.partial_piv_lu().solve(&g);
+        let half = Complex64::from_polar(1.0, 0.5 * w * self.dt);
+        std::array::from_fn(|i| x[(i, 0)] * half)
+    }
+}
+
+/// `∫₀^{w_max} |H1|² dw` of `scheme` at `dt` (rad/s, per unit one-sided PSD): its
+/// stationary mean square less the tail above `w_max` up to the held road's band edge
+/// `π/dt`. The tail is smooth there (no resonance above 20 Hz for a car), so Simpson's
+/// rule in ln w with 512 intervals integrates it to far below the simulation's noise.
+///
+/// # Errors
+/// When the scheme's Lyapunov equation cannot be solved.
+pub fn band_mean_square(
+    car: &QuarterCar,
+    scheme: Scheme,
+    dt: f64,
+    w_max: f64,
+) -> Result<f64, ModelError> {
+    let (total, _) = mean_squares(car, scheme, dt)?;
+    let top = PI / dt;
+    if w_max >= top {
+        return Ok(total);
+    }
+    let r = SchemeResponse::new(car, scheme, dt);
+    let (a, b) = (w_max.ln(), top.ln());
+    let n = 512;
+    let h = (b - a) / n as f64;
+    let f = |u: f64| {
+        let w = u.exp();
+        r.at(w)[0].norm_sqr() * w
+    };
+    let inner: f64 = (1..n).map(|i| f(a + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+    Ok(total - (f(a) + f(b) + inner) * h / 3.0)
 }
 
 /// `Φⁿ` by repeated squaring.
@@ -112,6 +163,29 @@ mod tests {
         // The transient matters here: the stationary value is clearly different.
         let (stat, _) = mean_squares(&car, Scheme::Rk4, dt).unwrap();
         assert!((stat / want - 1.0).abs() > 1e-2);
+    }
+
+    /// The band integral agrees with Simpson's rule applied directly to the scheme's
+    /// |H1|² over [0, w_max] (an independent quadrature of the same response), and with
+    /// the whole band equals the Lyapunov mean square.
+    #[test]
+    fn band_mean_square_equals_direct_quadrature() {
+        for (ks, cs) in [(1e3, 1e3), (2e4, 1500.0), (1e5, 1e2)] {
+            let car = QuarterCar::new(ks, cs).unwrap();
+            let dt = 1e-4;
+            let w_max = 2.0 * PI * 20.0;
+            let band = band_mean_square(&car, Scheme::Euler, dt, w_max).unwrap();
+            let r = SchemeResponse::new(&car, Scheme::Euler, dt);
+            let n = 200_000;
+            let h = w_max / n as f64;
+            let f = |w: f64| r.at(w)[0].norm_sqr();
+            let inner: f64 =
+                (1..n).map(|i| f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+            let direct = (f(0.0) + f(w_max) + inner) * h / 3.0;
+            assert!((band / direct - 1.0).abs() < 1e-7, "({ks}, {cs}): {band} vs {direct}");
+            let total = mean_squares(&car, Scheme::Euler, dt).unwrap().0;
+            assert_eq!(band_mean_square(&car, Scheme::Euler, dt, PI / dt).unwrap(), total);
+        }
     }
 
     /// The scheme's response tends to the closed-form H1, H2 as dt → 0.

@@ -43,6 +43,12 @@ pub struct MapConfig {
     pub mu: f64,
     /// Tyre stiffness, N/m. By default, 1e5.
     pub kt: f64,
+    /// Variance reduction of the semi-active maps: `none`, or `control-variate` — each
+    /// semi-active estimate corrected by the passive car on the same roads,
+    /// `semi − β (passive − exact passive)`, with β fitted per cell over its runs and the
+    /// passive scheme's exact answers (the convergence study measured it against the
+    /// paired ratio; validation/convergence/tables.md). By default, `none`.
+    pub variance_reduction: String,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
 }
@@ -67,6 +73,7 @@ impl Default for MapConfig {
             ms: 250.0,
             mu: 25.0,
             kt: 1e5,
+            variance_reduction: "none".into(),
             out: "ridemap-out".into(),
         }
     }
@@ -162,6 +169,13 @@ impl MapConfig {
                     "each must be passive, skyhook or groundhook",
                 );
             }
+        }
+        if !matches!(self.variance_reduction.as_str(), "none" | "control-variate") {
+            return bad(
+                "variance_reduction",
+                self.variance_reduction.clone(),
+                "must be `none` or `control-variate`",
+            );
         }
         ridemap_control::Bounds::new(self.floor, self.ceiling)?;
         ridemap_model::QuarterCarParams {

@@ -8,6 +8,7 @@
 mod config;
 pub mod figures;
 mod run;
+pub mod variance;
 mod write;
 
 pub use config::MapConfig;

@@ -11,6 +11,7 @@ use ridemap_optimize::{Grid, LogAxis};
 use crate::cells::{CellEstimate, SpectralSettings, estimate_cells_with_progress};
 use crate::engine::{BurnIn, SimError, SimParams};
 use crate::map::MapConfig;
+use crate::map::variance::{self, PassiveReference};
 
 /// Exact passive objectives of one cell (MISSION §2–§3).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,6 +45,11 @@ pub struct ControllerMap {
     pub resolution_hz: f64,
     /// Wall time, s.
     pub seconds: f64,
+    /// Burn-in steps and recorded steps per run.
+    pub steps: (u64, u64),
+    /// When the control variate was applied (`variance_reduction = "control-variate"`,
+    /// semi-active maps): the passive scheme's exact answers it used, per cell.
+    pub reference: Option<Vec<PassiveReference>>,
 }
 
 /// A whole response map.
@@ -131,24 +137,40 @@ pub fn evaluate(
     let duration_of = |law: Control| {
         if law == Control::Groundhook { cfg.groundhook_duration } else { cfg.duration }
     };
+    let control_variate = cfg.variance_reduction == "control-variate";
+    // Semi-active maps whose duration no passive map shares need a passive companion on
+    // the same roads for the control variate.
+    let passive_duration = controls.contains(&Control::Passive).then_some(cfg.duration);
+    let mut companions: Vec<f64> = Vec::new();
+    if control_variate {
+        for &l in controls.iter().filter(|&&l| l != Control::Passive) {
+            let d = duration_of(l);
+            if passive_duration != Some(d) && !companions.contains(&d) {
+                companions.push(d);
+            }
+        }
+    }
     // The automatic burn-in is at most 10 % of a run.
-    let total: f64 = controls.iter().map(|&l| 1.1 * duration_of(l)).sum::<f64>() / cfg.dt
+    let total: f64 = (controls.iter().map(|&l| duration_of(l)).sum::<f64>()
+        + companions.iter().sum::<f64>())
+        * 1.1
+        / cfg.dt
         * (cells.len() * cfg.runs) as f64;
     start(total as u64);
-    let mut maps = Vec::with_capacity(controls.len());
-    for &control in &controls {
+    let params_of = |control: Control, duration: f64| SimParams {
+        control,
+        bounds,
+        scheme,
+        dt: cfg.dt,
+        duration,
+        burn_in: BurnIn::Auto,
+        runs: cfg.runs,
+        seed: cfg.seed,
+        ..SimParams::default()
+    };
+    let run_one = |control: Control, duration: f64| -> Result<ControllerMap, SimError> {
         let t = Instant::now();
-        let params = SimParams {
-            control,
-            bounds,
-            scheme,
-            dt: cfg.dt,
-            duration: duration_of(control),
-            burn_in: BurnIn::Auto,
-            runs: cfg.runs,
-            seed: cfg.seed,
-            ..SimParams::default()
-        };
+        let params = params_of(control, duration);
         let info = estimate_cells_with_progress(
             car,
             &cells,
@@ -156,7 +178,7 @@ pub fn evaluate(
             &SpectralSettings::default(),
             progress,
         )?;
-        maps.push(ControllerMap {
+        Ok(ControllerMap {
             control,
             duration: params.duration,
             burn_in: info.burn_in,
@@ -164,7 +186,34 @@ pub fn evaluate(
             max_hz: info.max_hz,
             resolution_hz: info.resolution_hz,
             seconds: t.elapsed().as_secs_f64(),
-        });
+            steps: (info.burn_steps, info.steps),
+            reference: None,
+        })
+    };
+    let mut maps = Vec::with_capacity(controls.len());
+    for &control in &controls {
+        maps.push(run_one(control, duration_of(control))?);
+    }
+    if control_variate {
+        let mut passive: Vec<ControllerMap> =
+            maps.iter().filter(|m| m.control == Control::Passive).cloned().collect();
+        for &d in &companions {
+            passive.push(run_one(Control::Passive, d)?);
+        }
+        for m in maps.iter_mut().filter(|m| m.control != Control::Passive) {
+            let p = passive
+                .iter()
+                .find(|p| p.duration == m.duration)
+                .expect("a passive map of every semi-active duration");
+            let (burn_steps, steps) = m.steps;
+            let refs = variance::passive_references(
+                car, &cells, scheme, cfg.dt, burn_steps, steps, m.max_hz,
+            )?;
+            for ((semi, pc), r) in m.cells.iter_mut().zip(&p.cells).zip(&refs) {
+                variance::apply(semi, pc, r);
+            }
+            m.reference = Some(refs);
+        }
     }
     Ok(MapResult { config: cfg.clone(), grid, exact, maps, seconds: t0.elapsed().as_secs_f64() })
 }

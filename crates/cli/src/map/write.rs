@@ -216,7 +216,9 @@ pub struct OptimumRow {
     /// The passive value at the same point, when passive was mapped.
     pub passive: Option<Estimate>,
     /// `100 · value / passive` and its standard error from the per-run ratios: run `r` of
-    /// both saw the same road, so the ratio is a paired comparison.
+    /// both saw the same road, so the ratio is a paired comparison. For a map corrected by
+    /// the control variate, `100 · value / exact passive` (the scheme's exact answer the
+    /// correction used) and the corrected value's standard error.
     pub percent: Option<Estimate>,
 }
 
@@ -231,11 +233,17 @@ pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
             let value = estimate(&m.cells[opt.index], name);
             let p = passive.map(|p| estimate(&p.cells[opt.index], name));
             let k = OBJECTIVES.iter().position(|(o, _)| *o == name).expect("a listed objective");
-            let percent = passive.zip(p).map(|(pm, p)| {
-                let (a, b) = (&m.cells[opt.index].per_run, &pm.cells[opt.index].per_run);
-                let (_, se) = mean_se(a.iter().zip(b).map(|(x, y)| x[k] / y[k]));
-                Estimate { value: 100.0 * value.value / p.value, se: 100.0 * se }
-            });
+            let corrected = m.reference.as_ref().and_then(|r| r[opt.index].by_index(k));
+            let percent = match corrected {
+                Some(e) => {
+                    Some(Estimate { value: 100.0 * value.value / e, se: 100.0 * value.se / e })
+                }
+                None => passive.zip(p).map(|(pm, p)| {
+                    let (a, b) = (&m.cells[opt.index].per_run, &pm.cells[opt.index].per_run);
+                    let (_, se) = mean_se(a.iter().zip(b).map(|(x, y)| x[k] / y[k]));
+                    Estimate { value: 100.0 * value.value / p.value, se: 100.0 * se }
+                }),
+            };
             rows.push(OptimumRow {
                 controller: m.control.name(),
                 objective: name,
@@ -310,13 +318,20 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     for m in &result.maps {
         let _ = writeln!(
             md,
-            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins, {:.1} s wall",
+            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins, {:.1} s wall{}",
             m.control.name(),
             m.duration,
             m.burn_in,
             m.max_hz,
             m.resolution_hz,
-            m.seconds
+            m.seconds,
+            if m.reference.is_some() {
+                "; rms_h1, roadhold, ms_disp, ms_acc corrected by the passive control variate \
+                 (semi − β (passive − exact passive), β per cell over its runs; % of passive \
+                 against the passive scheme's exact answer)"
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(
