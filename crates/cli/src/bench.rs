@@ -25,7 +25,9 @@ pub struct BenchInfo {
 const BLOCK: usize = 8192;
 
 /// Advances `points` lanes (log-spaced over the default grid's diagonal) by `steps`
-/// steps of `dt` over one road, split over rayon's pool by chunks of lanes.
+/// steps of `dt` over one road, split over rayon's pool by chunks of lanes. With
+/// `record = Some(D)` the kernel also records triangular averages every `D` steps, as a
+/// map's cells do (the records are taken after every block of steps, as there).
 ///
 /// # Errors
 /// [`SimError::InvalidSetting`] for zero points or steps.
@@ -34,6 +36,7 @@ pub fn run(
     scheme: Scheme,
     points: usize,
     steps: u64,
+    record: Option<usize>,
 ) -> Result<BenchInfo, SimError> {
     if points == 0 {
         return Err(SimError::InvalidSetting {
@@ -61,13 +64,21 @@ pub fn run(
     WhiteRoad::new(0.01, dt)?.stream(1, 0).fill(&mut road);
     let threads = rayon::current_num_threads().max(1);
     let per = points.div_ceil(threads).div_ceil(LANES) * LANES;
-    let mut batches: Vec<LaneBatch> =
-        pts.chunks(per).map(|c| LaneBatch::new(plant, c, Bounds::default(), dt)).collect();
+    let mut batches: Vec<LaneBatch> = pts
+        .chunks(per)
+        .map(|c| {
+            let mut b = LaneBatch::new(plant, c, Bounds::default(), dt);
+            if let Some(d) = record {
+                b.record_every(d);
+            }
+            b
+        })
+        .collect();
     let t0 = Instant::now();
     batches.par_iter_mut().for_each(|b| match control {
-        Control::Passive => go::<Passive>(b, scheme, &road, steps),
-        Control::Skyhook => go::<Skyhook>(b, scheme, &road, steps),
-        Control::Groundhook => go::<Groundhook>(b, scheme, &road, steps),
+        Control::Passive => go::<Passive>(b, scheme, &road, steps, record.is_some()),
+        Control::Skyhook => go::<Skyhook>(b, scheme, &road, steps, record.is_some()),
+        Control::Groundhook => go::<Groundhook>(b, scheme, &road, steps, record.is_some()),
     });
     let seconds = t0.elapsed().as_secs_f64();
     Ok(BenchInfo {
@@ -78,11 +89,16 @@ pub fn run(
     })
 }
 
-fn go<L: DamperLaw>(b: &mut LaneBatch, scheme: Scheme, road: &[f64], steps: u64) {
+fn go<L: DamperLaw>(b: &mut LaneBatch, scheme: Scheme, road: &[f64], steps: u64, record: bool) {
     let mut left = steps;
     while left > 0 {
         let n = left.min(road.len() as u64) as usize;
-        b.advance::<L>(scheme, &road[..n], true);
+        if record {
+            b.advance_recording::<L>(scheme, &road[..n], true);
+            std::hint::black_box(b.take_records());
+        } else {
+            b.advance::<L>(scheme, &road[..n], true);
+        }
         left -= n as u64;
     }
 }

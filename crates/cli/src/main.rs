@@ -51,6 +51,10 @@ enum Command {
         /// Integrator: euler or rk4.
         #[arg(long, default_value = "euler")]
         integrator: Scheme,
+        /// Also record triangular averages every this many steps, as a map does (200 at
+        /// the default dt); by default, the plain kernel.
+        #[arg(long)]
+        record: Option<usize>,
         /// Print one JSON object instead of a line.
         #[arg(long)]
         json: bool,
@@ -177,8 +181,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analytic { car, json } => analytic(&car, json),
         Command::Simulate(args) => simulate(&args),
-        Command::Bench { control, points, steps, integrator, json } => {
-            bench(control, points, steps, integrator, json)
+        Command::Bench { control, points, steps, integrator, record, json } => {
+            bench(control, points, steps, integrator, record, json)
         }
         Command::Map(args) => map(&args),
     };
@@ -264,8 +268,16 @@ fn bench(
     points: usize,
     steps: f64,
     scheme: Scheme,
+    record: Option<usize>,
     json: bool,
 ) -> Result<(), SimError> {
+    if record == Some(0) {
+        return Err(SimError::InvalidSetting {
+            field: "record",
+            value: "0".into(),
+            allowed: "≥ 1 steps per record".into(),
+        });
+    }
     if !(1.0..=1e13).contains(&steps) {
         return Err(SimError::InvalidSetting {
             field: "steps",
@@ -273,7 +285,7 @@ fn bench(
             allowed: "a whole number in [1, 1e13]".into(),
         });
     }
-    let info = ridemap::bench::run(control, scheme, points, steps.round() as u64)?;
+    let info = ridemap::bench::run(control, scheme, points, steps.round() as u64, record)?;
     if json {
         let v = json!({
             "lane_steps_per_s": info.lane_steps_per_s,
@@ -282,6 +294,7 @@ fn bench(
             "steps": info.steps,
             "control": control.name(),
             "integrator": scheme.name(),
+            "record_every": record,
             "threads": rayon::current_num_threads(),
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));

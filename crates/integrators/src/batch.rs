@@ -23,18 +23,28 @@ pub struct Plant {
     pub kt: f64,
 }
 
+/// A chunk's lanes in the kernel's scaled units: velocities carried as `w = dt · v` (the
+/// step's displacement) and forces as `dt² F / M_s` (the step's change of `w_s`), so that
+/// one Euler step is six multiply-adds and six adds per lane. The scaling is exact
+/// algebra, not an approximation; only the rounding differs from the textbook form.
 #[derive(Debug, Clone, Copy, Default)]
 struct Chunk {
-    ks: V,
+    /// `dt² k_s / M_s`.
+    ke: V,
+    /// Damper coefficients as `dt c / M_s` (nominal, floor, ceiling): times a `w`
+    /// difference they give `dt² F / M_s`.
     nominal: V,
     low: V,
     high: V,
     xs: V,
     xu: V,
-    vs: V,
-    vu: V,
+    /// `dt · v_s`.
+    ws: V,
+    /// `dt · v_u`.
+    wu: V,
     sum_xs2: V,
-    sum_as2: V,
+    /// `Σ (dt² a_s)²`.
+    sum_g2: V,
 }
 
 /// Triangular-window averages of `x_s` and `x_u` recorded on the fly, one every `D`
@@ -61,19 +71,25 @@ struct BlockSums {
     count: usize,
     sum_xs: V,
     sum_xu: V,
-    /// Sum of the running sums: `Σ (D − k) x_k`, the block's falling-weight sum, built
-    /// with adds alone.
-    fall_xs: V,
-    fall_xu: V,
+    /// The block's rising-weight sums `Σ (k+1) x_k`, one multiply-add per step: with the
+    /// plain sums' adds that balances the FMA and add units.
+    rise_xs: V,
+    rise_xu: V,
 }
 
 /// Which instruction set the kernel runs with.
+///
+/// With FMA (AVX2 + FMA and AVX-512) each multiply-add is fused, one rounding; the
+/// baseline rounds the product and the sum separately. The fused paths agree bit for bit
+/// with each other, and differ from the baseline by rounding alone (bounded and tested).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Isa {
     /// The best the CPU offers, detected at run time (AVX-512, AVX2 + FMA, or baseline).
     #[default]
     Detect,
-    /// The baseline of the build target (SSE2 on x86-64).
+    /// AVX2 + FMA even where AVX-512 is available (the baseline where it is not).
+    Avx2,
+    /// The baseline of the build target (SSE2 on x86-64), unfused.
     Baseline,
 }
 
@@ -104,10 +120,11 @@ impl LaneBatch {
                 let (ks, cn) = points[(c * LANES + l).min(points.len() - 1)];
                 let co = Coefficients::new(cn, bounds);
                 let ch = &mut chunks[c];
-                ch.ks[l] = ks;
-                ch.nominal[l] = co.nominal;
-                ch.low[l] = co.low;
-                ch.high[l] = co.high;
+                let (w, f) = (dt / plant.ms, dt * dt / plant.ms);
+                ch.ke[l] = f * ks;
+                ch.nominal[l] = w * co.nominal;
+                ch.low[l] = w * co.low;
+                ch.high[l] = w * co.high;
             }
         }
         let records = vec![ChunkRecord::default(); nchunks];
@@ -123,9 +140,8 @@ impl LaneBatch {
         }
     }
 
-    /// Chooses the instruction set. The kernel's arithmetic is the same IEEE operations in
-    /// the same order on every path (no contraction into FMA), so the bits are the same.
-    /// By default, [`Isa::Detect`].
+    /// Chooses the instruction set (see [`Isa`] for what it changes in the bits). By
+    /// default, [`Isa::Detect`].
     pub fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
     }
@@ -173,13 +189,13 @@ impl LaneBatch {
     /// State `[x_s, x_u, v_s, v_u]` of lane `i`.
     pub fn state(&self, i: usize) -> [f64; 4] {
         let (c, l) = (&self.chunks[i / LANES], i % LANES);
-        [c.xs[l], c.xu[l], c.vs[l], c.vu[l]]
+        [c.xs[l], c.xu[l], c.ws[l] / self.dt, c.wu[l] / self.dt]
     }
 
     /// Accumulated `(Σ x_s², Σ a_s²)` of lane `i`.
     pub fn sums(&self, i: usize) -> (f64, f64) {
         let (c, l) = (&self.chunks[i / LANES], i % LANES);
-        (c.sum_xs2[l], c.sum_as2[l])
+        (c.sum_xs2[l], c.sum_g2[l] / self.dt.powi(4))
     }
 
     /// The first lane whose state is not finite, if any.
@@ -210,20 +226,29 @@ impl LaneBatch {
         road: &[f64],
         accumulate: bool,
     ) {
-        let step = Step::<L, REC> {
-            chunks: &mut self.chunks,
-            records: &mut self.records,
-            every: self.record_every.max(1),
-            plant: self.plant,
-            dt: self.dt,
-            road,
-            scheme,
-            accumulate,
-            law: std::marker::PhantomData,
+        let scaled = Scaled {
+            r: self.plant.ms / self.plant.mu,
+            t2: self.dt * self.dt * self.plant.kt / self.plant.mu,
         };
-        match self.isa {
-            Isa::Detect => pulp::Arch::new().dispatch(step),
-            Isa::Baseline => step.run(),
+        macro_rules! step {
+            ($m:ty) => {
+                Step::<L, REC, $m> {
+                    chunks: &mut self.chunks,
+                    records: &mut self.records,
+                    every: self.record_every.max(1),
+                    scaled,
+                    road,
+                    scheme,
+                    accumulate,
+                    law: std::marker::PhantomData,
+                }
+            };
+        }
+        use pulp::Simd;
+        match (self.isa, pulp::x86::V3::try_new()) {
+            (Isa::Detect, Some(_)) => pulp::Arch::new().dispatch(step!(Fused)),
+            (Isa::Avx2, Some(v3)) => Simd::vectorize(v3, step!(Fused)),
+            (Isa::Baseline, _) | (_, None) => step!(Separate).run(),
         }
         if accumulate {
             self.accumulated += road.len() as u64;
@@ -231,36 +256,84 @@ impl LaneBatch {
     }
 }
 
+/// Plant constants of the scaled step: `M_s / M_u` and `dt² k_t / M_u`.
+#[derive(Debug, Clone, Copy)]
+struct Scaled {
+    r: f64,
+    t2: f64,
+}
+
+/// A multiply-add, fused or not.
+trait Madd {
+    fn madd(a: f64, b: f64, c: f64) -> f64;
+}
+
+/// One rounding (FMA): only where the instruction exists, or it would be a library call.
+struct Fused;
+impl Madd for Fused {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}
+
+/// Two roundings.
+struct Separate;
+impl Madd for Separate {
+    #[inline(always)]
+    fn madd(a: f64, b: f64, c: f64) -> f64 {
+        a * b + c
+    }
+}
+
 /// One call of the kernel over every chunk, as a `pulp` operation so that it is compiled
 /// once per instruction set and chosen at run time.
-struct Step<'a, L, const REC: bool> {
+struct Step<'a, L, const REC: bool, M> {
     chunks: &'a mut [Chunk],
     records: &'a mut [ChunkRecord],
     every: usize,
-    plant: Plant,
-    dt: f64,
+    scaled: Scaled,
     road: &'a [f64],
     scheme: Scheme,
     accumulate: bool,
-    law: std::marker::PhantomData<L>,
+    law: std::marker::PhantomData<(L, M)>,
 }
 
-impl<L: DamperLaw, const REC: bool> Step<'_, L, REC> {
+impl<L: DamperLaw, const REC: bool, M: Madd> Step<'_, L, REC, M> {
     #[inline(always)]
     fn run(self) {
-        let (p, dt, every, road) = (self.plant, self.dt, self.every, self.road);
+        let (p, every, road) = (self.scaled, self.every, self.road);
+        if self.scheme == Scheme::Euler && !REC {
+            // Two chunks at a time: 32 lanes of independent work hide the step's latency
+            // chain, and without a recorder's sums they still fit in the registers.
+            let mut pairs = self.chunks.chunks_exact_mut(2);
+            for pair in &mut pairs {
+                let [a, b] = pair else { unreachable!("pairs") };
+                match self.accumulate {
+                    true => euler_pair::<L, M, true>(a, b, p, road),
+                    false => euler_pair::<L, M, false>(a, b, p, road),
+                }
+            }
+            if let ([ch], Some(rec)) = (pairs.into_remainder(), self.records.last_mut()) {
+                match self.accumulate {
+                    true => euler::<L, M, true, false>(ch, rec, every, p, road),
+                    false => euler::<L, M, false, false>(ch, rec, every, p, road),
+                }
+            }
+            return;
+        }
         for (ch, rec) in self.chunks.iter_mut().zip(self.records.iter_mut()) {
             match (self.scheme, self.accumulate) {
-                (Scheme::Euler, true) => euler::<L, true, REC>(ch, rec, every, &p, dt, road),
-                (Scheme::Euler, false) => euler::<L, false, REC>(ch, rec, every, &p, dt, road),
-                (Scheme::Rk4, true) => rk4::<L, true, REC>(ch, rec, every, &p, dt, road),
-                (Scheme::Rk4, false) => rk4::<L, false, REC>(ch, rec, every, &p, dt, road),
+                (Scheme::Euler, true) => euler::<L, M, true, REC>(ch, rec, every, p, road),
+                (Scheme::Euler, false) => euler::<L, M, false, REC>(ch, rec, every, p, road),
+                (Scheme::Rk4, true) => rk4::<L, M, true, REC>(ch, rec, every, p, road),
+                (Scheme::Rk4, false) => rk4::<L, M, false, REC>(ch, rec, every, p, road),
             }
         }
     }
 }
 
-impl<L: DamperLaw, const REC: bool> pulp::WithSimd for Step<'_, L, REC> {
+impl<L: DamperLaw, const REC: bool, M: Madd> pulp::WithSimd for Step<'_, L, REC, M> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
@@ -268,18 +341,28 @@ impl<L: DamperLaw, const REC: bool> pulp::WithSimd for Step<'_, L, REC> {
     }
 }
 
-/// Suspension force on the wheel (spring + damper), N.
+/// `dt² / M_s` times the suspension force on the wheel (damper + spring), i.e. the step's
+/// change of `w_s` with its sign flipped, from the scaled state.
 #[inline(always)]
-fn suspension<L: DamperLaw>(ch: &Chunk, l: usize, xs: f64, xu: f64, vs: f64, vu: f64) -> f64 {
+fn suspension<L: DamperLaw, M: Madd>(
+    ch: &Chunk,
+    l: usize,
+    xs: f64,
+    xu: f64,
+    ws: f64,
+    wu: f64,
+) -> f64 {
     let co = Coefficients { nominal: ch.nominal[l], low: ch.low[l], high: ch.high[l] };
-    L::force(&co, vs, vu) + ch.ks[l] * (xs - xu)
+    // The laws are homogeneous of degree one in (c, v), so scaled coefficients times
+    // scaled velocities give the scaled force.
+    M::madd(ch.ke[l], xs - xu, L::force(&co, ws, wu))
 }
 
 /// Adds the step's starting state to the block's plain and rising-weight sums; at a block's
 /// end emits `(rise_prev + (D+1) sum − rise) / (D (D+1))`, the triangular average over this
 /// block and the one before.
 #[inline(always)]
-fn record<const REC: bool>(
+fn record<M: Madd, const REC: bool>(
     sums: &mut BlockSums,
     rec: &mut ChunkRecord,
     every: usize,
@@ -287,11 +370,12 @@ fn record<const REC: bool>(
     xu: &V,
 ) {
     if REC {
+        let k = (sums.count + 1) as f64;
         for l in 0..LANES {
             sums.sum_xs[l] += xs[l];
             sums.sum_xu[l] += xu[l];
-            sums.fall_xs[l] += sums.sum_xs[l];
-            sums.fall_xu[l] += sums.sum_xu[l];
+            sums.rise_xs[l] = M::madd(k, xs[l], sums.rise_xs[l]);
+            sums.rise_xu[l] = M::madd(k, xu[l], sums.rise_xu[l]);
         }
         sums.count += 1;
         if sums.count == every {
@@ -304,101 +388,167 @@ fn record<const REC: bool>(
 }
 
 /// Ends a block: pushes the triangular average over it and the block before. The
-/// block's rising-weight sum `Σ (k+1) x_k` is `(D+1) S − F`; the output is
-/// `rise_prev + F` over `D (D+1)`.
+/// block's falling-weight sum `Σ (D − k) x_k` is `(D+1) S − R`; the output is
+/// `R_prev + (D+1) S − R` over `D (D+1)`.
 #[inline(never)]
 fn emit(sums: BlockSums, rec: &mut ChunkRecord, every: usize) {
     let d = every as f64;
     let norm = 1.0 / (d * (d + 1.0));
     if rec.blocks > 0 {
-        let tri = |prev: &V, fall: &V| -> V { std::array::from_fn(|l| (prev[l] + fall[l]) * norm) };
-        rec.xs.push(tri(&rec.prev_rise_xs, &sums.fall_xs));
-        rec.xu.push(tri(&rec.prev_rise_xu, &sums.fall_xu));
+        let tri = |prev: &V, sum: &V, rise: &V| -> V {
+            std::array::from_fn(|l| (prev[l] + ((d + 1.0) * sum[l] - rise[l])) * norm)
+        };
+        rec.xs.push(tri(&rec.prev_rise_xs, &sums.sum_xs, &sums.rise_xs));
+        rec.xu.push(tri(&rec.prev_rise_xu, &sums.sum_xu, &sums.rise_xu));
     }
-    rec.prev_rise_xs = std::array::from_fn(|l| (d + 1.0) * sums.sum_xs[l] - sums.fall_xs[l]);
-    rec.prev_rise_xu = std::array::from_fn(|l| (d + 1.0) * sums.sum_xu[l] - sums.fall_xu[l]);
+    rec.prev_rise_xs = sums.rise_xs;
+    rec.prev_rise_xu = sums.rise_xu;
     rec.blocks += 1;
 }
 
-/// The kernel loop both schemes share: the chunk's state and sums live in locals for the
-/// block; each step records, then advances every lane with `step` (from the lane's state
-/// `[x_s, x_u, v_s, v_u]` and the road sample to the next state and the body acceleration
-/// at the start of the step) and accumulates.
+/// A chunk's state and sums as the kernel's locals: `[x_s, x_u, w_s, w_u, Σx_s², Σg²]`.
+type Locals = [V; 6];
+
+fn load(ch: &Chunk) -> Locals {
+    [ch.xs, ch.xu, ch.ws, ch.wu, ch.sum_xs2, ch.sum_g2]
+}
+
+fn store(ch: &mut Chunk, [xs, xu, ws, wu, s1, s2]: Locals) {
+    (ch.xs, ch.xu, ch.ws, ch.wu, ch.sum_xs2, ch.sum_g2) = (xs, xu, ws, wu, s1, s2);
+}
+
+/// One step of every lane of a chunk with `step` (from the lane's scaled state
+/// `[x_s, x_u, w_s, w_u]` and the road sample to the next state and `dt² a_s` at the start
+/// of the step), accumulating the step's starting `x_s²` and `(dt² a_s)²`.
 #[inline(always)]
-fn kernel<const ACC: bool, const REC: bool>(
+fn lanes<M: Madd, const ACC: bool>(
+    ch: &Chunk,
+    z: f64,
+    st: &mut Locals,
+    step: &impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
+) {
+    let [xs, xu, ws, wu, s1, s2] = st;
+    for l in 0..LANES {
+        let ([x, u, v, w], g) = step(ch, l, z, [xs[l], xu[l], ws[l], wu[l]]);
+        if ACC {
+            s1[l] = M::madd(xs[l], xs[l], s1[l]);
+            s2[l] = M::madd(g, g, s2[l]);
+        }
+        (xs[l], xu[l], ws[l], wu[l]) = (x, u, v, w);
+    }
+}
+
+/// The kernel loop both schemes share: the chunk's state and sums live in locals for the
+/// block; each step records, then advances every lane.
+#[inline(always)]
+fn kernel<M: Madd, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
     road: &[f64],
     step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
 ) {
-    let (mut xs, mut xu, mut vs, mut vu) = (ch.xs, ch.xu, ch.vs, ch.vu);
-    let (mut s1, mut s2) = (ch.sum_xs2, ch.sum_as2);
+    let mut st = load(ch);
     let mut sums = rec.sums;
     for &z in road {
-        record::<REC>(&mut sums, rec, every, &xs, &xu);
-        for l in 0..LANES {
-            let ([x, u, v, w], a_s) = step(ch, l, z, [xs[l], xu[l], vs[l], vu[l]]);
-            if ACC {
-                s1[l] += xs[l] * xs[l];
-                s2[l] += a_s * a_s;
-            }
-            (xs[l], xu[l], vs[l], vu[l]) = (x, u, v, w);
-        }
+        record::<M, REC>(&mut sums, rec, every, &st[0], &st[1]);
+        lanes::<M, ACC>(ch, z, &mut st, &step);
     }
-    (ch.xs, ch.xu, ch.vs, ch.vu) = (xs, xu, vs, vu);
-    (ch.sum_xs2, ch.sum_as2) = (s1, s2);
+    store(ch, st);
     rec.sums = sums;
 }
 
+/// [`kernel`] over two chunks at once, without recording.
 #[inline(always)]
-fn euler<L: DamperLaw, const ACC: bool, const REC: bool>(
-    ch: &mut Chunk,
-    rec: &mut ChunkRecord,
-    every: usize,
-    p: &Plant,
-    dt: f64,
+fn kernel_pair<M: Madd, const ACC: bool>(
+    a: &mut Chunk,
+    b: &mut Chunk,
     road: &[f64],
+    step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
 ) {
-    let (inv_ms, inv_mu, kt) = (1.0 / p.ms, 1.0 / p.mu, p.kt);
-    kernel::<ACC, REC>(ch, rec, every, road, |ch, l, z, [x, u, v, w]| {
-        let f = suspension::<L>(ch, l, x, u, v, w);
-        let a_s = -f * inv_ms;
-        let a_u = (f + kt * (z - u)) * inv_mu;
-        ([x + dt * v, u + dt * w, v + dt * a_s, w + dt * a_u], a_s)
-    });
+    let (mut sa, mut sb) = (load(a), load(b));
+    for &z in road {
+        lanes::<M, ACC>(a, z, &mut sa, &step);
+        lanes::<M, ACC>(b, z, &mut sb, &step);
+    }
+    store(a, sa);
+    store(b, sb);
 }
 
+/// The Euler step in scaled units (see [`euler`]).
 #[inline(always)]
-fn rk4<L: DamperLaw, const ACC: bool, const REC: bool>(
+fn euler_step<L: DamperLaw, M: Madd>(
+    p: Scaled,
+    ch: &Chunk,
+    l: usize,
+    z: f64,
+    [x, u, v, w]: [f64; 4],
+) -> ([f64; 4], f64) {
+    let g = suspension::<L, M>(ch, l, x, u, v, w);
+    let wu = M::madd(p.r, g, M::madd(p.t2, z - u, w));
+    ([x + v, u + w, v - g, wu], g)
+}
+
+/// Forward Euler over two chunks at once.
+#[inline(always)]
+fn euler_pair<L: DamperLaw, M: Madd, const ACC: bool>(
+    a: &mut Chunk,
+    b: &mut Chunk,
+    p: Scaled,
+    road: &[f64],
+) {
+    kernel_pair::<M, ACC>(a, b, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
+}
+
+/// Forward Euler in scaled units: `x' = x + w`, `w_s' = w_s − g`,
+/// `w_u' = w_u + (M_s/M_u) g + (dt² k_t/M_u)(z − x_u)` with `g = dt² F / M_s`.
+#[inline(always)]
+fn euler<L: DamperLaw, M: Madd, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
-    p: &Plant,
-    dt: f64,
+    p: Scaled,
     road: &[f64],
 ) {
-    let (inv_ms, inv_mu, kt) = (1.0 / p.ms, 1.0 / p.mu, p.kt);
-    let (h2, h6) = (0.5 * dt, dt / 6.0);
-    kernel::<ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
-        let acc = |xs: f64, xu: f64, vs: f64, vu: f64| {
-            let f = suspension::<L>(ch, l, xs, xu, vs, vu);
-            (-f * inv_ms, (f + kt * (z - xu)) * inv_mu)
+    kernel::<M, ACC, REC>(ch, rec, every, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
+}
+
+/// Classical RK4 in the same scaled units (the road held over the step): with `w = dt v`
+/// the stages' increments are `Δx = w` and `Δw = dt² a`, so the step is the textbook
+/// one with unit step.
+#[inline(always)]
+fn rk4<L: DamperLaw, M: Madd, const ACC: bool, const REC: bool>(
+    ch: &mut Chunk,
+    rec: &mut ChunkRecord,
+    every: usize,
+    p: Scaled,
+    road: &[f64],
+) {
+    let h6 = 1.0 / 6.0;
+    kernel::<M, ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
+        // (Δw_s, Δw_u) over a unit step at a state.
+        let acc = |xs: f64, xu: f64, ws: f64, wu: f64| {
+            let g = suspension::<L, M>(ch, l, xs, xu, ws, wu);
+            (-g, M::madd(p.r, g, p.t2 * (z - xu)), g)
         };
-        let (a1, b1) = acc(x0, u0, v0, w0);
-        let (x1, u1, v1, w1) = (x0 + h2 * v0, u0 + h2 * w0, v0 + h2 * a1, w0 + h2 * b1);
-        let (a2, b2) = acc(x1, u1, v1, w1);
-        let (x2, u2, v2, w2) = (x0 + h2 * v1, u0 + h2 * w1, v0 + h2 * a2, w0 + h2 * b2);
-        let (a3, b3) = acc(x2, u2, v2, w2);
-        let (x3, u3, v3, w3) = (x0 + dt * v2, u0 + dt * w2, v0 + dt * a3, w0 + dt * b3);
-        let (a4, b4) = acc(x3, u3, v3, w3);
+        // The state half a step along the increments (dx_s, dx_u, dw_s, dw_u).
+        let half = |dx: f64, du: f64, dv: f64, dw: f64| {
+            (M::madd(0.5, dx, x0), M::madd(0.5, du, u0), M::madd(0.5, dv, v0), M::madd(0.5, dw, w0))
+        };
+        let (a1, b1, g1) = acc(x0, u0, v0, w0);
+        let (x1, u1, v1, w1) = half(v0, w0, a1, b1);
+        let (a2, b2, _) = acc(x1, u1, v1, w1);
+        let (x2, u2, v2, w2) = half(v1, w1, a2, b2);
+        let (a3, b3, _) = acc(x2, u2, v2, w2);
+        let (x3, u3, v3, w3) = (x0 + v2, u0 + w2, v0 + a3, w0 + b3);
+        let (a4, b4, _) = acc(x3, u3, v3, w3);
         let next = [
-            x0 + h6 * (v0 + 2.0 * (v1 + v2) + v3),
-            u0 + h6 * (w0 + 2.0 * (w1 + w2) + w3),
-            v0 + h6 * (a1 + 2.0 * (a2 + a3) + a4),
-            w0 + h6 * (b1 + 2.0 * (b2 + b3) + b4),
+            M::madd(h6, v0 + 2.0 * (v1 + v2) + v3, x0),
+            M::madd(h6, w0 + 2.0 * (w1 + w2) + w3, u0),
+            M::madd(h6, a1 + 2.0 * (a2 + a3) + a4, v0),
+            M::madd(h6, b1 + 2.0 * (b2 + b3) + b4, w0),
         ];
-        (next, a1)
+        (next, g1)
     });
 }
 
@@ -495,44 +645,91 @@ mod tests {
         }
     }
 
-    /// Every instruction set gives the same bits, for every law and scheme.
-    #[test]
-    fn instruction_sets_agree_bit_for_bit() {
-        let pts: Vec<(f64, f64)> =
-            (0..11).map(|i| (1e2 * 2f64.powi(i), 1e5 / 2f64.powi(i))).collect();
-        let road: Vec<f64> = (0..3000).map(|i| ((i * 7919) % 1000) as f64 * 1e-5 - 5e-3).collect();
-        fn run<L: DamperLaw>(
-            pts: &[(f64, f64)],
-            road: &[f64],
-            scheme: Scheme,
-            isa: Isa,
-        ) -> LaneBatch {
-            let mut b = LaneBatch::new(
-                Plant { ms: 250.0, mu: 25.0, kt: 1e5 },
-                pts,
-                Bounds::default(),
-                1e-4,
-            );
-            b.set_isa(isa);
+    fn run_isa<L: DamperLaw>(
+        pts: &[(f64, f64)],
+        road: &[f64],
+        scheme: Scheme,
+        isa: Isa,
+        recording: bool,
+    ) -> LaneBatch {
+        let mut b = LaneBatch::new(plant(), pts, Bounds::default(), 1e-4);
+        b.set_isa(isa);
+        if recording {
             b.record_every(7);
             b.advance_recording::<L>(scheme, road, true);
-            b
+        } else {
+            b.advance::<L>(scheme, road, true);
         }
-        for scheme in [Scheme::Euler, Scheme::Rk4] {
-            let (mut a, mut b) = (
-                run::<Groundhook>(&pts, &road, scheme, Isa::Detect),
-                run::<Groundhook>(&pts, &road, scheme, Isa::Baseline),
-            );
-            for i in 0..pts.len() {
-                assert_eq!(a.state(i), b.state(i));
-                assert_eq!(a.sums(i), b.sums(i));
+        b
+    }
+
+    fn test_points() -> Vec<(f64, f64)> {
+        // Three chunks: a pair for the two-chunk Euler path and a single one.
+        (0..40).map(|i| (1e2 * 1.2f64.powi(i), 1e5 / 1.2f64.powi(i))).collect()
+    }
+
+    fn test_road() -> Vec<f64> {
+        (0..3000).map(|i| ((i * 7919) % 1000) as f64 * 1e-5 - 5e-3).collect()
+    }
+
+    /// The fused paths (AVX-512 and AVX2 + FMA) give the same bits for every law and
+    /// scheme, and so do the two-chunk and one-chunk Euler loops (plain and recording).
+    #[test]
+    fn fused_instruction_sets_agree_bit_for_bit() {
+        let (pts, road) = (test_points(), test_road());
+        fn check<L: DamperLaw>(pts: &[(f64, f64)], road: &[f64]) {
+            for scheme in [Scheme::Euler, Scheme::Rk4] {
+                let mut a = run_isa::<L>(pts, road, scheme, Isa::Detect, true);
+                let mut b = run_isa::<L>(pts, road, scheme, Isa::Avx2, true);
+                let c = run_isa::<L>(pts, road, scheme, Isa::Detect, false);
+                for i in 0..pts.len() {
+                    assert_eq!(a.state(i), b.state(i), "{scheme} lane {i}");
+                    assert_eq!(a.sums(i), b.sums(i), "{scheme} lane {i}");
+                    assert_eq!(a.state(i), c.state(i), "{scheme} lane {i}, recording or not");
+                    assert_eq!(a.sums(i), c.sums(i), "{scheme} lane {i}, recording or not");
+                }
+                assert_eq!(a.take_records(), b.take_records());
             }
-            assert_eq!(a.take_records(), b.take_records());
-            let (a, b) = (
-                run::<Passive>(&pts, &road, scheme, Isa::Detect),
-                run::<Passive>(&pts, &road, scheme, Isa::Baseline),
-            );
-            assert_eq!(a.state(3), b.state(3));
+        }
+        check::<Passive>(&pts, &road);
+        check::<Skyhook>(&pts, &road);
+        check::<Groundhook>(&pts, &road);
+    }
+
+    /// Without FMA every multiply-add rounds twice instead of once: at most one extra
+    /// rounding of ½ ulp per operation and step. The scheme is stable (errors are not
+    /// amplified), so after `N` steps the paths differ by at most about (operations per
+    /// step) · ε · N relative to the state's scale; the bound below allows 64 ε N.
+    #[test]
+    fn baseline_differs_from_fused_by_rounding_alone() {
+        let (pts, road) = (test_points(), test_road());
+        let tol = 64.0 * f64::EPSILON * road.len() as f64;
+        fn check<L: DamperLaw>(pts: &[(f64, f64)], road: &[f64], tol: f64) -> f64 {
+            let mut worst = 0.0f64;
+            for scheme in [Scheme::Euler, Scheme::Rk4] {
+                let a = run_isa::<L>(pts, road, scheme, Isa::Detect, false);
+                let b = run_isa::<L>(pts, road, scheme, Isa::Baseline, false);
+                for i in 0..pts.len() {
+                    let (sa, sb) = (a.state(i), b.state(i));
+                    let scale = sa.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    for k in 0..4 {
+                        let d = (sa[k] - sb[k]).abs() / scale;
+                        assert!(d <= tol, "{scheme} lane {i} state {k}: {d:e} > {tol:e}");
+                        worst = worst.max(d);
+                    }
+                    let ((a1, a2), (b1, b2)) = (a.sums(i), b.sums(i));
+                    assert!((a1 - b1).abs() <= tol * a1, "{scheme} lane {i} Σx²");
+                    assert!((a2 - b2).abs() <= tol * a2, "{scheme} lane {i} Σa²");
+                }
+            }
+            worst
+        }
+        let worst = check::<Passive>(&pts, &road, tol)
+            .max(check::<Skyhook>(&pts, &road, tol))
+            .max(check::<Groundhook>(&pts, &road, tol));
+        // The paths must really differ where FMA exists, or this test tests nothing.
+        if pulp::x86::V3::try_new().is_some() {
+            assert!(worst > 0.0);
         }
     }
 
