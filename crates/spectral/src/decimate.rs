@@ -52,7 +52,7 @@ const CASCADE_RIPPLE: f64 = 1e-3;
 /// per ripple lobe of the stage longest in input samples. Each output costs one dot
 /// product per stage (nothing is computed for the discarded samples), so the cost per
 /// input sample is [`DecimatorDesign::taps_per_input_sample`] multiply-adds plus one
-/// history write per stage input.
+/// copy per stage input (blocks are filtered stage by stage).
 ///
 /// A large prime factor cannot be split and makes one long stage (factor 9973: about
 /// 25 taps per input sample).
@@ -223,40 +223,46 @@ pub struct Decimator {
 struct StageState {
     factor: usize,
     taps: Arc<[f64]>,
-    /// The last `L` inputs stored twice over, so that they are always one contiguous
-    /// slice, newest first, starting at `newest`.
-    history: Vec<f64>,
-    newest: usize,
+    /// The inputs in time order: the last `L − 1` of earlier blocks (zeros at the start),
+    /// then the current block, so that every output's window is one contiguous slice.
+    window: Vec<f64>,
     /// Inputs since the last output; an output is due when it is 0.
     phase: usize,
 }
 
 impl StageState {
-    fn push(&mut self, x: f64) -> Option<f64> {
+    /// Appends the outputs due within `input` to `out`.
+    fn process(&mut self, input: &[f64], out: &mut Vec<f64>) {
         let len = self.taps.len();
-        self.newest = if self.newest == 0 { len - 1 } else { self.newest - 1 };
-        self.history[self.newest] = x;
-        self.history[self.newest + len] = x;
-        let due = self.phase == 0;
-        self.phase += 1;
-        if self.phase == self.factor {
-            self.phase = 0;
+        let base = self.window.len();
+        self.window.extend_from_slice(input);
+        // The first due input of the block, then every `factor`-th.
+        let mut i = (self.factor - self.phase) % self.factor;
+        while i < input.len() {
+            let n = base + i;
+            out.push(dot_newest_first(&self.taps, &self.window[n + 1 - len..=n]));
+            i += self.factor;
         }
-        due.then(|| dot(&self.taps, &self.history[self.newest..self.newest + len]))
+        self.phase = (self.phase + input.len()) % self.factor;
+        let keep = self.window.len() - (len - 1);
+        self.window.drain(..keep);
     }
 }
 
-/// A dot product in a fixed order (four running sums), so the result depends only on
-/// the data, never on how the input was split into blocks.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+/// `Σ_j a[j] · w[L−1−j]` — taps against a time-ordered window, newest sample first — in
+/// a fixed order (four running sums), so the result depends only on the data, never on
+/// how the input was split into blocks.
+fn dot_newest_first(a: &[f64], w: &[f64]) -> f64 {
+    let n = a.len();
+    let b = |j: usize| w[n - 1 - j];
+    let body = n / 4 * 4;
     let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
+    for k in (0..body).step_by(4) {
         for i in 0..4 {
-            acc[i] += x[i] * y[i];
+            acc[i] += a[k + i] * b(k + i);
         }
     }
+    let tail: f64 = (body..n).map(|j| a[j] * b(j)).sum();
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
@@ -269,8 +275,7 @@ impl Decimator {
             .map(|s| StageState {
                 factor: s.factor,
                 taps: Arc::clone(&s.taps),
-                history: vec![0.0; 2 * s.taps.len()],
-                newest: 0,
+                window: vec![0.0; s.taps.len() - 1],
                 phase: 0,
             })
             .collect();
@@ -280,21 +285,27 @@ impl Decimator {
     /// Feeds one input sample; returns an output on every `factor`-th call, the first
     /// call included.
     pub fn push(&mut self, x: f64) -> Option<f64> {
-        let mut v = x;
-        for s in &mut self.stages {
-            v = s.push(v)?;
-        }
-        Some(v)
+        let mut out = Vec::with_capacity(1);
+        self.process(&[x], &mut out);
+        out.pop()
     }
 
-    /// Feeds a block and appends the outputs it produces to `out`. The outputs do not
-    /// depend on how the input is split into blocks, to the bit.
+    /// Feeds a block and appends the outputs it produces to `out`, stage by stage over
+    /// the whole block. The outputs do not depend on how the input is split into blocks,
+    /// to the bit.
     pub fn process(&mut self, input: &[f64], out: &mut Vec<f64>) {
-        for &x in input {
-            if let Some(y) = self.push(x) {
-                out.push(y);
-            }
+        let Some((last, first)) = self.stages.split_last_mut() else {
+            out.extend_from_slice(input);
+            return;
+        };
+        let mut block = input.to_vec();
+        let mut next = Vec::with_capacity(input.len() / 2 + 1);
+        for s in first {
+            next.clear();
+            s.process(&block, &mut next);
+            std::mem::swap(&mut block, &mut next);
         }
+        last.process(&block, out);
     }
 }
 
