@@ -220,10 +220,32 @@ impl LaneBatch {
         self.advance_impl::<L, true>(scheme, road, accumulate);
     }
 
+    /// As [`advance`](Self::advance) with a road per lane column: at step `t`, lane `i`
+    /// of every chunk sees `road[t][i % LANES]`. For lanes that are many points each
+    /// over its own road (a chunk of one point over `LANES` independent roads).
+    pub fn advance_per_lane<L: DamperLaw>(
+        &mut self,
+        scheme: Scheme,
+        road: &[[f64; LANES]],
+        accumulate: bool,
+    ) {
+        self.advance_impl::<L, false>(scheme, road, accumulate);
+    }
+
+    /// As [`advance_per_lane`](Self::advance_per_lane), and also records block means.
+    pub fn advance_recording_per_lane<L: DamperLaw>(
+        &mut self,
+        scheme: Scheme,
+        road: &[[f64; LANES]],
+        accumulate: bool,
+    ) {
+        self.advance_impl::<L, true>(scheme, road, accumulate);
+    }
+
     fn advance_impl<L: DamperLaw, const REC: bool>(
         &mut self,
         scheme: Scheme,
-        road: &[f64],
+        road: impl RoadSamples,
         accumulate: bool,
     ) {
         let scaled = Scaled {
@@ -232,7 +254,7 @@ impl LaneBatch {
         };
         macro_rules! step {
             ($m:ty) => {
-                Step::<L, REC, $m> {
+                Step::<L, REC, $m, _> {
                     chunks: &mut self.chunks,
                     records: &mut self.records,
                     every: self.record_every.max(1),
@@ -253,6 +275,49 @@ impl LaneBatch {
         if accumulate {
             self.accumulated += road.len() as u64;
         }
+    }
+}
+
+/// The road samples of a block of steps: one per step shared by every lane, or one per
+/// lane column.
+trait RoadSamples: Copy {
+    /// What one step gives.
+    type Row: Copy;
+    /// Steps in the block.
+    fn len(self) -> usize;
+    /// The rows in time order.
+    fn rows(self) -> impl Iterator<Item = Self::Row>;
+    /// Lane `l`'s sample from a row.
+    fn lane(row: Self::Row, l: usize) -> f64;
+}
+
+impl RoadSamples for &[f64] {
+    type Row = f64;
+    fn len(self) -> usize {
+        <[f64]>::len(self)
+    }
+    #[inline(always)]
+    fn rows(self) -> impl Iterator<Item = f64> {
+        self.iter().copied()
+    }
+    #[inline(always)]
+    fn lane(row: f64, _: usize) -> f64 {
+        row
+    }
+}
+
+impl<'a> RoadSamples for &'a [V] {
+    type Row = &'a V;
+    fn len(self) -> usize {
+        <[V]>::len(self)
+    }
+    #[inline(always)]
+    fn rows(self) -> impl Iterator<Item = &'a V> {
+        self.iter()
+    }
+    #[inline(always)]
+    fn lane(row: &'a V, l: usize) -> f64 {
+        row[l]
     }
 }
 
@@ -288,18 +353,18 @@ impl Madd for Separate {
 
 /// One call of the kernel over every chunk, as a `pulp` operation so that it is compiled
 /// once per instruction set and chosen at run time.
-struct Step<'a, L, const REC: bool, M> {
+struct Step<'a, L, const REC: bool, M, R> {
     chunks: &'a mut [Chunk],
     records: &'a mut [ChunkRecord],
     every: usize,
     scaled: Scaled,
-    road: &'a [f64],
+    road: R,
     scheme: Scheme,
     accumulate: bool,
     law: std::marker::PhantomData<(L, M)>,
 }
 
-impl<L: DamperLaw, const REC: bool, M: Madd> Step<'_, L, REC, M> {
+impl<L: DamperLaw, const REC: bool, M: Madd, R: RoadSamples> Step<'_, L, REC, M, R> {
     #[inline(always)]
     fn run(self) {
         let (p, every, road) = (self.scaled, self.every, self.road);
@@ -310,30 +375,32 @@ impl<L: DamperLaw, const REC: bool, M: Madd> Step<'_, L, REC, M> {
             for pair in &mut pairs {
                 let [a, b] = pair else { unreachable!("pairs") };
                 match self.accumulate {
-                    true => euler_pair::<L, M, true>(a, b, p, road),
-                    false => euler_pair::<L, M, false>(a, b, p, road),
+                    true => euler_pair::<L, M, R, true>(a, b, p, road),
+                    false => euler_pair::<L, M, R, false>(a, b, p, road),
                 }
             }
             if let ([ch], Some(rec)) = (pairs.into_remainder(), self.records.last_mut()) {
                 match self.accumulate {
-                    true => euler::<L, M, true, false>(ch, rec, every, p, road),
-                    false => euler::<L, M, false, false>(ch, rec, every, p, road),
+                    true => euler::<L, M, R, true, false>(ch, rec, every, p, road),
+                    false => euler::<L, M, R, false, false>(ch, rec, every, p, road),
                 }
             }
             return;
         }
         for (ch, rec) in self.chunks.iter_mut().zip(self.records.iter_mut()) {
             match (self.scheme, self.accumulate) {
-                (Scheme::Euler, true) => euler::<L, M, true, REC>(ch, rec, every, p, road),
-                (Scheme::Euler, false) => euler::<L, M, false, REC>(ch, rec, every, p, road),
-                (Scheme::Rk4, true) => rk4::<L, M, true, REC>(ch, rec, every, p, road),
-                (Scheme::Rk4, false) => rk4::<L, M, false, REC>(ch, rec, every, p, road),
+                (Scheme::Euler, true) => euler::<L, M, R, true, REC>(ch, rec, every, p, road),
+                (Scheme::Euler, false) => euler::<L, M, R, false, REC>(ch, rec, every, p, road),
+                (Scheme::Rk4, true) => rk4::<L, M, R, true, REC>(ch, rec, every, p, road),
+                (Scheme::Rk4, false) => rk4::<L, M, R, false, REC>(ch, rec, every, p, road),
             }
         }
     }
 }
 
-impl<L: DamperLaw, const REC: bool, M: Madd> pulp::WithSimd for Step<'_, L, REC, M> {
+impl<L: DamperLaw, const REC: bool, M: Madd, R: RoadSamples> pulp::WithSimd
+    for Step<'_, L, REC, M, R>
+{
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
@@ -421,15 +488,15 @@ fn store(ch: &mut Chunk, [xs, xu, ws, wu, s1, s2]: Locals) {
 /// `[x_s, x_u, w_s, w_u]` and the road sample to the next state and `dt² a_s` at the start
 /// of the step), accumulating the step's starting `x_s²` and `(dt² a_s)²`.
 #[inline(always)]
-fn lanes<M: Madd, const ACC: bool>(
+fn lanes<M: Madd, R: RoadSamples, const ACC: bool>(
     ch: &Chunk,
-    z: f64,
+    z: R::Row,
     st: &mut Locals,
     step: &impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
 ) {
     let [xs, xu, ws, wu, s1, s2] = st;
     for l in 0..LANES {
-        let ([x, u, v, w], g) = step(ch, l, z, [xs[l], xu[l], ws[l], wu[l]]);
+        let ([x, u, v, w], g) = step(ch, l, R::lane(z, l), [xs[l], xu[l], ws[l], wu[l]]);
         if ACC {
             s1[l] = M::madd(xs[l], xs[l], s1[l]);
             s2[l] = M::madd(g, g, s2[l]);
@@ -441,18 +508,18 @@ fn lanes<M: Madd, const ACC: bool>(
 /// The kernel loop both schemes share: the chunk's state and sums live in locals for the
 /// block; each step records, then advances every lane.
 #[inline(always)]
-fn kernel<M: Madd, const ACC: bool, const REC: bool>(
+fn kernel<M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
-    road: &[f64],
+    road: R,
     step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
 ) {
     let mut st = load(ch);
     let mut sums = rec.sums;
-    for &z in road {
+    for z in road.rows() {
         record::<M, REC>(&mut sums, rec, every, &st[0], &st[1]);
-        lanes::<M, ACC>(ch, z, &mut st, &step);
+        lanes::<M, R, ACC>(ch, z, &mut st, &step);
     }
     store(ch, st);
     rec.sums = sums;
@@ -460,16 +527,16 @@ fn kernel<M: Madd, const ACC: bool, const REC: bool>(
 
 /// [`kernel`] over two chunks at once, without recording.
 #[inline(always)]
-fn kernel_pair<M: Madd, const ACC: bool>(
+fn kernel_pair<M: Madd, R: RoadSamples, const ACC: bool>(
     a: &mut Chunk,
     b: &mut Chunk,
-    road: &[f64],
+    road: R,
     step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
 ) {
     let (mut sa, mut sb) = (load(a), load(b));
-    for &z in road {
-        lanes::<M, ACC>(a, z, &mut sa, &step);
-        lanes::<M, ACC>(b, z, &mut sb, &step);
+    for z in road.rows() {
+        lanes::<M, R, ACC>(a, z, &mut sa, &step);
+        lanes::<M, R, ACC>(b, z, &mut sb, &step);
     }
     store(a, sa);
     store(b, sb);
@@ -491,41 +558,43 @@ fn euler_step<L: DamperLaw, M: Madd>(
 
 /// Forward Euler over two chunks at once.
 #[inline(always)]
-fn euler_pair<L: DamperLaw, M: Madd, const ACC: bool>(
+fn euler_pair<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool>(
     a: &mut Chunk,
     b: &mut Chunk,
     p: Scaled,
-    road: &[f64],
+    road: R,
 ) {
-    kernel_pair::<M, ACC>(a, b, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
+    kernel_pair::<M, R, ACC>(a, b, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
 }
 
 /// Forward Euler in scaled units: `x' = x + w`, `w_s' = w_s − g`,
 /// `w_u' = w_u + (M_s/M_u) g + (dt² k_t/M_u)(z − x_u)` with `g = dt² F / M_s`.
 #[inline(always)]
-fn euler<L: DamperLaw, M: Madd, const ACC: bool, const REC: bool>(
+fn euler<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
     p: Scaled,
-    road: &[f64],
+    road: R,
 ) {
-    kernel::<M, ACC, REC>(ch, rec, every, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
+    kernel::<M, R, ACC, REC>(ch, rec, every, road, |ch, l, z, s| {
+        euler_step::<L, M>(p, ch, l, z, s)
+    });
 }
 
 /// Classical RK4 in the same scaled units (the road held over the step): with `w = dt v`
 /// the stages' increments are `Δx = w` and `Δw = dt² a`, so the step is the textbook
 /// one with unit step.
 #[inline(always)]
-fn rk4<L: DamperLaw, M: Madd, const ACC: bool, const REC: bool>(
+fn rk4<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
     p: Scaled,
-    road: &[f64],
+    road: R,
 ) {
     let h6 = 1.0 / 6.0;
-    kernel::<M, ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
+    kernel::<M, R, ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
         // (Δw_s, Δw_u) over a unit step at a state.
         let acc = |xs: f64, xu: f64, ws: f64, wu: f64| {
             let g = suspension::<L, M>(ch, l, xs, xu, ws, wu);
@@ -610,6 +679,34 @@ mod tests {
         split.advance::<Skyhook>(Scheme::Rk4, &road[1234..], true);
         assert_eq!(split.state(5), all.state(5));
         assert_eq!(split.accumulated_steps(), 5000);
+    }
+
+    /// With a road per lane column, lane `i` is bit for bit the lane of a one-point batch
+    /// over the shared road `road[·][i % LANES]`, recording or not, for both schemes.
+    #[test]
+    fn per_lane_roads_equal_shared_roads_column_by_column() {
+        let pts: Vec<(f64, f64)> =
+            (0..2 * LANES).map(|i| (1e3 * (1 + i % 5) as f64, 300.0 + 50.0 * i as f64)).collect();
+        let rows: Vec<[f64; LANES]> = (0..2000)
+            .map(|t| std::array::from_fn(|l| (((t + 37 * l) * 7919) % 1000) as f64 * 1e-5 - 5e-3))
+            .collect();
+        for scheme in [Scheme::Euler, Scheme::Rk4] {
+            let mut all = LaneBatch::new(plant(), &pts, Bounds::default(), 1e-4);
+            all.record_every(10);
+            all.advance_per_lane::<Groundhook>(scheme, &rows[..700], true);
+            all.advance_recording_per_lane::<Groundhook>(scheme, &rows[700..], true);
+            let records = all.take_records();
+            for (i, &p) in pts.iter().enumerate() {
+                let column: Vec<f64> = rows.iter().map(|r| r[i % LANES]).collect();
+                let mut one = LaneBatch::new(plant(), &[p], Bounds::default(), 1e-4);
+                one.record_every(10);
+                one.advance::<Groundhook>(scheme, &column[..700], true);
+                one.advance_recording::<Groundhook>(scheme, &column[700..], true);
+                assert_eq!(one.state(0), all.state(i), "{scheme} lane {i}");
+                assert_eq!(one.sums(0), all.sums(i), "{scheme} lane {i}");
+                assert_eq!(one.take_records()[0], records[i], "{scheme} lane {i}");
+            }
+        }
     }
 
     /// Recorded values are the triangular averages of the states at the start of each

@@ -222,7 +222,8 @@ pub struct Decimator {
 #[derive(Debug, Clone)]
 struct StageState {
     factor: usize,
-    taps: Arc<[f64]>,
+    /// The taps in reverse, so that they line up with a time-ordered window.
+    reversed: Arc<[f64]>,
     /// The inputs in time order: the last `L − 1` of earlier blocks (zeros at the start),
     /// then the current block, so that every output's window is one contiguous slice.
     window: Vec<f64>,
@@ -233,14 +234,14 @@ struct StageState {
 impl StageState {
     /// Appends the outputs due within `input` to `out`.
     fn process(&mut self, input: &[f64], out: &mut Vec<f64>) {
-        let len = self.taps.len();
+        let len = self.reversed.len();
         let base = self.window.len();
         self.window.extend_from_slice(input);
         // The first due input of the block, then every `factor`-th.
         let mut i = (self.factor - self.phase) % self.factor;
         while i < input.len() {
             let n = base + i;
-            out.push(dot_newest_first(&self.taps, &self.window[n + 1 - len..=n]));
+            out.push(dot_newest_first(&self.reversed, &self.window[n + 1 - len..=n]));
             i += self.factor;
         }
         self.phase = (self.phase + input.len()) % self.factor;
@@ -249,21 +250,23 @@ impl StageState {
     }
 }
 
-/// `Σ_j a[j] · w[L−1−j]` — taps against a time-ordered window, newest sample first — in
-/// a fixed order (four running sums), so the result depends only on the data, never on
-/// how the input was split into blocks.
-fn dot_newest_first(a: &[f64], w: &[f64]) -> f64 {
-    let n = a.len();
-    let b = |j: usize| w[n - 1 - j];
-    let body = n / 4 * 4;
+/// `Σ_j a[j] · w[L−1−j]` — taps `a` (given reversed, `r[m] = a[L−1−m]`) against a
+/// time-ordered window, newest sample first — in a fixed order: four running sums over
+/// the taps in fours from the newest sample, the leftover oldest taps summed last. The
+/// result depends only on the data, never on how the input was split into blocks; the
+/// fours are read back to front so that they are whole vectors.
+fn dot_newest_first(r: &[f64], w: &[f64]) -> f64 {
+    let n = r.len();
+    let old = n % 4;
+    // acc[t] sums the products whose tap index is ≡ 3 − t (mod 4).
     let mut acc = [0.0; 4];
-    for k in (0..body).step_by(4) {
-        for i in 0..4 {
-            acc[i] += a[k + i] * b(k + i);
+    for (x, y) in r[old..].rchunks_exact(4).zip(w[old..].rchunks_exact(4)) {
+        for t in 0..4 {
+            acc[t] += x[t] * y[t];
         }
     }
-    let tail: f64 = (body..n).map(|j| a[j] * b(j)).sum();
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+    let tail: f64 = (0..old).rev().map(|m| r[m] * w[m]).sum();
+    (acc[3] + acc[2]) + (acc[1] + acc[0]) + tail
 }
 
 impl Decimator {
@@ -274,7 +277,7 @@ impl Decimator {
             .iter()
             .map(|s| StageState {
                 factor: s.factor,
-                taps: Arc::clone(&s.taps),
+                reversed: s.taps.iter().rev().copied().collect(),
                 window: vec![0.0; s.taps.len() - 1],
                 phase: 0,
             })
@@ -331,6 +334,30 @@ mod tests {
         let mut out = Vec::new();
         Decimator::new(d).process(x, &mut out);
         out
+    }
+
+    /// The reversed-taps dot is the plain dot of the taps with the newest-first window,
+    /// summed four ways in tap order with the leftover taps last: the same products in
+    /// the same order, so the same bits, for every remainder of the length mod 4.
+    #[test]
+    fn reversed_dot_equals_the_newest_first_dot_bit_for_bit() {
+        let x = gaussian(64, 9);
+        for n in [1, 4, 5, 6, 7, 31, 32, 33] {
+            let a = &x[..n];
+            let w = &x[20..20 + n];
+            let newest_first: Vec<f64> = w.iter().rev().copied().collect();
+            let mut acc = [0.0; 4];
+            let body = n / 4 * 4;
+            for k in (0..body).step_by(4) {
+                for i in 0..4 {
+                    acc[i] += a[k + i] * newest_first[k + i];
+                }
+            }
+            let tail: f64 = (body..n).map(|j| a[j] * newest_first[j]).sum();
+            let plain = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+            let reversed: Vec<f64> = a.iter().rev().copied().collect();
+            assert_eq!(dot_newest_first(&reversed, w).to_bits(), plain.to_bits(), "n = {n}");
+        }
     }
 
     /// A passband sinusoid comes out as `sin(2π f (m·factor − delay))` to 0.1 % of its

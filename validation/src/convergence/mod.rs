@@ -35,7 +35,7 @@ use rayon::prelude::*;
 use ridemap::cells::{RunSpectra, decimation_correction};
 use ridemap::control::{Bounds, Control, Groundhook, Passive, Skyhook};
 use ridemap::engine::{self, SimParams};
-use ridemap::integrators::{LaneBatch, Plant, Scheme, stationary};
+use ridemap::integrators::{LANES, LaneBatch, Plant, Scheme, stationary};
 use ridemap::model::QuarterCarParams;
 use ridemap::roads::WhiteRoad;
 use ridemap::spectral::{Decimator, DecimatorDesign, PaperEstimate, Welch, real_pair_dft};
@@ -82,7 +82,7 @@ impl Protocol {
     pub fn quick() -> Self {
         Self {
             name: "quick",
-            reps: 16,
+            reps: 32,
             runs: vec![3, 7, 11, 20],
             durations: vec![20.0, 40.0, 80.0, 160.0],
             seed: 1,
@@ -309,10 +309,20 @@ pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress(k, total);
     };
-    let values = (0..protocol.reps)
+    // Groups of at most LANES repetitions, at least one per thread; sizes as even as
+    // possible.
+    let threads = rayon::current_num_threads().max(1);
+    let groups = protocol.reps.div_ceil(LANES).max(threads.min(protocol.reps));
+    let bounds: Vec<std::ops::Range<usize>> = (0..groups)
+        .map(|i| (i * protocol.reps / groups)..((i + 1) * protocol.reps / groups))
+        .collect();
+    let values: Vec<Vec<f64>> = bounds
         .into_par_iter()
-        .map(|rep| ctx.repetition(rep, &pts, &tick))
-        .collect::<Result<Vec<_>>>()?;
+        .map(|reps| ctx.group(reps, &pts, &tick))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     let max_hz = BAND * 0.5 / dt_d;
     let mut exact = vec![0.0; SERIES.len() * steps.len() * 9];
     for (p, &(ks, cs)) in pts.iter().enumerate() {
@@ -339,7 +349,7 @@ pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     })
 }
 
-/// The per-lane accumulators of one controller and duration.
+/// The per-point accumulators of one repetition, controller and duration.
 struct Accumulators {
     welch: Vec<Option<RunSpectra>>,
     paper_h1: Vec<PaperEstimate>,
@@ -348,171 +358,207 @@ struct Accumulators {
 }
 
 impl Setup {
-    fn repetition(
+    /// A group of at most `LANES` repetitions, simulated together: lane `l` of chunk `p`
+    /// is point `p` over repetition `reps.start + l`'s roads (padding lanes repeat the
+    /// first), so that every chunk is full whatever the number of points. A lane's
+    /// arithmetic does not depend on its neighbours, so the grouping changes no bit.
+    fn group(
         &self,
-        rep: usize,
+        reps: std::ops::Range<usize>,
         pts: &[(f64, f64)],
         tick: &(dyn Fn() + Sync),
-    ) -> Result<Vec<f64>> {
+    ) -> Result<Vec<Vec<f64>>> {
         let pr = &self.protocol;
-        let (nd, nn) = (pr.durations.len(), pr.max_runs());
-        let mut out = vec![f64::NAN; CONTROLS.len() * SERIES.len() * nd * nn * 9];
+        let (nd, nn, np, g) = (pr.durations.len(), pr.max_runs(), pts.len(), reps.len());
+        assert!(g <= LANES, "a group fills one chunk's lanes at most");
+        let mut out = vec![vec![f64::NAN; CONTROLS.len() * SERIES.len() * nd * nn * 9]; g];
         let road = WhiteRoad::new(self.sigma, DT)?;
         let s = road.one_sided_psd();
         let d = DECIMATION as u64;
         let dt_d = DT * DECIMATION as f64;
+        let lane_points: Vec<(f64, f64)> =
+            pts.iter().flat_map(|&p| std::iter::repeat_n(p, LANES)).collect();
+        let lane = |p: usize, slot: usize| p * LANES + slot;
         let paper = || PaperEstimate::new(PAPER_OCTAVES).expect("a valid bandwidth");
-        let mut acc: Vec<Vec<Accumulators>> = (0..CONTROLS.len())
+        // acc[slot][control][duration]
+        let mut acc: Vec<Vec<Vec<Accumulators>>> = (0..g)
             .map(|_| {
-                (0..nd)
-                    .map(|_| Accumulators {
-                        welch: vec![None; pts.len()],
-                        paper_h1: (0..pts.len()).map(|_| paper()).collect(),
-                        paper_road: (0..pts.len()).map(|_| paper()).collect(),
-                        ms_sum: vec![0.0; pts.len()],
+                (0..CONTROLS.len())
+                    .map(|_| {
+                        (0..nd)
+                            .map(|_| Accumulators {
+                                welch: vec![None; np],
+                                paper_h1: (0..np).map(|_| paper()).collect(),
+                                paper_road: (0..np).map(|_| paper()).collect(),
+                                ms_sum: vec![0.0; np],
+                            })
+                            .collect()
                     })
                     .collect()
             })
             .collect();
         let last = *self.steps.last().expect("durations");
         for run in 0..nn {
-            let mut stream = road.stream(pr.seed, (rep * nn + run) as u64);
-            let mut dec = Decimator::new(&self.design);
-            let mut zd = Vec::with_capacity(((self.burn_steps + last) / d) as usize + 2);
+            let mut streams: Vec<_> =
+                reps.clone().map(|r| road.stream(pr.seed, (r * nn + run) as u64)).collect();
+            let mut decs: Vec<Decimator> = (0..g).map(|_| Decimator::new(&self.design)).collect();
+            let mut zd: Vec<Vec<f64>> = (0..g)
+                .map(|_| Vec::with_capacity(((self.burn_steps + last) / d) as usize + 2))
+                .collect();
             let mut batches: Vec<LaneBatch> = CONTROLS
                 .iter()
                 .map(|_| {
-                    let mut b = LaneBatch::new(self.plant, pts, self.bounds, DT);
+                    let mut b = LaneBatch::new(self.plant, &lane_points, self.bounds, DT);
                     b.record_every(DECIMATION);
                     b
                 })
                 .collect();
-            let mut buf = vec![0.0; BLOCK];
+            let mut bufs = vec![vec![0.0; BLOCK]; g];
+            let mut rows = vec![[0.0; LANES]; BLOCK];
             let mut feed = |n: u64, batches: &mut [LaneBatch], on: bool| {
                 let mut left = n;
                 while left > 0 {
                     let k = left.min(BLOCK as u64) as usize;
-                    stream.fill(&mut buf[..k]);
-                    dec.process(&buf[..k], &mut zd);
+                    for slot in 0..g {
+                        streams[slot].fill(&mut bufs[slot][..k]);
+                        decs[slot].process(&bufs[slot][..k], &mut zd[slot]);
+                    }
+                    for (t, row) in rows[..k].iter_mut().enumerate() {
+                        for (l, z) in row.iter_mut().enumerate() {
+                            *z = bufs[if l < g { l } else { 0 }][t];
+                        }
+                    }
                     for (b, &c) in batches.iter_mut().zip(&CONTROLS) {
-                        advance(b, c, &buf[..k], on);
+                        advance(b, c, &rows[..k], on);
                     }
                     left -= k as u64;
                 }
             };
             feed(self.burn_steps, &mut batches, false);
             let mut pos = 0;
-            let mut ms = vec![vec![vec![0.0; pts.len()]; nd]; CONTROLS.len()];
+            // ms[control][duration][slot][point] of this run.
+            let mut ms = vec![vec![vec![vec![0.0; np]; g]; nd]; CONTROLS.len()];
             for (di, &end) in self.steps.iter().enumerate() {
                 feed(end - pos, &mut batches, true);
                 pos = end;
                 for (c, b) in batches.iter().enumerate() {
-                    for l in 0..pts.len() {
-                        ms[c][di][l] = b.sums(l).0 / (end as f64 * s);
+                    for slot in 0..g {
+                        for p in 0..np {
+                            ms[c][di][slot][p] = b.sums(lane(p, slot)).0 / (end as f64 * s);
+                        }
                     }
                 }
             }
             // One more block, so that the triangular records reach the last duration's end.
             feed(d, &mut batches, true);
             let skip = (self.burn_steps / d) as usize;
-            let z = &zd[skip..];
             for (c, b) in batches.iter_mut().enumerate() {
-                if let Some(l) = b.first_non_finite() {
-                    let (ks, cs) = pts[l];
+                if let Some(i) = b.first_non_finite() {
+                    let (ks, cs) = lane_points[i];
                     bail!(
-                        "{} blew up at (k_s, c_s) = ({ks}, {cs}) in repetition {rep}, run {run}",
-                        CONTROLS[c].name()
+                        "{} blew up at (k_s, c_s) = ({ks}, {cs}) in repetition {}, run {run}",
+                        CONTROLS[c].name(),
+                        reps.start + i % LANES
                     );
                 }
                 let records = b.take_records();
-                for (di, &end) in self.steps.iter().enumerate() {
-                    let m = (end / d) as usize;
-                    let a = &mut acc[c][di];
-                    let lanes: Vec<(&[f64], &[f64])> = records
-                        .iter()
-                        .take(pts.len())
-                        .map(|(xs, xu)| (&xs[..m], &xu[..m]))
-                        .collect();
-                    let (welch, _) = &self.welch[di];
-                    let spectra = RunSpectra::many(welch, &z[..m], &lanes, dt_d)?;
-                    for (l, sp) in spectra.into_iter().enumerate() {
-                        match &mut a.welch[l] {
-                            None => a.welch[l] = Some(sp),
-                            Some(p) => p.accumulate(&sp)?,
+                for slot in 0..g {
+                    let z = &zd[slot][skip..];
+                    for (di, &end) in self.steps.iter().enumerate() {
+                        let m = (end / d) as usize;
+                        let a = &mut acc[slot][c][di];
+                        let lanes: Vec<(&[f64], &[f64])> = (0..np)
+                            .map(|p| {
+                                let (xs, xu) = &records[lane(p, slot)];
+                                (&xs[..m], &xu[..m])
+                            })
+                            .collect();
+                        let (welch, _) = &self.welch[di];
+                        let spectra = RunSpectra::many(welch, &z[..m], &lanes, dt_d)?;
+                        for (p, sp) in spectra.into_iter().enumerate() {
+                            match &mut a.welch[p] {
+                                None => a.welch[p] = Some(sp),
+                                Some(acc) => acc.accumulate(&sp)?,
+                            }
                         }
-                    }
-                    let (zf, _) = real_pair_dft(&z[..m], &z[..m]);
-                    let corr = &self.paper[di];
-                    let dw = 2.0 * PI / (m as f64 * dt_d);
-                    for (l, &(xs, xu)) in lanes.iter().enumerate() {
-                        let (sf, uf) = real_pair_dft(xs, xu);
-                        // H = X conj(Z) c / |Z|²; magnitudes as √(norm²) (hypot is slow).
-                        let mut h1 = Vec::with_capacity(zf.len());
-                        let mut h2 = Vec::with_capacity(zf.len());
-                        for k in 0..zf.len() {
-                            let g = zf[k].conj() * corr[k] / zf[k].norm_sqr();
-                            h1.push((sf[k] * g).norm_sqr().sqrt());
-                            h2.push((uf[k] * g - 1.0).norm_sqr().sqrt());
+                        let (zf, _) = real_pair_dft(&z[..m], &z[..m]);
+                        let corr = &self.paper[di];
+                        let dw = 2.0 * PI / (m as f64 * dt_d);
+                        for (p, &(xs, xu)) in lanes.iter().enumerate() {
+                            let (sf, uf) = real_pair_dft(xs, xu);
+                            // H = X conj(Z) c / |Z|²; magnitudes as √(norm²) (hypot is slow).
+                            let mut h1 = Vec::with_capacity(zf.len());
+                            let mut h2 = Vec::with_capacity(zf.len());
+                            for k in 0..zf.len() {
+                                let q = zf[k].conj() * corr[k] / zf[k].norm_sqr();
+                                h1.push((sf[k] * q).norm_sqr().sqrt());
+                                h2.push((uf[k] * q - 1.0).norm_sqr().sqrt());
+                            }
+                            a.paper_h1[p].add_magnitudes(&h1, dw)?;
+                            a.paper_road[p].add_magnitudes(&h2, dw)?;
+                            a.ms_sum[p] += ms[c][di][slot][p];
                         }
-                        a.paper_h1[l].add_magnitudes(&h1, dw)?;
-                        a.paper_road[l].add_magnitudes(&h2, dw)?;
-                        a.ms_sum[l] += ms[c][di][l];
                     }
                 }
             }
             let n = run + 1;
-            for c in 0..CONTROLS.len() {
-                for di in 0..nd {
-                    let a = &acc[c][di];
-                    let m = (self.steps[di] / d) as usize;
-                    let dw = 2.0 * PI / (m as f64 * dt_d);
-                    for l in 0..pts.len() {
-                        let w = a.welch[l]
-                            .as_ref()
-                            .expect("a run was added")
-                            .objectives(&self.welch[di].1, self.w_max)?;
-                        let (road_value, _) = a.paper_road[l].peak(dw, self.w_max);
-                        let h1 = a.paper_h1[l].smoothed();
-                        let (_, w_peak) = h1.peak(0.0, self.w_max);
-                        let values = [
-                            h1.band_integral_sq(self.w_max),
-                            w.rms_h1,
-                            a.ms_sum[l] / n as f64,
-                            road_value,
-                            w.roadhold,
-                            w_peak / (2.0 * PI),
-                            w.peak_hz,
-                        ];
-                        for (si, v) in values.into_iter().enumerate() {
-                            if !v.is_finite() {
-                                let (ks, cs) = pts[l];
-                                bail!(
-                                    "{} {} {} is not finite at (k_s, c_s) = ({ks}, {cs}), repetition {rep}",
-                                    CONTROLS[c].name(),
-                                    SERIES[si].0.name(),
-                                    SERIES[si].1.name()
-                                );
+            for (slot, acc) in acc.iter().enumerate() {
+                for (c, acc) in acc.iter().enumerate() {
+                    for (di, a) in acc.iter().enumerate() {
+                        let m = (self.steps[di] / d) as usize;
+                        let dw = 2.0 * PI / (m as f64 * dt_d);
+                        for p in 0..np {
+                            let w = a.welch[p]
+                                .as_ref()
+                                .expect("a run was added")
+                                .objectives(&self.welch[di].1, self.w_max)?;
+                            let (road_value, _) = a.paper_road[p].peak(dw, self.w_max);
+                            let h1 = a.paper_h1[p].smoothed();
+                            let (_, w_peak) = h1.peak(0.0, self.w_max);
+                            let values = [
+                                h1.band_integral_sq(self.w_max),
+                                w.rms_h1,
+                                a.ms_sum[p] / n as f64,
+                                road_value,
+                                w.roadhold,
+                                w_peak / (2.0 * PI),
+                                w.peak_hz,
+                            ];
+                            for (si, v) in values.into_iter().enumerate() {
+                                if !v.is_finite() {
+                                    let (ks, cs) = pts[p];
+                                    bail!(
+                                        "{} {} {} is not finite at (k_s, c_s) = ({ks}, {cs}), repetition {}",
+                                        CONTROLS[c].name(),
+                                        SERIES[si].0.name(),
+                                        SERIES[si].1.name(),
+                                        reps.start + slot
+                                    );
+                                }
+                                out[slot]
+                                    [(((c * SERIES.len() + si) * nd + di) * nn + run) * 9 + p] = v;
                             }
-                            out[(((c * SERIES.len() + si) * nd + di) * nn + run) * 9 + l] = v;
                         }
                     }
                 }
             }
-            tick();
+            for _ in 0..g {
+                tick();
+            }
         }
         Ok(out)
     }
 }
 
-fn advance(b: &mut LaneBatch, control: Control, road: &[f64], on: bool) {
+fn advance(b: &mut LaneBatch, control: Control, road: &[[f64; LANES]], on: bool) {
     let s = Scheme::Euler;
     match (control, on) {
-        (Control::Passive, true) => b.advance_recording::<Passive>(s, road, true),
-        (Control::Passive, false) => b.advance::<Passive>(s, road, false),
-        (Control::Skyhook, true) => b.advance_recording::<Skyhook>(s, road, true),
-        (Control::Skyhook, false) => b.advance::<Skyhook>(s, road, false),
-        (Control::Groundhook, true) => b.advance_recording::<Groundhook>(s, road, true),
-        (Control::Groundhook, false) => b.advance::<Groundhook>(s, road, false),
+        (Control::Passive, true) => b.advance_recording_per_lane::<Passive>(s, road, true),
+        (Control::Passive, false) => b.advance_per_lane::<Passive>(s, road, false),
+        (Control::Skyhook, true) => b.advance_recording_per_lane::<Skyhook>(s, road, true),
+        (Control::Skyhook, false) => b.advance_per_lane::<Skyhook>(s, road, false),
+        (Control::Groundhook, true) => b.advance_recording_per_lane::<Groundhook>(s, road, true),
+        (Control::Groundhook, false) => b.advance_per_lane::<Groundhook>(s, road, false),
     }
 }
 
