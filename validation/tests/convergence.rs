@@ -30,6 +30,8 @@ fn quick_convergence_study_matches_its_snapshot() {
         ".reductions[].cv_control_variate_pct" => insta::rounded_redaction(2),
         ".reductions[].factor_paired" => insta::rounded_redaction(2),
         ".reductions[].factor_control_variate" => insta::rounded_redaction(2),
+        ".reductions[].median_factor_paired" => insta::rounded_redaction(2),
+        ".reductions[].median_factor_control_variate" => insta::rounded_redaction(2),
         ".cheapest[].simulated_s" => insta::rounded_redaction(0),
         ".cheapest[].half_width_pct" => insta::rounded_redaction(2),
         ".cheapest[].saving_pct" => insta::rounded_redaction(2),

@@ -136,8 +136,8 @@ const MAP_SETTINGS: &str = "Settings of a --config TOML file (flags override the
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
   seed = 1                    road streams
   ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
-  variance_reduction = \"none\" none or control-variate: semi-active cells corrected
-                              by the passive car on the same roads (exact passive known)
+  variance_reduction = \"none\" none or control-variate: semi-active ms_disp, ms_acc
+                              corrected by the passive car on the same roads
   out = \"ridemap-out\"         output directory
 An unknown key or an out-of-range value is an error naming the key, the value, the
 allowed range and its line in the file.";

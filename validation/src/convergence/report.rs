@@ -255,21 +255,23 @@ fn tables(
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for c in cheapest {
-        let setting = match (c.runs, c.duration_s) {
-            (Some(n), Some(d)) => format!("{n} × {d} s"),
-            _ => "beyond the protocol (extrapolated)".into(),
+        let setting = match (c.runs, c.duration_s, c.extrapolated) {
+            (Some(n), Some(d), _) => format!("{n} × {d} s"),
+            (_, _, true) => "beyond the protocol (extrapolated)".into(),
+            _ => "not reached; heavy-tailed (not normal), no extrapolation".into(),
         };
+        let or_dash = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("—".into(), f);
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} % | {setting} | {:.0} s | {:.2} % | {:+.1} % |",
+            "| {} | {} | {} | {} | {} % | {setting} | {} | {} | {} |",
             c.control,
             c.estimator,
             c.method,
             c.criterion,
             c.target_pct,
-            c.simulated_s,
-            c.half_width_pct,
-            c.saving_pct
+            or_dash(c.simulated_s, &|v| format!("{v:.0} s")),
+            or_dash(c.half_width_pct, &|v| format!("{v:.2} %")),
+            or_dash(c.saving_pct, &|v| format!("{v:+.1} %"))
         );
     }
     // Variance reduction.
@@ -282,17 +284,43 @@ fn tables(
          `exact_passive` is the passive scheme's exact answer (its band-limited `∫|H1|²`, the peaks of its \
          frequency response, the exact expectation of the time-domain estimator); for the paper estimator \
          it is not that estimator's expectation (its smoothing and magnitude averaging bias it), so there \
-         the reduced estimates inherit β × the paper's passive bias. Factor = plain CV / reduced CV.\n"
+         the reduced estimates inherit β × the paper's passive bias. Factor = plain CV / reduced CV at \
+         the worst points; in brackets the median over the nine points of each point's own factor.\n"
+    );
+    // Which method is better, over every semi-active cell of the two estimators whose
+    // estimates are normal (the paper estimator's heavy tails make any CV ratio noise).
+    let pooled = |f: &dyn Fn(&Reduction) -> f64| {
+        let mut v: Vec<f64> = reductions
+            .iter()
+            .filter(|r| r.estimator != "paper" && r.metric != "peak_hz" && r.runs >= 2)
+            .map(f)
+            .filter(|v| v.is_finite())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        (v.get(v.len() / 2).copied().unwrap_or(f64::NAN), v.len())
+    };
+    let (wp, cells_n) = pooled(&|r| r.factor_paired);
+    let (wc, _) = pooled(&|r| r.factor_control_variate);
+    let (mp, _) = pooled(&|r| r.median_factor_paired);
+    let (mc, _) = pooled(&|r| r.median_factor_control_variate);
+    let _ = writeln!(
+        s,
+        "Over all {cells_n} semi-active cells (runs 2…{}, every duration) of `welch` and `time-domain` for \
+         `rms_h1`, `roadhold`, `ms_disp`: median factor at the worst point **paired {wp:.2}, control \
+         variate {wc:.2}**; median over cells of the per-point median factor **paired {mp:.2}, control \
+         variate {mc:.2}**. `ridemap map --variance-reduction control-variate` offers the control \
+         variate.\n",
+        pr.max_runs()
     );
     let _ = writeln!(
         s,
-        "| law | estimator | metric | runs × duration | plain | paired | factor | control variate | factor |"
+        "| law | estimator | metric | runs × duration | plain | paired | factor (median) | control variate | factor (median) |"
     );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     for r in reductions.iter().filter(|r| r.runs == 7 && pr.runs.contains(&7)) {
         let _ = writeln!(
             s,
-            "| {} | {} | `{}` | {} × {} s | {:.2} % | {:.2} % | {:.1} | {:.2} % | {:.1} |",
+            "| {} | {} | `{}` | {} × {} s | {:.2} % | {:.2} % | {:.2} ({:.2}) | {:.2} % | {:.2} ({:.2}) |",
             r.control,
             r.estimator,
             r.metric,
@@ -301,8 +329,10 @@ fn tables(
             r.cv_plain_pct,
             r.cv_paired_pct,
             r.factor_paired,
+            r.median_factor_paired,
             r.cv_control_variate_pct,
-            r.factor_control_variate
+            r.factor_control_variate,
+            r.median_factor_control_variate
         );
     }
     // Per-law tables.

@@ -66,6 +66,10 @@ pub struct Reduction {
     pub factor_paired: f64,
     /// `cv_plain / cv_control_variate` at the worst points.
     pub factor_control_variate: f64,
+    /// Median over the nine points of each point's `cv_plain / cv_paired`.
+    pub median_factor_paired: f64,
+    /// Median over the nine points of each point's `cv_plain / cv_control_variate`.
+    pub median_factor_control_variate: f64,
 }
 
 /// The cheapest setting that reaches a target.
@@ -87,17 +91,18 @@ pub struct Cheapest {
     /// Duration per run, s, when a simulated setting reaches the target.
     pub duration_s: Option<f64>,
     /// Simulated time runs × duration, s (burn-in excluded); extrapolated when no
-    /// simulated setting reaches the target.
-    pub simulated_s: f64,
+    /// simulated setting reaches the target, and none when the estimates at the longest
+    /// setting are not normal (heavy tails: the CV need not fall as 1/√time).
+    pub simulated_s: Option<f64>,
     /// The 95 % half-width reached, % (the target when extrapolated).
-    pub half_width_pct: f64,
+    pub half_width_pct: Option<f64>,
     /// Whether `simulated_s` is extrapolated from the longest setting with
     /// CV ∝ 1/√(runs · duration).
     pub extrapolated: bool,
     /// The study's choice for this law, s (7 × 600 s; 7 × 1200 s for Groundhook).
     pub study_s: f64,
     /// 1 − simulated / study, %.
-    pub saving_pct: f64,
+    pub saving_pct: Option<f64>,
 }
 
 struct Moments {
@@ -216,6 +221,15 @@ pub fn reductions(study: &Study) -> Vec<Reduction> {
                         .collect();
                     let w = |k: usize| worst(study, s, d, |q| per_point[q][k]).0;
                     let (plain, paired, cvar) = (w(0), w(1), w(2));
+                    let median = |k: usize| {
+                        let mut f: Vec<f64> = (0..9)
+                            .filter(|&q| counts(study, s, d, q))
+                            .map(|q| per_point[q][0] / per_point[q][k])
+                            .filter(|v| v.is_finite())
+                            .collect();
+                        f.sort_by(f64::total_cmp);
+                        if f.is_empty() { f64::NAN } else { f[f.len() / 2] }
+                    };
                     out.push(Reduction {
                         control: control.name(),
                         estimator: est.name(),
@@ -227,6 +241,8 @@ pub fn reductions(study: &Study) -> Vec<Reduction> {
                         cv_control_variate_pct: 100.0 * cvar,
                         factor_paired: plain / paired,
                         factor_control_variate: plain / cvar,
+                        median_factor_paired: median(1),
+                        median_factor_control_variate: median(2),
                     });
                 }
             }
@@ -321,16 +337,28 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
                                 target_pct: target,
                                 runs: Some(n),
                                 duration_s: Some(dur),
-                                simulated_s: n as f64 * dur,
-                                half_width_pct: hw,
+                                simulated_s: Some(n as f64 * dur),
+                                half_width_pct: Some(hw),
                                 extrapolated: false,
                                 study_s,
-                                saving_pct: 100.0 * (1.0 - n as f64 * dur / study_s),
+                                saving_pct: Some(100.0 * (1.0 - n as f64 * dur / study_s)),
                             },
                             None => {
                                 let (n, dur) = (pr.max_runs(), pr.max_duration());
                                 let hw = Z95 * worst_cv(n, dur);
-                                let t = n as f64 * dur * (hw / target).powi(2);
+                                // Extrapolate only where the longest setting's estimates
+                                // look normal at every point of the criterion's metrics.
+                                let normal = cells.iter().all(|c| {
+                                    !(c.control == control
+                                        && c.estimator == est.name()
+                                        && (criterion != "rms_h1"
+                                            || matches!(c.metric, "rms_h1" | "ms_disp"))
+                                        && c.metric != "peak_hz"
+                                        && c.runs == n
+                                        && c.duration_s == dur
+                                        && c.ks_p.is_some_and(|p| p < 0.01))
+                                });
+                                let t = normal.then(|| n as f64 * dur * (hw / target).powi(2));
                                 Cheapest {
                                     control,
                                     estimator: est.name(),
@@ -340,10 +368,10 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
                                     runs: None,
                                     duration_s: None,
                                     simulated_s: t,
-                                    half_width_pct: target,
-                                    extrapolated: true,
+                                    half_width_pct: normal.then_some(target),
+                                    extrapolated: normal,
                                     study_s,
-                                    saving_pct: 100.0 * (1.0 - t / study_s),
+                                    saving_pct: t.map(|t| 100.0 * (1.0 - t / study_s)),
                                 }
                             }
                         };

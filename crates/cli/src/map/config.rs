@@ -44,10 +44,10 @@ pub struct MapConfig {
     /// Tyre stiffness, N/m. By default, 1e5.
     pub kt: f64,
     /// Variance reduction of the semi-active maps: `none`, or `control-variate` — each
-    /// semi-active estimate corrected by the passive car on the same roads,
+    /// semi-active `ms_disp` and `ms_acc` corrected by the passive car on the same roads,
     /// `semi − β (passive − exact passive)`, with β fitted per cell over its runs and the
-    /// passive scheme's exact answers (the convergence study measured it against the
-    /// paired ratio; validation/convergence/tables.md). By default, `none`.
+    /// passive scheme's exact answers (measured against the paired ratio in
+    /// validation/README.md). By default, `none`.
     pub variance_reduction: String,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,

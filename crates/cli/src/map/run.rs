@@ -206,9 +206,8 @@ pub fn evaluate(
                 .find(|p| p.duration == m.duration)
                 .expect("a passive map of every semi-active duration");
             let (burn_steps, steps) = m.steps;
-            let refs = variance::passive_references(
-                car, &cells, scheme, cfg.dt, burn_steps, steps, m.max_hz,
-            )?;
+            let refs =
+                variance::passive_references(car, &cells, scheme, cfg.dt, burn_steps, steps)?;
             for ((semi, pc), r) in m.cells.iter_mut().zip(&p.cells).zip(&refs) {
                 variance::apply(semi, pc, r);
             }

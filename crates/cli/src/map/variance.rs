@@ -1,16 +1,15 @@
-//! The control-variate option of the semi-active maps: each semi-active estimate is
-//! corrected by the passive car on the same roads, whose exact answer is known,
+//! The control-variate option of the semi-active maps: the time-domain mean squares
+//! (`ms_disp`, `ms_acc`) of each semi-active cell are corrected by the passive car on the
+//! same roads, whose exact answer is known,
 //! `y = x − β (p − e)`, with `β = cov(x, p) / var(p)` fitted per cell and objective over
 //! the cell's runs (the runs of both saw the same roads). The exact passive answers `e`
 //! are the *scheme's* (what the passive estimates converge to, so `y` stays unbiased for
-//! the semi-active car as simulated): the band-limited `∫|H1|²`, the peak of the scheme's
-//! `|H2 − 1|`, and the exact expectations of the time-domain estimators, start-up included.
-
-use std::f64::consts::PI;
+//! the semi-active car as simulated): the exact expectations of the time-domain
+//! estimators, start-up included (two Stein equations per cell).
 
 use rayon::prelude::*;
 use ridemap_integrators::{Scheme, stationary};
-use ridemap_model::{PeakSearch, QuarterCarParams};
+use ridemap_model::QuarterCarParams;
 
 use crate::cells::{CellEstimate, Estimate};
 use crate::engine::{SimError, mean_se};
@@ -19,10 +18,6 @@ use crate::engine::{SimError, mean_se};
 /// duration.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PassiveReference {
-    /// `∫₀^{w_max} |H1|²` of the scheme, rad/s.
-    pub rms_h1: f64,
-    /// `max |H2 − 1|` of the scheme.
-    pub roadhold: f64,
     /// Expected time-domain `ms_disp` estimate, rad/s.
     pub ms_disp: f64,
     /// Expected time-domain `ms_acc` estimate, rad/s⁵.
@@ -30,12 +25,10 @@ pub struct PassiveReference {
 }
 
 impl PassiveReference {
-    /// The reference for an objective's `per_run` index (rms_h1 0, roadhold 1, ms_disp 4,
-    /// ms_acc 5), `None` for the frequencies.
+    /// The reference for an objective's `per_run` index (ms_disp 4, ms_acc 5), `None` for
+    /// the objectives the control variate leaves alone.
     pub fn by_index(&self, k: usize) -> Option<f64> {
         match k {
-            0 => Some(self.rms_h1),
-            1 => Some(self.roadhold),
             4 => Some(self.ms_disp),
             5 => Some(self.ms_acc),
             _ => None,
@@ -44,7 +37,7 @@ impl PassiveReference {
 }
 
 /// The references of every cell: `burn_steps` and `steps` as the map's estimators used
-/// them, band up to `max_hz`.
+/// them.
 ///
 /// # Errors
 /// When a scheme's Lyapunov equation cannot be solved.
@@ -55,50 +48,50 @@ pub fn passive_references(
     dt: f64,
     burn_steps: u64,
     steps: u64,
-    max_hz: f64,
 ) -> Result<Vec<PassiveReference>, SimError> {
-    let search = PeakSearch { max_hz, ..PeakSearch::default() };
     cells
         .par_iter()
         .map(|&(ks, cs)| {
             let c = QuarterCarParams { ks, cs, ..car }.build()?;
             let (ms_disp, ms_acc) =
                 stationary::estimator_expectation(&c, scheme, dt, burn_steps, steps)?;
-            let response = stationary::SchemeResponse::new(&c, scheme, dt);
-            Ok(PassiveReference {
-                rms_h1: stationary::band_mean_square(&c, scheme, dt, 2.0 * PI * max_hz)?,
-                roadhold: search.run(|w| (response.at(w)[1] - 1.0).norm()).value,
-                ms_disp,
-                ms_acc,
-            })
+            Ok(PassiveReference { ms_disp, ms_acc })
         })
         .collect()
 }
 
 /// Corrects `semi` by `passive` (the same cell, the same roads) with the control variate
-/// for rms_h1, roadhold, ms_disp and ms_acc; the frequencies are left as estimated. Each
-/// per-run value is corrected too, and the standard errors come from the corrected
-/// per-run spread.
+/// for `ms_disp` and `ms_acc`. Each per-run value is corrected too, and the standard errors
+/// come from the corrected per-run spread.
+///
+/// The spectral objectives are left as estimated: the convergence study and a 9 × 9 map
+/// measured no gain for them (median standard-error ratio 1.00–1.05 once the fitted β's
+/// degree of freedom is paid for) — the passive Welch estimate has almost no error to
+/// subtract, and the semi-active error is the response the road does not explain
+/// linearly. For the mean squares the median ratio is 0.45–0.65.
 pub fn apply(semi: &mut CellEstimate, passive: &CellEstimate, reference: &PassiveReference) {
     let n = semi.per_run.len().min(passive.per_run.len());
-    for k in [0, 1, 4, 5] {
+    for k in CORRECTED {
         let e = reference.by_index(k).expect("a corrected objective");
         let x: Vec<f64> = semi.per_run[..n].iter().map(|r| r[k]).collect();
         let p: Vec<f64> = passive.per_run[..n].iter().map(|r| r[k]).collect();
         let beta = slope(&x, &p);
         let (value, passive_value) = match k {
-            0 => (&mut semi.rms_h1, passive.rms_h1.value),
-            1 => (&mut semi.roadhold, passive.roadhold.value),
             4 => (&mut semi.ms_disp, passive.ms_disp.value),
             _ => (&mut semi.ms_acc, passive.ms_acc.value),
         };
         let (_, se) = mean_se(x.iter().zip(&p).map(|(a, b)| a - beta * b));
-        *value = Estimate { value: value.value - beta * (passive_value - e), se };
+        // β was fitted on these runs: the residuals have n − 2 degrees of freedom.
+        let dof = if n > 2 { ((n - 1) as f64 / (n - 2) as f64).sqrt() } else { 1.0 };
+        *value = Estimate { value: value.value - beta * (passive_value - e), se: se * dof };
         for (r, pv) in semi.per_run[..n].iter_mut().zip(&p) {
             r[k] -= beta * (pv - e);
         }
     }
 }
+
+/// The `per_run` indices the control variate corrects: `ms_disp`, `ms_acc`.
+pub const CORRECTED: [usize; 2] = [4, 5];
 
 /// Least-squares slope of `x` on `p` (0 when `p` does not vary).
 fn slope(x: &[f64], p: &[f64]) -> f64 {
@@ -135,7 +128,8 @@ mod tests {
     /// Hand-worked: semi = 2 + 0.5 (p − 1) + noise, with noise of zero mean and
     /// orthogonal to the passive's deviations, so the fitted β is exactly 0.5; the passive
     /// mean is 1.0 against an exact 0.9, so the corrected value is 2 − 0.5 · 0.1 = 1.95 and
-    /// its standard error is the noise's alone, sd(noise) / √5.
+    /// its standard error is the noise's alone, sd(noise) / √5 with the residuals' 3
+    /// degrees of freedom (sd over n − 1 = 4, times √(4/3)).
     #[test]
     fn removes_the_part_explained_by_the_passive_error() {
         let p = [0.8, 0.9, 1.0, 1.1, 1.2];
@@ -143,19 +137,23 @@ mod tests {
         let semi =
             cell(p.iter().zip(&noise).map(|(&p, &n)| [2.0 + 0.5 * (p - 1.0) + n; 6]).collect());
         let passive = cell(p.iter().map(|&p| [p; 6]).collect());
-        let reference = PassiveReference { rms_h1: 0.9, roadhold: 0.9, ms_disp: 0.9, ms_acc: 0.9 };
+        let reference = PassiveReference { ms_disp: 0.9, ms_acc: 0.9 };
         let mut corrected = semi.clone();
         apply(&mut corrected, &passive, &reference);
         let x: Vec<f64> = semi.per_run.iter().map(|r| r[0]).collect();
         assert!((slope(&x, &p) - 0.5).abs() < 1e-12);
         let sd_noise = (noise.iter().map(|v| v * v).sum::<f64>() / 4.0).sqrt();
-        for est in [corrected.rms_h1, corrected.roadhold, corrected.ms_disp, corrected.ms_acc] {
+        for est in [corrected.ms_disp, corrected.ms_acc] {
             assert!((est.value - 1.95).abs() < 1e-12, "{est:?}");
-            assert!((est.se - sd_noise / 5f64.sqrt()).abs() < 1e-12, "{est:?}");
+            let se = sd_noise / 5f64.sqrt() * (4.0f64 / 3.0).sqrt();
+            assert!((est.se - se).abs() < 1e-12, "{est:?}");
         }
-        assert!((corrected.per_run[0][0] - (x[0] - 0.5 * (0.8 - 0.9))).abs() < 1e-12);
-        // Frequencies untouched.
+        assert!((corrected.per_run[0][4] - (x[0] - 0.5 * (0.8 - 0.9))).abs() < 1e-12);
+        // The spectral objectives untouched.
+        assert_eq!(corrected.rms_h1, semi.rms_h1);
+        assert_eq!(corrected.roadhold, semi.roadhold);
         assert_eq!(corrected.peak_hz, semi.peak_hz);
         assert_eq!(corrected.roadhold_hz, semi.roadhold_hz);
+        assert_eq!(corrected.per_run[0][0], semi.per_run[0][0]);
     }
 }

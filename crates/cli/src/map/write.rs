@@ -326,9 +326,9 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
             m.resolution_hz,
             m.seconds,
             if m.reference.is_some() {
-                "; rms_h1, roadhold, ms_disp, ms_acc corrected by the passive control variate \
-                 (semi − β (passive − exact passive), β per cell over its runs; % of passive \
-                 against the passive scheme's exact answer)"
+                "; ms_disp, ms_acc corrected by the passive control variate \
+                 (semi − β (passive − exact passive), β per cell over its runs; their % of \
+                 passive against the passive scheme's exact answer)"
             } else {
                 ""
             }
