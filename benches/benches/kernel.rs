@@ -1,4 +1,5 @@
-//! The lane-batch kernel per controller and integrator, and the Lyapunov solve.
+//! The lane-batch kernel per controller and integrator (plain and recording), and the
+//! Lyapunov solve.
 //! Throughput is reported in lane-steps (elements) per second.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -27,6 +28,15 @@ fn bench_law<L: DamperLaw>(c: &mut Criterion) {
             b.iter(|| batch.advance::<L>(scheme, black_box(&road), true));
         });
     }
+    // As in a map's cells: recording triangular averages every 200 steps.
+    let mut batch = LaneBatch::new(plant, &points(), Bounds::default(), 1e-4);
+    batch.record_every(200);
+    group.bench_function("euler_recording", |b| {
+        b.iter(|| {
+            batch.advance_recording::<L>(Scheme::Euler, black_box(&road), true);
+            black_box(batch.take_records());
+        });
+    });
     group.finish();
 }
 

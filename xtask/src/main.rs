@@ -16,7 +16,9 @@ tasks:
   convergence [--quick]         the study's convergence protocol (60 repetitions, runs 3…20,
                                 50…1200 s) for every estimator; writes validation/convergence/.
                                 --quick runs the reduced protocol as the snapshot test (insta)
-                                and writes validation/convergence/quick/";
+                                and writes validation/convergence/quick/
+  bench-report                  kernel lane-steps/s per law and scheme, fraction of the
+                                arithmetic bound, ratio to the NumPy baseline (same run)";
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
@@ -41,6 +43,15 @@ fn main() -> ExitCode {
             "--nocapture",
         ]),
         "convergence" => validation("convergence", &rest),
+        "bench-report" => cargo(&[
+            "run",
+            "--release",
+            "--quiet",
+            "-p",
+            "ridemap-benches",
+            "--bin",
+            "bench-report",
+        ]),
         "-h" | "--help" | "help" => {
             println!("{USAGE}");
             ExitCode::SUCCESS

@@ -102,6 +102,43 @@ pub struct CellsInfo {
     pub burn_steps: u64,
     /// Recorded (and accumulated) steps per run.
     pub steps: u64,
+    /// Where the threads' time went.
+    pub timing: Timing,
+}
+
+/// Thread-seconds (summed over worker threads) of the parts of [`estimate_cells`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timing {
+    /// The kernel, with the road samples it is fed, s.
+    pub simulate_s: f64,
+    /// Each run's road through the anti-alias decimator (with its own road draw), s.
+    pub decimate_s: f64,
+    /// Records taken, Welch spectra, transfer estimates and objectives, s.
+    pub spectral_s: f64,
+}
+
+impl Timing {
+    /// Spectral estimation and decimation as a fraction of all three.
+    pub fn spectral_fraction(&self) -> f64 {
+        (self.decimate_s + self.spectral_s) / (self.simulate_s + self.decimate_s + self.spectral_s)
+    }
+}
+
+/// Nanoseconds accumulated from worker threads.
+#[derive(Default)]
+struct Clock(std::sync::atomic::AtomicU64);
+
+impl Clock {
+    fn time<T>(&self, f: impl FnOnce() -> T) -> T {
+        let t0 = std::time::Instant::now();
+        let out = f();
+        self.0.fetch_add(t0.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        out
+    }
+
+    fn seconds(&self) -> f64 {
+        self.0.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+    }
 }
 
 /// Every objective at every point, `params.runs` roads each.
@@ -155,9 +192,13 @@ pub fn estimate_cells_with_progress(
     let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
     let correction = decimation_correction(&design, params.dt, spec.decimation, segment_len);
     let road = WhiteRoad::new(params.sigma, params.dt)?;
+    let (simulate, decimate, spectral) = (Clock::default(), Clock::default(), Clock::default());
     let roads: Vec<Vec<f64>> = (0..params.runs)
         .into_par_iter()
-        .map(|r| decimated_road(&road, params.seed, r, &design, burn_steps, steps, samples))
+        .map(|r| {
+            decimate
+                .time(|| decimated_road(&road, params.seed, r, &design, burn_steps, steps, samples))
+        })
         .collect();
     let job = BatchJob {
         car,
@@ -170,6 +211,8 @@ pub fn estimate_cells_with_progress(
         correction: &correction,
         roads: &roads,
         progress,
+        simulate: &simulate,
+        spectral: &spectral,
     };
     let results: Vec<Result<Vec<CellEstimate>, SimError>> =
         batches.par_iter().map(|b| job.run(b)).collect();
@@ -185,6 +228,11 @@ pub fn estimate_cells_with_progress(
         resolution_hz: 1.0 / (segment_len as f64 * dt_d),
         burn_steps,
         steps,
+        timing: Timing {
+            simulate_s: simulate.seconds(),
+            decimate_s: decimate.seconds(),
+            spectral_s: spectral.seconds(),
+        },
     })
 }
 
@@ -229,6 +277,8 @@ struct BatchJob<'a> {
     /// same for every batch, so decimated once per run.
     roads: &'a [Vec<f64>],
     progress: &'a (dyn Fn(u64) + Sync),
+    simulate: &'a Clock,
+    spectral: &'a Clock,
 }
 
 /// Run `r`'s road decimated by `design`, the `samples` outputs aligned with the kernel's
@@ -398,12 +448,13 @@ impl BatchJob<'_> {
             let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
             batch.record_every(self.spec.decimation);
             let mut stream = road.stream(p.seed, r as u64);
-            match p.control {
+            self.simulate.time(|| match p.control {
                 Control::Passive => self.advance::<Passive>(&mut batch, &mut stream),
                 Control::Skyhook => self.advance::<Skyhook>(&mut batch, &mut stream),
                 Control::Groundhook => self.advance::<Groundhook>(&mut batch, &mut stream),
-            }
+            });
             (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
+            let t_spectral = std::time::Instant::now();
             let z = &self.roads[r][..];
             let records = batch.take_records();
             if let Some(l) = batch.first_non_finite() {
@@ -425,7 +476,12 @@ impl BatchJob<'_> {
                     Some(acc) => acc.accumulate(&run_pool)?,
                 }
             }
+            self.spectral.0.fetch_add(
+                t_spectral.elapsed().as_nanos() as u64,
+                std::sync::atomic::Ordering::Relaxed,
+            );
         }
+        let t_spectral = std::time::Instant::now();
         let mut out = Vec::with_capacity(pts.len());
         for (l, &(ks, cs)) in pts.iter().enumerate() {
             let all = self.objectives(pooled[l].as_ref().expect("runs ≥ 2"), ks, cs)?;
@@ -454,6 +510,10 @@ impl BatchJob<'_> {
                     .collect(),
             });
         }
+        self.spectral.0.fetch_add(
+            t_spectral.elapsed().as_nanos() as u64,
+            std::sync::atomic::Ordering::Relaxed,
+        );
         Ok(out)
     }
 

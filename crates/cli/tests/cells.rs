@@ -4,7 +4,7 @@
 //! square), whose difference from the continuous analytic solution is the documented
 //! integrator bias; both are printed.
 
-use ridemap::cells::{SpectralSettings, estimate_cells};
+use ridemap::cells::{CellsInfo, SpectralSettings, estimate_cells};
 use ridemap::engine::SimParams;
 use ridemap::integrators::{Scheme, stationary};
 use ridemap::model::{PeakSearch, QuarterCarParams};
@@ -101,7 +101,10 @@ fn cells_do_not_depend_on_thread_count() {
                 estimate_cells(car, &pts, &params, &SpectralSettings::default()).unwrap()
             })
         };
-    let one = run(1);
-    assert_eq!(run(2), one);
-    assert_eq!(run(8), one);
+    // Everything but the timings.
+    let bits =
+        |i: CellsInfo| (i.cells, i.burn_in, i.max_hz, i.resolution_hz, i.burn_steps, i.steps);
+    let one = bits(run(1));
+    assert_eq!(bits(run(2)), one);
+    assert_eq!(bits(run(8)), one);
 }

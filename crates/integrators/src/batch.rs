@@ -1,3 +1,5 @@
+use std::marker::PhantomData;
+
 use ridemap_control::{Bounds, Coefficients, DamperLaw};
 
 use crate::Scheme;
@@ -262,7 +264,7 @@ impl LaneBatch {
                     road,
                     scheme,
                     accumulate,
-                    law: std::marker::PhantomData,
+                    law: PhantomData,
                 }
             };
         }
@@ -361,7 +363,7 @@ struct Step<'a, L, const REC: bool, M, R> {
     road: R,
     scheme: Scheme,
     accumulate: bool,
-    law: std::marker::PhantomData<(L, M)>,
+    law: PhantomData<(L, M)>,
 }
 
 impl<L: DamperLaw, const REC: bool, M: Madd, R: RoadSamples> Step<'_, L, REC, M, R> {
@@ -488,15 +490,15 @@ fn store(ch: &mut Chunk, [xs, xu, ws, wu, s1, s2]: Locals) {
 /// `[x_s, x_u, w_s, w_u]` and the road sample to the next state and `dt² a_s` at the start
 /// of the step), accumulating the step's starting `x_s²` and `(dt² a_s)²`.
 #[inline(always)]
-fn lanes<M: Madd, R: RoadSamples, const ACC: bool>(
+fn lanes<M: Madd, R: RoadSamples, S: LaneStep, const ACC: bool>(
     ch: &Chunk,
     z: R::Row,
     st: &mut Locals,
-    step: &impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
+    step: S,
 ) {
     let [xs, xu, ws, wu, s1, s2] = st;
     for l in 0..LANES {
-        let ([x, u, v, w], g) = step(ch, l, R::lane(z, l), [xs[l], xu[l], ws[l], wu[l]]);
+        let ([x, u, v, w], g) = step.step(ch, l, R::lane(z, l), [xs[l], xu[l], ws[l], wu[l]]);
         if ACC {
             s1[l] = M::madd(xs[l], xs[l], s1[l]);
             s2[l] = M::madd(g, g, s2[l]);
@@ -508,18 +510,18 @@ fn lanes<M: Madd, R: RoadSamples, const ACC: bool>(
 /// The kernel loop both schemes share: the chunk's state and sums live in locals for the
 /// block; each step records, then advances every lane.
 #[inline(always)]
-fn kernel<M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
+fn kernel<M: Madd, R: RoadSamples, S: LaneStep, const ACC: bool, const REC: bool>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
     road: R,
-    step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
+    step: S,
 ) {
     let mut st = load(ch);
     let mut sums = rec.sums;
     for z in road.rows() {
         record::<M, REC>(&mut sums, rec, every, &st[0], &st[1]);
-        lanes::<M, R, ACC>(ch, z, &mut st, &step);
+        lanes::<M, R, S, ACC>(ch, z, &mut st, step);
     }
     store(ch, st);
     rec.sums = sums;
@@ -527,19 +529,62 @@ fn kernel<M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
 
 /// [`kernel`] over two chunks at once, without recording.
 #[inline(always)]
-fn kernel_pair<M: Madd, R: RoadSamples, const ACC: bool>(
+fn kernel_pair<M: Madd, R: RoadSamples, S: LaneStep, const ACC: bool>(
     a: &mut Chunk,
     b: &mut Chunk,
     road: R,
-    step: impl Fn(&Chunk, usize, f64, [f64; 4]) -> ([f64; 4], f64),
+    step: S,
 ) {
     let (mut sa, mut sb) = (load(a), load(b));
     for z in road.rows() {
-        lanes::<M, R, ACC>(a, z, &mut sa, &step);
-        lanes::<M, R, ACC>(b, z, &mut sb, &step);
+        lanes::<M, R, S, ACC>(a, z, &mut sa, step);
+        lanes::<M, R, S, ACC>(b, z, &mut sb, step);
     }
     store(a, sa);
     store(b, sb);
+}
+
+/// One lane's step: from the lane's scaled state `[x_s, x_u, w_s, w_u]` and the road sample
+/// to the next state and `dt² a_s` at the start of the step. A trait with an
+/// `#[inline(always)]` method rather than a closure: a closure the optimiser declines to
+/// inline is compiled without the kernel's target features, and its fused multiply-adds
+/// become library calls (measured: 30× slower).
+trait LaneStep: Copy {
+    fn step(self, ch: &Chunk, l: usize, z: f64, state: [f64; 4]) -> ([f64; 4], f64);
+}
+
+/// Forward Euler as a [`LaneStep`].
+struct Euler<L, M>(Scaled, PhantomData<(L, M)>);
+
+/// RK4 as a [`LaneStep`].
+struct Rk4<L, M>(Scaled, PhantomData<(L, M)>);
+
+// Manual impls: derives would require `L: Copy, M: Copy` of the markers.
+impl<L, M> Clone for Euler<L, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<L, M> Copy for Euler<L, M> {}
+impl<L, M> Clone for Rk4<L, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<L, M> Copy for Rk4<L, M> {}
+
+impl<L: DamperLaw, M: Madd> LaneStep for Euler<L, M> {
+    #[inline(always)]
+    fn step(self, ch: &Chunk, l: usize, z: f64, state: [f64; 4]) -> ([f64; 4], f64) {
+        euler_step::<L, M>(self.0, ch, l, z, state)
+    }
+}
+
+impl<L: DamperLaw, M: Madd> LaneStep for Rk4<L, M> {
+    #[inline(always)]
+    fn step(self, ch: &Chunk, l: usize, z: f64, state: [f64; 4]) -> ([f64; 4], f64) {
+        rk4_step::<L, M>(self.0, ch, l, z, state)
+    }
 }
 
 /// The Euler step in scaled units (see [`euler`]).
@@ -564,7 +609,7 @@ fn euler_pair<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool>(
     p: Scaled,
     road: R,
 ) {
-    kernel_pair::<M, R, ACC>(a, b, road, |ch, l, z, s| euler_step::<L, M>(p, ch, l, z, s));
+    kernel_pair::<M, R, _, ACC>(a, b, road, Euler::<L, M>(p, PhantomData));
 }
 
 /// Forward Euler in scaled units: `x' = x + w`, `w_s' = w_s − g`,
@@ -577,9 +622,7 @@ fn euler<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool, const REC: bool
     p: Scaled,
     road: R,
 ) {
-    kernel::<M, R, ACC, REC>(ch, rec, every, road, |ch, l, z, s| {
-        euler_step::<L, M>(p, ch, l, z, s)
-    });
+    kernel::<M, R, _, ACC, REC>(ch, rec, every, road, Euler::<L, M>(p, PhantomData));
 }
 
 /// Classical RK4 in the same scaled units (the road held over the step): with `w = dt v`
@@ -593,32 +636,56 @@ fn rk4<L: DamperLaw, M: Madd, R: RoadSamples, const ACC: bool, const REC: bool>(
     p: Scaled,
     road: R,
 ) {
+    kernel::<M, R, _, ACC, REC>(ch, rec, every, road, Rk4::<L, M>(p, PhantomData));
+}
+
+/// `(Δw_s, Δw_u, g)` over a unit step at a state (the road sample held).
+#[inline(always)]
+fn rk4_stage<L: DamperLaw, M: Madd>(
+    p: Scaled,
+    ch: &Chunk,
+    l: usize,
+    z: f64,
+    [xs, xu, ws, wu]: [f64; 4],
+) -> (f64, f64, f64) {
+    let g = suspension::<L, M>(ch, l, xs, xu, ws, wu);
+    (-g, M::madd(p.r, g, p.t2 * (z - xu)), g)
+}
+
+/// `y0 + ½ Δ`.
+#[inline(always)]
+fn rk4_half<M: Madd>(y0: [f64; 4], d: [f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| M::madd(0.5, d[i], y0[i]))
+}
+
+/// One RK4 step in scaled units. Named functions, not closures, throughout: a closure
+/// that is not inlined is compiled without the kernel's target features, and its fused
+/// multiply-adds become library calls.
+#[inline(always)]
+fn rk4_step<L: DamperLaw, M: Madd>(
+    p: Scaled,
+    ch: &Chunk,
+    l: usize,
+    z: f64,
+    y0: [f64; 4],
+) -> ([f64; 4], f64) {
+    let [x0, u0, v0, w0] = y0;
+    let (a1, b1, g1) = rk4_stage::<L, M>(p, ch, l, z, y0);
+    let [x1, u1, v1, w1] = rk4_half::<M>(y0, [v0, w0, a1, b1]);
+    let (a2, b2, _) = rk4_stage::<L, M>(p, ch, l, z, [x1, u1, v1, w1]);
+    let [x2, u2, v2, w2] = rk4_half::<M>(y0, [v1, w1, a2, b2]);
+    let (a3, b3, _) = rk4_stage::<L, M>(p, ch, l, z, [x2, u2, v2, w2]);
+    let y3 = [x0 + v2, u0 + w2, v0 + a3, w0 + b3];
+    let (a4, b4, _) = rk4_stage::<L, M>(p, ch, l, z, y3);
+    let [_, _, v3, w3] = y3;
     let h6 = 1.0 / 6.0;
-    kernel::<M, R, ACC, REC>(ch, rec, every, road, |ch, l, z, [x0, u0, v0, w0]| {
-        // (Δw_s, Δw_u) over a unit step at a state.
-        let acc = |xs: f64, xu: f64, ws: f64, wu: f64| {
-            let g = suspension::<L, M>(ch, l, xs, xu, ws, wu);
-            (-g, M::madd(p.r, g, p.t2 * (z - xu)), g)
-        };
-        // The state half a step along the increments (dx_s, dx_u, dw_s, dw_u).
-        let half = |dx: f64, du: f64, dv: f64, dw: f64| {
-            (M::madd(0.5, dx, x0), M::madd(0.5, du, u0), M::madd(0.5, dv, v0), M::madd(0.5, dw, w0))
-        };
-        let (a1, b1, g1) = acc(x0, u0, v0, w0);
-        let (x1, u1, v1, w1) = half(v0, w0, a1, b1);
-        let (a2, b2, _) = acc(x1, u1, v1, w1);
-        let (x2, u2, v2, w2) = half(v1, w1, a2, b2);
-        let (a3, b3, _) = acc(x2, u2, v2, w2);
-        let (x3, u3, v3, w3) = (x0 + v2, u0 + w2, v0 + a3, w0 + b3);
-        let (a4, b4, _) = acc(x3, u3, v3, w3);
-        let next = [
-            M::madd(h6, v0 + 2.0 * (v1 + v2) + v3, x0),
-            M::madd(h6, w0 + 2.0 * (w1 + w2) + w3, u0),
-            M::madd(h6, a1 + 2.0 * (a2 + a3) + a4, v0),
-            M::madd(h6, b1 + 2.0 * (b2 + b3) + b4, w0),
-        ];
-        (next, g1)
-    });
+    let next = [
+        M::madd(h6, v0 + 2.0 * (v1 + v2) + v3, x0),
+        M::madd(h6, w0 + 2.0 * (w1 + w2) + w3, u0),
+        M::madd(h6, a1 + 2.0 * (a2 + a3) + a4, v0),
+        M::madd(h6, b1 + 2.0 * (b2 + b3) + b4, w0),
+    ];
+    (next, g1)
 }
 
 #[cfg(test)]

@@ -47,6 +47,8 @@ pub struct ControllerMap {
     pub seconds: f64,
     /// Burn-in steps and recorded steps per run.
     pub steps: (u64, u64),
+    /// Where the threads' time went.
+    pub timing: crate::cells::Timing,
     /// When the control variate was applied (`variance_reduction = "control-variate"`,
     /// semi-active maps): the passive scheme's exact answers it used, per cell.
     pub reference: Option<Vec<PassiveReference>>,
@@ -187,6 +189,7 @@ pub fn evaluate(
             resolution_hz: info.resolution_hz,
             seconds: t.elapsed().as_secs_f64(),
             steps: (info.burn_steps, info.steps),
+            timing: info.timing,
             reference: None,
         })
     };

@@ -318,13 +318,18 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     for m in &result.maps {
         let _ = writeln!(
             md,
-            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins, {:.1} s wall{}",
+            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins, {:.1} s wall; \
+             thread time {:.1} s simulation, {:.1} s road decimation, {:.1} s spectral ({:.0} % decimation + spectral){}",
             m.control.name(),
             m.duration,
             m.burn_in,
             m.max_hz,
             m.resolution_hz,
             m.seconds,
+            m.timing.simulate_s,
+            m.timing.decimate_s,
+            m.timing.spectral_s,
+            100.0 * m.timing.spectral_fraction(),
             if m.reference.is_some() {
                 "; ms_disp, ms_acc corrected by the passive control variate \
                  (semi − β (passive − exact passive), β per cell over its runs; their % of \
@@ -512,6 +517,12 @@ fn write_manifest(result: &MapResult, dir: &Path) -> Result<String, SimError> {
             "max_hz": m.max_hz,
             "resolution_hz": m.resolution_hz,
             "seconds": m.seconds,
+            "thread_seconds": {
+                "simulate": m.timing.simulate_s,
+                "decimate": m.timing.decimate_s,
+                "spectral": m.timing.spectral_s,
+            },
+            "control_variate": m.reference.is_some(),
         })).collect::<Vec<_>>(),
         "seconds": result.seconds,
     });
