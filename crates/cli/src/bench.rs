@@ -165,19 +165,26 @@ impl pulp::WithSimd for PeakLoop {
 
 /// The machine's measured arithmetic peak for `op` on every rayon thread at once, in
 /// double-precision lane-operations per second (an FMA counts as one operation), with
-/// the best instruction set the CPU offers. For the fraction-of-bound figures of
+/// the best instruction set the CPU offers: the best of three timings. For the fraction-of-bound figures of
 /// `cargo xtask bench-report`.
 pub fn peak(op: PeakOp) -> f64 {
     let threads = rayon::current_num_threads().max(1);
     let iters = 20_000_000u64;
-    let run = || {
+    // Each thread times its own loop (a thread of its own, so none waits to be
+    // scheduled) and the rates add; the best of three, since a peak is what the machine
+    // can do and anything else running only lowers it.
+    let rate = || {
+        let t0 = Instant::now();
         let (ops, keep) = pulp::Arch::new().dispatch(PeakLoop { op, iters });
         std::hint::black_box(keep);
-        ops
+        ops / t0.elapsed().as_secs_f64()
     };
-    // Warm up the clocks, then time all threads together.
-    run();
-    let t0 = Instant::now();
-    let ops: f64 = (0..threads).into_par_iter().map(|_| run()).sum();
-    ops / t0.elapsed().as_secs_f64()
+    (0..3)
+        .map(|_| {
+            std::thread::scope(|s| {
+                let handles: Vec<_> = (0..threads).map(|_| s.spawn(rate)).collect();
+                handles.into_iter().map(|h| h.join().expect("a peak loop")).sum::<f64>()
+            })
+        })
+        .fold(0.0, f64::max)
 }
