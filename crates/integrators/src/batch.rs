@@ -7,9 +7,10 @@ use crate::Scheme;
 /// Lanes per chunk. Lanes are stored and advanced in chunks of this many, so that a
 /// chunk's state lives in registers for a whole block of steps. Each step depends on the
 /// last, so one vector of lanes would wait on latency; 16 lanes (two AVX-512 vectors per
-/// variable) keep independent work in flight without spilling the recorder's sums.
-/// Measured on 2 cores, passive Euler lane-steps/s, plain / recording: 8 lanes 2.3e9 / -,
-/// 16 lanes 4.0e9 / 3.1e9, 32 lanes 4.6e9 / 2.7e9; RK4 plain 8.8e8 at 16, 7.3e8 at 32.
+/// variable) hold the recorder's sums without spilling, and plain Euler runs two chunks
+/// at a time. Measured on 2 cores with the scaled, fused kernel, passive Euler
+/// lane-steps/s, plain / recording: chunks of 16 (plain in pairs) 8.9e9 / 4.9e9; chunks
+/// of 32 8.8e9 / 3.3e9 (the recorder spills).
 pub const LANES: usize = 16;
 
 type V = [f64; LANES];
