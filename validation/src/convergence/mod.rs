@@ -21,7 +21,9 @@
 //!   magnitudes averaged over runs, 1/6-octave smoothing; `|H1|` for `rms_h1` and
 //!   `peak_hz`, `|H2 − 1|` for `roadhold` (the complex ratio is corrected for the
 //!   decimation filters before the magnitude is taken).
-//! - `welch`: the map's estimator (Welch spectra pooled over runs, `H = G_zx / G_zz`).
+//! - `welch`: the map's estimator (Welch spectra pooled over runs, `H = G_zx / G_zz`), on
+//!   records of `50 d` samples (the map's have one fewer; the segment lengths agree for
+//!   every duration of both protocols).
 //! - `time-domain`: the mean square of `x_s` accumulated at the full rate (`ms_disp`; for
 //!   the linear passive car it estimates `rms_h1` as well).
 

@@ -199,8 +199,8 @@ fn tables(
          whose exact peak is at 0 Hz are left out). The 95 % interval's relative half-width is {Z95:.2} × CV, \
          so the study's target of 20 % is CV < {:.2} % and 5 % is CV < {:.2} %. Normality: Kolmogorov–Smirnov \
          against the normal fitted to the same R values, p-value Lilliefors-corrected by {} simulated normal \
-         samples of {}. The study's values are in brackets where it reported one (its RMS, the paper \
-         estimator's `rms_h1`).\n",
+         samples of {}. The study's values are in brackets where it reported one (its RMS, shown \
+         beside every estimator's `rms_h1`, and the time domain's `ms_disp`).\n",
         20.0 / Z95,
         5.0 / Z95,
         pr.null_sims,
@@ -290,14 +290,14 @@ fn tables(
     // Which method is better, over every semi-active cell of the two estimators whose
     // estimates are normal (the paper estimator's heavy tails make any CV ratio noise).
     let pooled = |f: &dyn Fn(&Reduction) -> f64| {
-        let mut v: Vec<f64> = reductions
+        let v: Vec<f64> = reductions
             .iter()
             .filter(|r| r.estimator != "paper" && r.metric != "peak_hz" && r.runs >= 2)
             .map(f)
             .filter(|v| v.is_finite())
             .collect();
-        v.sort_by(f64::total_cmp);
-        (v.get(v.len() / 2).copied().unwrap_or(f64::NAN), v.len())
+        let n = v.len();
+        (stats::median(v), n)
     };
     let (wp, cells_n) = pooled(&|r| r.factor_paired);
     let (wc, _) = pooled(&|r| r.factor_control_variate);

@@ -91,8 +91,9 @@ pub struct Cheapest {
     /// Duration per run, s, when a simulated setting reaches the target.
     pub duration_s: Option<f64>,
     /// Simulated time runs × duration, s (burn-in excluded); extrapolated when no
-    /// simulated setting reaches the target, and none when the estimates at the longest
-    /// setting are not normal (heavy tails: the CV need not fall as 1/√time).
+    /// simulated setting reaches the target, and none when the plain estimates at the
+    /// longest setting fail the heavy-tail screen (Lilliefors p < 0.01 at a worst point:
+    /// the CV need not fall as 1/√time).
     pub simulated_s: Option<f64>,
     /// The 95 % half-width reached, % (the target when extrapolated).
     pub half_width_pct: Option<f64>,
@@ -103,6 +104,17 @@ pub struct Cheapest {
     pub study_s: f64,
     /// 1 − simulated / study, %.
     pub saving_pct: Option<f64>,
+}
+
+/// The median (the mean of the two middle values for an even count); NaN when empty.
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => v[n / 2],
+        _ => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
 }
 
 struct Moments {
@@ -222,13 +234,12 @@ pub fn reductions(study: &Study) -> Vec<Reduction> {
                     let w = |k: usize| worst(study, s, d, |q| per_point[q][k]).0;
                     let (plain, paired, cvar) = (w(0), w(1), w(2));
                     let median = |k: usize| {
-                        let mut f: Vec<f64> = (0..9)
+                        let f: Vec<f64> = (0..9)
                             .filter(|&q| counts(study, s, d, q))
                             .map(|q| per_point[q][0] / per_point[q][k])
                             .filter(|v| v.is_finite())
                             .collect();
-                        f.sort_by(f64::total_cmp);
-                        if f.is_empty() { f64::NAN } else { f[f.len() / 2] }
+                        median(f)
                     };
                     out.push(Reduction {
                         control: control.name(),
@@ -346,8 +357,11 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
                             None => {
                                 let (n, dur) = (pr.max_runs(), pr.max_duration());
                                 let hw = Z95 * worst_cv(n, dur);
-                                // Extrapolate only where the longest setting's estimates
-                                // look normal at every point of the criterion's metrics.
+                                // Extrapolate only where the longest setting's plain
+                                // estimates pass a heavy-tail screen at the worst point of
+                                // each of the criterion's metrics: Lilliefors p ≥ 0.01
+                                // (stricter than the tables' 5 % so that the one test in
+                                // twenty a normal sample fails does not stop it).
                                 let normal = cells.iter().all(|c| {
                                     !(c.control == control
                                         && c.estimator == est.name()

@@ -65,6 +65,9 @@ pub struct MapResult {
     pub exact: Vec<Exact>,
     /// One map per requested controller, in the order requested.
     pub maps: Vec<ControllerMap>,
+    /// Passive maps over the same roads at a semi-active map's duration where no
+    /// requested passive map has it (run for the control variate; not written).
+    pub companions: Vec<ControllerMap>,
     /// Wall time of the whole evaluation, s.
     pub seconds: f64,
 }
@@ -197,12 +200,14 @@ pub fn evaluate(
     for &control in &controls {
         maps.push(run_one(control, duration_of(control))?);
     }
+    let mut companion_maps = Vec::with_capacity(companions.len());
+    for &d in &companions {
+        companion_maps.push(run_one(Control::Passive, d)?);
+    }
     if control_variate {
-        let mut passive: Vec<ControllerMap> =
-            maps.iter().filter(|m| m.control == Control::Passive).cloned().collect();
-        for &d in &companions {
-            passive.push(run_one(Control::Passive, d)?);
-        }
+        let passive: Vec<&ControllerMap> =
+            maps.iter().filter(|m| m.control == Control::Passive).chain(&companion_maps).collect();
+        let passive: Vec<ControllerMap> = passive.into_iter().cloned().collect();
         for m in maps.iter_mut().filter(|m| m.control != Control::Passive) {
             let p = passive
                 .iter()
@@ -217,5 +222,12 @@ pub fn evaluate(
             m.reference = Some(refs);
         }
     }
-    Ok(MapResult { config: cfg.clone(), grid, exact, maps, seconds: t0.elapsed().as_secs_f64() })
+    Ok(MapResult {
+        config: cfg.clone(),
+        grid,
+        exact,
+        maps,
+        companions: companion_maps,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
 }

@@ -213,7 +213,11 @@ pub struct OptimumRow {
     pub c_s: f64,
     /// The minimum and its standard error.
     pub value: Estimate,
-    /// The passive value at the same point, when passive was mapped.
+    /// The passive value at the same point, when passive was mapped: from a passive map
+    /// of the same duration over the same roads when there is one (always with the
+    /// control variate), else from the passive map (Groundhook's longer runs against
+    /// the passive 600 s ones by default: then the pairing covers the first 600 s of
+    /// each road only).
     pub passive: Option<Estimate>,
     /// `100 · value / passive` and its standard error from the per-run ratios: run `r` of
     /// both saw the same road, so the ratio is a paired comparison. For a map corrected by
@@ -224,9 +228,19 @@ pub struct OptimumRow {
 
 /// The study's two summary tables in one list: every controller × minimised objective.
 pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
-    let passive = result.maps.iter().find(|m| m.control == Control::Passive);
+    let passive_maps: Vec<&crate::map::ControllerMap> = result
+        .maps
+        .iter()
+        .filter(|m| m.control == Control::Passive)
+        .chain(&result.companions)
+        .collect();
     let mut rows = Vec::new();
     for m in &result.maps {
+        let passive = passive_maps
+            .iter()
+            .find(|p| p.duration == m.duration)
+            .or(passive_maps.first())
+            .copied();
         for name in MINIMISED {
             let values: Vec<f64> = m.cells.iter().map(|c| estimate(c, name).value).collect();
             let Ok(Some(opt)) = result.grid.argmin(&values) else { continue };
