@@ -233,6 +233,7 @@ struct StageState {
 
 impl StageState {
     /// Appends the outputs due within `input` to `out`.
+    #[inline(always)]
     fn process(&mut self, input: &[f64], out: &mut Vec<f64>) {
         let len = self.reversed.len();
         let base = self.window.len();
@@ -255,6 +256,7 @@ impl StageState {
 /// the taps in fours from the newest sample, the leftover oldest taps summed last. The
 /// result depends only on the data, never on how the input was split into blocks; the
 /// fours are read back to front so that they are whole vectors.
+#[inline(always)]
 fn dot_newest_first(r: &[f64], w: &[f64]) -> f64 {
     let n = r.len();
     let old = n % 4;
@@ -297,18 +299,35 @@ impl Decimator {
     /// the whole block. The outputs do not depend on how the input is split into blocks,
     /// to the bit.
     pub fn process(&mut self, input: &[f64], out: &mut Vec<f64>) {
+        // Compiled per instruction set and chosen at run time: the dot products are plain
+        // multiplies and adds in a fixed order (no fusing), so every path gives the same
+        // bits, the wider ones sooner.
+        pulp::Arch::new().dispatch(Process { stages: &mut self.stages, input, out });
+    }
+}
+
+struct Process<'a> {
+    stages: &'a mut [StageState],
+    input: &'a [f64],
+    out: &'a mut Vec<f64>,
+}
+
+impl pulp::WithSimd for Process<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let Some((last, first)) = self.stages.split_last_mut() else {
-            out.extend_from_slice(input);
+            self.out.extend_from_slice(self.input);
             return;
         };
-        let mut block = input.to_vec();
-        let mut next = Vec::with_capacity(input.len() / 2 + 1);
+        let mut block = self.input.to_vec();
+        let mut next = Vec::with_capacity(self.input.len() / 2 + 1);
         for s in first {
             next.clear();
             s.process(&block, &mut next);
             std::mem::swap(&mut block, &mut next);
         }
-        last.process(&block, out);
+        last.process(&block, self.out);
     }
 }
 
@@ -334,6 +353,22 @@ mod tests {
         let mut out = Vec::new();
         Decimator::new(d).process(x, &mut out);
         out
+    }
+
+    /// The run-time dispatched path (AVX-512 here) and the scalar path give the same bits.
+    #[test]
+    fn instruction_sets_give_identical_bits() {
+        let d = design(100);
+        let x = gaussian(20_011, 4);
+        let dispatched = decimate(&d, &x);
+        let mut dec = Decimator::new(&d);
+        let mut scalar = Vec::new();
+        pulp::Simd::vectorize(
+            pulp::Scalar::new(),
+            Process { stages: &mut dec.stages, input: &x, out: &mut scalar },
+        );
+        let bits = |v: &[f64]| v.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dispatched), bits(&scalar));
     }
 
     /// The reversed-taps dot is the plain dot of the taps with the newest-first window,
