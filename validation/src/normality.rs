@@ -54,11 +54,13 @@ impl LillieforsNull {
     /// If `n < 3`.
     pub fn simulate(n: usize, sims: usize, seed: u64) -> Self {
         assert!(n >= 3, "a normality test needs at least 3 values");
-        let road = WhiteRoad::new(1.0, 1.0).expect("unit parameters");
+        // Consecutive samples of one stream: a stream per simulation would cost a jump
+        // each, and jumps to far substreams are not free (8 s for 20 000).
+        let mut stream = WhiteRoad::new(1.0, 1.0).expect("unit parameters").stream(seed, 0);
         let mut buf = vec![0.0; n];
         let mut sorted: Vec<f64> = (0..sims)
-            .map(|i| {
-                road.stream(seed, i as u64).fill(&mut buf);
+            .map(|_| {
+                stream.fill(&mut buf);
                 ks_fitted(&buf)
             })
             .collect();
