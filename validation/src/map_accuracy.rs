@@ -68,8 +68,7 @@ pub fn run(quick: bool, out_dir: &Path) -> Result<bool> {
     let t0 = Instant::now();
     let info = estimate_cells(car, &cells, &params, &SpectralSettings::default())?;
     let secs = t0.elapsed().as_secs_f64();
-    let burn_steps = (info.burn_in / params.dt).round() as u64;
-    let steps = (duration / params.dt).round() as u64 / 200 * 200;
+    let (burn_steps, steps) = (info.burn_steps, info.steps);
     let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
     let mut rows = Vec::with_capacity(cells.len());
     for c in &info.cells {

@@ -429,8 +429,6 @@ pub struct SpectralObjectives {
     pub coherence: f64,
 }
 
-type Objectives = SpectralObjectives;
-
 const BLOCK: usize = 8000;
 
 impl BatchJob<'_> {
@@ -441,7 +439,7 @@ impl BatchJob<'_> {
         let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
         let dt_d = p.dt * self.spec.decimation as f64;
         let mut pooled: Vec<Option<RunSpectra>> = (0..pts.len()).map(|_| None).collect();
-        let mut per_run: Vec<Vec<([f64; 2], Objectives)>> =
+        let mut per_run: Vec<Vec<([f64; 2], SpectralObjectives)>> =
             vec![Vec::with_capacity(p.runs); pts.len()];
         let norm = 1.0 / (self.steps as f64 * road.one_sided_psd());
         for r in 0..p.runs {
@@ -490,7 +488,7 @@ impl BatchJob<'_> {
                 let (m, se) = mean_se(runs.iter().map(|r| r.0[k]));
                 Estimate { value: m, se }
             };
-            let sp = |value: f64, f: fn(&Objectives) -> f64| Estimate {
+            let sp = |value: f64, f: fn(&SpectralObjectives) -> f64| Estimate {
                 value,
                 se: mean_se(runs.iter().map(|r| f(&r.1))).1,
             };
@@ -534,7 +532,7 @@ impl BatchJob<'_> {
         }
     }
 
-    fn objectives(&self, s: &RunSpectra, ks: f64, cs: f64) -> Result<Objectives, SimError> {
+    fn objectives(&self, s: &RunSpectra, ks: f64, cs: f64) -> Result<SpectralObjectives, SimError> {
         let w_max = self.spec.band * PI / (self.params.dt * self.spec.decimation as f64);
         let o = s.objectives(self.correction, w_max)?;
         if [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz].iter().all(|v| v.is_finite()) {

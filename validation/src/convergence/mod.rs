@@ -217,8 +217,8 @@ pub struct Study {
     /// Wall-clock time of the simulation and estimation, s.
     pub seconds: f64,
     /// Exact answers of the passive scheme per series, duration and point (the control
-    /// variate's expectation): `exact[index(series, duration, point)]`.
-    pub exact: Vec<f64>,
+    /// variate's expectation); read through [`Study::exact`].
+    exact: Vec<f64>,
     values: Vec<Vec<f64>>,
 }
 

@@ -205,9 +205,13 @@ pub fn evaluate(
         companion_maps.push(run_one(Control::Passive, d)?);
     }
     if control_variate {
-        let passive: Vec<&ControllerMap> =
-            maps.iter().filter(|m| m.control == Control::Passive).chain(&companion_maps).collect();
-        let passive: Vec<ControllerMap> = passive.into_iter().cloned().collect();
+        // Owned, since the semi-active maps beside them in `maps` are corrected in place.
+        let passive: Vec<ControllerMap> = maps
+            .iter()
+            .filter(|m| m.control == Control::Passive)
+            .chain(&companion_maps)
+            .cloned()
+            .collect();
         for m in maps.iter_mut().filter(|m| m.control != Control::Passive) {
             let p = passive
                 .iter()
