@@ -161,17 +161,52 @@ impl LaneBatch {
     /// blocks of `D` recorded steps by `1, 2, …, D, D, …, 1` over `D (D+1)`: a boxcar of `D`
     /// convolved with one of `D + 1`, centred `(m+1) D − ½` steps after recording began.
     pub fn take_records(&mut self) -> Vec<(Vec<f64>, Vec<f64>)> {
-        let out = (0..self.len)
-            .map(|i| {
-                let (r, l) = (&self.records[i / LANES], i % LANES);
-                (r.xs.iter().map(|v| v[l]).collect(), r.xu.iter().map(|v| v[l]).collect())
-            })
-            .collect();
+        let mut out = Vec::new();
+        self.take_records_into(&mut out);
+        out
+    }
+
+    /// As [`take_records`](Self::take_records), into `out` (resized to one pair per lane),
+    /// reusing its vectors' memory: for callers that take records run after run.
+    pub fn take_records_into(&mut self, out: &mut Vec<(Vec<f64>, Vec<f64>)>) {
+        out.resize_with(self.len, Default::default);
+        for (i, (xs, xu)) in out.iter_mut().enumerate() {
+            let (r, l) = (&self.records[i / LANES], i % LANES);
+            xs.clear();
+            xs.extend(r.xs.iter().map(|v| v[l]));
+            xu.clear();
+            xu.extend(r.xu.iter().map(|v| v[l]));
+        }
         for r in &mut self.records {
             r.xs.clear();
             r.xu.clear();
         }
-        out
+    }
+
+    /// Makes room for `outputs` more records per lane, so that recording a long run does
+    /// not grow (and copy) them step by step.
+    pub fn reserve_records(&mut self, outputs: usize) {
+        for r in &mut self.records {
+            r.xs.reserve(outputs);
+            r.xu.reserve(outputs);
+        }
+    }
+
+    /// Returns every lane to rest and empties the sums and records, as a new batch of the
+    /// same points, keeping the records' memory: for simulating run after run.
+    pub fn reset(&mut self) {
+        for ch in &mut self.chunks {
+            let zero = [0.0; LANES];
+            (ch.xs, ch.xu, ch.ws, ch.wu, ch.sum_xs2, ch.sum_g2) =
+                (zero, zero, zero, zero, zero, zero);
+        }
+        for r in &mut self.records {
+            let (mut xs, mut xu) = (std::mem::take(&mut r.xs), std::mem::take(&mut r.xu));
+            xs.clear();
+            xu.clear();
+            *r = ChunkRecord { xs, xu, ..ChunkRecord::default() };
+        }
+        self.accumulated = 0;
     }
 
     /// Number of lanes (points).
@@ -747,6 +782,31 @@ mod tests {
         split.advance::<Skyhook>(Scheme::Rk4, &road[1234..], true);
         assert_eq!(split.state(5), all.state(5));
         assert_eq!(split.accumulated_steps(), 5000);
+    }
+
+    /// A reset batch is a new one: a second run after `reset` (with reserved records,
+    /// taken into reused vectors) gives the first run's bits.
+    #[test]
+    fn reset_batch_repeats_a_new_one() {
+        let pts: Vec<(f64, f64)> =
+            (0..LANES + 3).map(|i| (2e3 * (1 + i % 4) as f64, 400.0 + 80.0 * i as f64)).collect();
+        let road: Vec<f64> = (0..3000).map(|i| ((i * 7919) % 1000) as f64 * 1e-5 - 5e-3).collect();
+        let mut b = LaneBatch::new(plant(), &pts, Bounds::default(), 1e-4);
+        b.record_every(20);
+        b.reserve_records(road.len() / 20);
+        let mut first = Vec::new();
+        let mut again = Vec::new();
+        b.advance_recording::<Skyhook>(Scheme::Euler, &road, true);
+        let state: Vec<_> = (0..pts.len()).map(|i| (b.state(i), b.sums(i))).collect();
+        b.take_records_into(&mut first);
+        b.reset();
+        assert_eq!((b.accumulated_steps(), b.state(4), b.sums(4)), (0, [0.0; 4], (0.0, 0.0)));
+        b.advance_recording::<Skyhook>(Scheme::Euler, &road, true);
+        assert_eq!(state, (0..pts.len()).map(|i| (b.state(i), b.sums(i))).collect::<Vec<_>>());
+        b.take_records_into(&mut again);
+        assert_eq!(first, again);
+        assert_eq!(first.len(), pts.len());
+        assert_eq!(first[3].0.len(), road.len() / 20 - 1);
     }
 
     /// With a road per lane column, lane `i` is bit for bit the lane of a one-point batch

@@ -154,8 +154,7 @@ impl PaperEstimate {
         if self.runs == 0 {
             return (0.0, Vec::new());
         }
-        let mean: Vec<f64> = self.sum_ratio.iter().map(|s| s / self.runs as f64).collect();
-        (self.dw, smooth(&mean, self.bandwidth_octaves))
+        (self.dw, smooth_mean(&self.sum_ratio, self.runs as f64, self.bandwidth_octaves))
     }
 
     /// The smoothed magnitude averaged over the runs added so far, for evaluating several
@@ -203,31 +202,77 @@ impl Smoothed {
 }
 
 /// The centred log-frequency moving average described on [`PaperEstimate`].
+#[cfg(test)]
 pub(crate) fn smooth(v: &[f64], octaves: f64) -> Vec<f64> {
-    if octaves.is_nan() || octaves <= 0.0 || v.len() < 3 {
-        return v.to_vec();
+    smooth_mean(v, 1.0, octaves)
+}
+
+/// [`smooth`] of `sum / runs`, without forming the mean first (the same bits).
+fn smooth_mean(sum: &[f64], runs: f64, octaves: f64) -> Vec<f64> {
+    if octaves.is_nan() || octaves <= 0.0 || sum.len() < 3 {
+        return sum.iter().map(|s| s / runs).collect();
     }
-    let mut prefix = Vec::with_capacity(v.len() + 1);
-    prefix.push(0.0);
-    for &x in v {
-        prefix.push(prefix.last().copied().unwrap_or(0.0) + x);
+    let mut prefix = Vec::with_capacity(sum.len() + 1);
+    let mut acc = 0.0;
+    prefix.push(acc);
+    for &s in sum {
+        acc += s / runs;
+        prefix.push(acc);
     }
-    let last = (v.len() - 1) as f64;
-    let half = 2f64.powf(0.5 * octaves);
-    (0..v.len())
-        .map(|k| {
-            if k == 0 {
-                return v[0];
-            }
-            let kf = k as f64;
-            let r = half.min(last / kf);
-            // A hair of slack so a bin exactly on the window's edge is counted on both
-            // sides despite rounding.
-            let lo = ((kf / r) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-            let hi = ((kf * r) * (1.0 + 1e-12)).floor().min(last) as usize;
-            (prefix[hi + 1] - prefix[lo]) / (hi + 1 - lo) as f64
-        })
-        .collect()
+    let windows = windows(sum.len(), octaves);
+    let mut out = Vec::with_capacity(sum.len());
+    out.push(sum[0] / runs);
+    out.extend(windows.iter().map(|&(lo, end)| {
+        let (lo, end) = (lo as usize, end as usize);
+        (prefix[end] - prefix[lo]) / (end - lo) as f64
+    }));
+    out
+}
+
+/// How many window tables a thread keeps (one per record length in use).
+const WINDOW_TABLES: usize = 8;
+
+/// One record length's smoothing windows.
+struct WindowTable {
+    len: usize,
+    octaves: u64,
+    /// `(lo, hi + 1)` of bins `1..len`.
+    bounds: std::rc::Rc<[(u32, u32)]>,
+}
+
+thread_local! {
+    // The bounds take a ceil and a floor per bin and are the same for every run and
+    // estimate of one record length: made once per thread and length.
+    static WINDOWS: std::cell::RefCell<Vec<WindowTable>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// The windows `[lo, hi]` of bins `1..len` as `(lo, hi + 1)`.
+fn windows(len: usize, octaves: f64) -> std::rc::Rc<[(u32, u32)]> {
+    WINDOWS.with(|cell| {
+        let mut cache = cell.borrow_mut();
+        if let Some(t) = cache.iter().find(|t| t.len == len && t.octaves == octaves.to_bits()) {
+            return t.bounds.clone();
+        }
+        let last = (len - 1) as f64;
+        let half = 2f64.powf(0.5 * octaves);
+        let bounds: std::rc::Rc<[(u32, u32)]> = (1..len)
+            .map(|k| {
+                let kf = k as f64;
+                let r = half.min(last / kf);
+                // A hair of slack so a bin exactly on the window's edge is counted on both
+                // sides despite rounding.
+                let lo = ((kf / r) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+                let hi = ((kf * r) * (1.0 + 1e-12)).floor().min(last) as usize;
+                (lo as u32, (hi + 1) as u32)
+            })
+            .collect();
+        if cache.len() == WINDOW_TABLES {
+            cache.remove(0);
+        }
+        cache.push(WindowTable { len, octaves: octaves.to_bits(), bounds: bounds.clone() });
+        bounds
+    })
 }
 
 #[cfg(test)]
@@ -312,6 +357,43 @@ mod tests {
         assert!((est.band_integral_sq(PI / DT) / parseval - 1.0).abs() < 1e-9);
         est.bandwidth_octaves = 1.0 / 6.0;
         assert_eq!(est.magnitude().1, smooth(&m, 1.0 / 6.0));
+    }
+
+    /// The cached windows give the bits of the windows computed bin by bin, over more
+    /// record lengths than a thread keeps (so tables are evicted and rebuilt), and the mean
+    /// taken inside the smoothing is the mean taken before it.
+    #[test]
+    fn cached_windows_match_the_direct_computation() {
+        fn direct(v: &[f64], octaves: f64) -> Vec<f64> {
+            let mut prefix = vec![0.0];
+            for &x in v {
+                prefix.push(prefix.last().copied().unwrap_or(0.0) + x);
+            }
+            let last = (v.len() - 1) as f64;
+            let half = 2f64.powf(0.5 * octaves);
+            (0..v.len())
+                .map(|k| {
+                    if k == 0 {
+                        return v[0];
+                    }
+                    let kf = k as f64;
+                    let r = half.min(last / kf);
+                    let lo = ((kf / r) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+                    let hi = ((kf * r) * (1.0 + 1e-12)).floor().min(last) as usize;
+                    (prefix[hi + 1] - prefix[lo]) / (hi + 1 - lo) as f64
+                })
+                .collect()
+        }
+        for round in 0..2 {
+            for len in (3..3 + 2 * WINDOW_TABLES).map(|i| 37 * i + round) {
+                let sum = gaussian(len, len as u64);
+                for octaves in [1.0 / 6.0, 1.0] {
+                    let mean: Vec<f64> = sum.iter().map(|s| s / 7.0).collect();
+                    assert_eq!(smooth_mean(&sum, 7.0, octaves), direct(&mean, octaves));
+                    assert_eq!(smooth(&sum, octaves), direct(&sum, octaves));
+                }
+            }
+        }
     }
 
     /// The window of bin `k` is `[k/r, k r]` with `r = 2^(b/2)`, narrowed symmetrically

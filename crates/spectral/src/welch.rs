@@ -123,7 +123,7 @@ impl Welch {
     /// [`SpectralError::InvalidParameter`] for a bad parameter or `dt`.
     pub fn psd(&self, x: &[f64], dt: f64) -> Result<Spectrum<f64>, SpectralError> {
         let s = self.sums(x, &[], dt)?;
-        Ok(self.scaled(&s.zz, s.segments, dt))
+        Ok(self.scaled(s.zz, s.segments, dt))
     }
 
     /// One-sided cross-spectrum `G_xy = conj(X) Y` scaling (per rad/s).
@@ -138,8 +138,9 @@ impl Welch {
             let values = s.values.iter().map(|&g| Complex64::new(g, 0.0)).collect();
             return Ok(Spectrum { dw: s.dw, values, segments: s.segments });
         }
-        let s = self.sums(x, &[y], dt)?;
-        Ok(self.scaled(&s.zx[0], s.segments, dt))
+        let mut s = self.sums(x, &[y], dt)?;
+        let zx = s.zx.pop().expect("one output");
+        Ok(self.scaled(zx, s.segments, dt))
     }
 
     /// `(G_zz, G_zx, G_xx)` of an input `z` and output `x` from one pass (two FFTs per
@@ -177,12 +178,13 @@ impl Welch {
         dt: f64,
     ) -> Result<(Spectrum<f64>, Vec<(Spectrum<Complex64>, Spectrum<f64>)>), SpectralError> {
         let s = self.sums(z, xs, dt)?;
+        let n = s.segments;
         let outs =
-            s.zx.iter()
-                .zip(&s.xx)
-                .map(|(zx, xx)| (self.scaled(zx, s.segments, dt), self.scaled(xx, s.segments, dt)))
+            s.zx.into_iter()
+                .zip(s.xx)
+                .map(|(zx, xx)| (self.scaled(zx, n, dt), self.scaled(xx, n, dt)))
                 .collect();
-        Ok((self.scaled(&s.zz, s.segments, dt), outs))
+        Ok((self.scaled(s.zz, n, dt), outs))
     }
 
     fn sums(&self, z: &[f64], xs: &[&[f64]], dt: f64) -> Result<Sums, SpectralError> {
@@ -244,8 +246,9 @@ impl Welch {
         Ok(s)
     }
 
-    /// Applies the one-sided per-rad/s scaling of the crate docs to per-bin sums.
-    fn scaled<T>(&self, sums: &[T], segments: usize, dt: f64) -> Spectrum<T>
+    /// Applies the one-sided per-rad/s scaling of the crate docs to per-bin sums, in
+    /// place (a study estimates thousands of spectra; fresh buffers cost page faults).
+    fn scaled<T>(&self, mut sums: Vec<T>, segments: usize, dt: f64) -> Spectrum<T>
     where
         T: Copy + std::ops::Mul<f64, Output = T>,
     {
@@ -253,15 +256,11 @@ impl Welch {
         let (win, _) = self.plan();
         let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
         let scale = dt / (PI * l as f64 * u * segments as f64);
-        let values = sums
-            .iter()
-            .enumerate()
-            .map(|(k, &a)| {
-                let edge = k == 0 || (l.is_multiple_of(2) && k == l / 2);
-                a * if edge { 0.5 * scale } else { scale }
-            })
-            .collect();
-        Spectrum { dw: 2.0 * PI / (l as f64 * dt), values, segments }
+        for (k, a) in sums.iter_mut().enumerate() {
+            let edge = k == 0 || (l.is_multiple_of(2) && k == l / 2);
+            *a = *a * if edge { 0.5 * scale } else { scale };
+        }
+        Spectrum { dw: 2.0 * PI / (l as f64 * dt), values: sums, segments }
     }
 }
 

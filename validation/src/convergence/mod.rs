@@ -204,7 +204,9 @@ pub fn points() -> Vec<(f64, f64)> {
 const DT: f64 = 1e-4;
 const DECIMATION: usize = 200;
 const BAND: f64 = 0.8;
-const BLOCK: usize = 8000;
+/// Steps per block of road: a block's lane rows (256 KB) and the streams' samples stay in a
+/// core's L2 cache while three laws × nine chunks read them (8000 spilled it, ~3 % slower).
+const BLOCK: usize = 2000;
 const PAPER_OCTAVES: f64 = 1.0 / 6.0;
 
 /// Every repetition's estimates: `values[rep][index(control, series, duration, runs, point)]`.
@@ -400,23 +402,35 @@ impl Setup {
             })
             .collect();
         let last = *self.steps.last().expect("durations");
+        let outputs = ((last + d) / d) as usize;
+        // Buffers of a run's records, reused run after run: allocating them afresh cost
+        // page faults and growth copies of hundreds of megabytes per run.
+        let mut batches: Vec<LaneBatch> = CONTROLS
+            .iter()
+            .map(|_| {
+                let mut b = LaneBatch::new(self.plant, &lane_points, self.bounds, DT);
+                b.record_every(DECIMATION);
+                b.reserve_records(outputs);
+                b
+            })
+            .collect();
+        let mut records = Vec::new();
+        let mut zd: Vec<Vec<f64>> = (0..g)
+            .map(|_| Vec::with_capacity(((self.burn_steps + last) / d) as usize + 2))
+            .collect();
+        let mut bufs = vec![vec![0.0; BLOCK]; g];
+        let mut rows = vec![[0.0; LANES]; BLOCK];
+        let (mut h1, mut h2) = (Vec::new(), Vec::new());
         for run in 0..nn {
             let mut streams: Vec<_> =
                 reps.clone().map(|r| road.stream(pr.seed, (r * nn + run) as u64)).collect();
             let mut decs: Vec<Decimator> = (0..g).map(|_| Decimator::new(&self.design)).collect();
-            let mut zd: Vec<Vec<f64>> = (0..g)
-                .map(|_| Vec::with_capacity(((self.burn_steps + last) / d) as usize + 2))
-                .collect();
-            let mut batches: Vec<LaneBatch> = CONTROLS
-                .iter()
-                .map(|_| {
-                    let mut b = LaneBatch::new(self.plant, &lane_points, self.bounds, DT);
-                    b.record_every(DECIMATION);
-                    b
-                })
-                .collect();
-            let mut bufs = vec![vec![0.0; BLOCK]; g];
-            let mut rows = vec![[0.0; LANES]; BLOCK];
+            for b in &mut batches {
+                b.reset();
+            }
+            for z in &mut zd {
+                z.clear();
+            }
             let mut feed = |n: u64, batches: &mut [LaneBatch], on: bool| {
                 let mut left = n;
                 while left > 0 {
@@ -463,7 +477,7 @@ impl Setup {
                         reps.start + i % LANES
                     );
                 }
-                let records = b.take_records();
+                b.take_records_into(&mut records);
                 for slot in 0..g {
                     let z = &zd[slot][skip..];
                     for (di, &end) in self.steps.iter().enumerate() {
@@ -489,8 +503,8 @@ impl Setup {
                         for (p, &(xs, xu)) in lanes.iter().enumerate() {
                             let (sf, uf) = real_pair_dft(xs, xu);
                             // H = X conj(Z) c / |Z|²; magnitudes as √(norm²) (hypot is slow).
-                            let mut h1 = Vec::with_capacity(zf.len());
-                            let mut h2 = Vec::with_capacity(zf.len());
+                            h1.clear();
+                            h2.clear();
                             for k in 0..zf.len() {
                                 let q = zf[k].conj() * corr[k] / zf[k].norm_sqr();
                                 h1.push((sf[k] * q).norm_sqr().sqrt());
