@@ -442,9 +442,14 @@ impl BatchJob<'_> {
         let mut per_run: Vec<Vec<([f64; 2], SpectralObjectives)>> =
             vec![Vec::with_capacity(p.runs); pts.len()];
         let norm = 1.0 / (self.steps as f64 * road.one_sided_psd());
+        // One batch and one set of record buffers for every run: fresh ones cost growth
+        // copies and page faults of tens of megabytes per run.
+        let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
+        batch.record_every(self.spec.decimation);
+        batch.reserve_records((self.steps / self.spec.decimation as u64) as usize + 1);
+        let mut records = Vec::new();
         for r in 0..p.runs {
-            let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
-            batch.record_every(self.spec.decimation);
+            batch.reset();
             let mut stream = road.stream(p.seed, r as u64);
             self.simulate.time(|| match p.control {
                 Control::Passive => self.advance::<Passive>(&mut batch, &mut stream),
@@ -454,7 +459,7 @@ impl BatchJob<'_> {
             (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
             let t_spectral = std::time::Instant::now();
             let z = &self.roads[r][..];
-            let records = batch.take_records();
+            batch.take_records_into(&mut records);
             if let Some(l) = batch.first_non_finite() {
                 let (ks, cs) = pts[l];
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
