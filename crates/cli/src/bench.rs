@@ -24,10 +24,15 @@ pub struct BenchInfo {
 
 const BLOCK: usize = 8192;
 
+/// Most steps of the untimed warm-up (a quarter of the timed steps, at most this).
+const WARM_UP: u64 = 250_000;
+
 /// Advances `points` lanes (log-spaced over the default grid's diagonal) by `steps`
 /// steps of `dt` over one road, split over rayon's pool by chunks of lanes. With
 /// `record = Some(D)` the kernel also records triangular averages every `D` steps, as a
-/// map's cells do (the records are taken after every block of steps, as there).
+/// map's cells do (the records are taken after every block of steps, as there). The timed
+/// pass follows an untimed warm-up of a quarter of the steps (at most 250 000), after
+/// which the lanes are put back at rest.
 ///
 /// # Errors
 /// [`SimError::InvalidSetting`] for zero points or steps.
@@ -74,12 +79,19 @@ pub fn run(
             b
         })
         .collect();
+    let pass = |batches: &mut [LaneBatch], steps: u64| {
+        batches.par_iter_mut().for_each(|b| match control {
+            Control::Passive => go::<Passive>(b, scheme, &road, steps, record.is_some()),
+            Control::Skyhook => go::<Skyhook>(b, scheme, &road, steps, record.is_some()),
+            Control::Groundhook => go::<Groundhook>(b, scheme, &road, steps, record.is_some()),
+        });
+    };
+    // Untimed, then back to rest: a cold start (threads waking, clocks ramping, first
+    // touches of the batches' memory) cost about 0.1 s of a 0.5 s run on the dev machine.
+    pass(&mut batches, (steps / 4).min(WARM_UP));
+    batches.iter_mut().for_each(LaneBatch::reset);
     let t0 = Instant::now();
-    batches.par_iter_mut().for_each(|b| match control {
-        Control::Passive => go::<Passive>(b, scheme, &road, steps, record.is_some()),
-        Control::Skyhook => go::<Skyhook>(b, scheme, &road, steps, record.is_some()),
-        Control::Groundhook => go::<Groundhook>(b, scheme, &road, steps, record.is_some()),
-    });
+    pass(&mut batches, steps);
     let seconds = t0.elapsed().as_secs_f64();
     Ok(BenchInfo {
         points,

@@ -45,7 +45,8 @@ enum Command {
         /// Grid points (lanes).
         #[arg(long, default_value_t = 4096)]
         points: usize,
-        /// Steps per lane.
+        /// Steps per lane, timed after an untimed warm-up of a quarter of them (at most
+        /// 250 000).
         #[arg(long, default_value_t = 1e5)]
         steps: f64,
         /// Integrator: euler or rk4.
