@@ -201,9 +201,9 @@ impl LaneBatch {
                 (zero, zero, zero, zero, zero, zero);
         }
         for r in &mut self.records {
-            let (mut xs, mut xu) = (std::mem::take(&mut r.xs), std::mem::take(&mut r.xu));
-            xs.clear();
-            xu.clear();
+            r.xs.clear();
+            r.xu.clear();
+            let (xs, xu) = (std::mem::take(&mut r.xs), std::mem::take(&mut r.xu));
             *r = ChunkRecord { xs, xu, ..ChunkRecord::default() };
         }
         self.accumulated = 0;

@@ -201,13 +201,9 @@ impl Smoothed {
     }
 }
 
-/// The centred log-frequency moving average described on [`PaperEstimate`].
-#[cfg(test)]
-pub(crate) fn smooth(v: &[f64], octaves: f64) -> Vec<f64> {
-    smooth_mean(v, 1.0, octaves)
-}
-
-/// [`smooth`] of `sum / runs`, without forming the mean first (the same bits).
+/// The centred log-frequency moving average described on [`PaperEstimate`], of
+/// `sum / runs`: the mean is taken inside the prefix sums, the same bits as forming it
+/// first.
 fn smooth_mean(sum: &[f64], runs: f64, octaves: f64) -> Vec<f64> {
     if octaves.is_nan() || octaves <= 0.0 || sum.len() < 3 {
         return sum.iter().map(|s| s / runs).collect();
@@ -282,6 +278,10 @@ mod tests {
     use num_complex::Complex64;
 
     const DT: f64 = 0.01;
+
+    fn smooth(v: &[f64], octaves: f64) -> Vec<f64> {
+        smooth_mean(v, 1.0, octaves)
+    }
 
     /// Jackknife over runs: the estimate's standard error from its leave-one-out
     /// values. The statistics here (a band integral of the squared run-mean, a peak of
