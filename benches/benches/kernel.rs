@@ -31,10 +31,12 @@ fn bench_law<L: DamperLaw>(c: &mut Criterion) {
     // As in a map's cells: recording triangular averages every 200 steps.
     let mut batch = LaneBatch::new(plant, &points(), Bounds::default(), 1e-4);
     batch.record_every(200);
+    let mut records = Vec::new();
     group.bench_function("euler_recording", |b| {
         b.iter(|| {
             batch.advance_recording::<L>(Scheme::Euler, black_box(&road), true);
-            black_box(batch.take_records());
+            batch.take_records_into(&mut records);
+            black_box(&records);
         });
     });
     group.finish();

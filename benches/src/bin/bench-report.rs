@@ -16,8 +16,8 @@ fn ops(control: Control, scheme: Scheme, record: bool) -> (f64, f64) {
     let (f, a) = match (scheme, control) {
         (Scheme::Euler, Control::Passive) => (6.0, 6.0),
         (Scheme::Euler, _) => (8.0, 10.0),
-        (Scheme::Rk4, Control::Passive) => (34.0, 24.0),
-        (Scheme::Rk4, _) => (42.0, 40.0),
+        (Scheme::Rk4, Control::Passive) => (30.0, 32.0),
+        (Scheme::Rk4, _) => (38.0, 48.0),
     };
     if record { (f + 2.0, a + 2.0) } else { (f, a) }
 }

@@ -30,7 +30,8 @@ const WARM_UP: u64 = 250_000;
 /// Advances `points` lanes (log-spaced over the default grid's diagonal) by `steps`
 /// steps of `dt` over one road, split over rayon's pool by chunks of lanes. With
 /// `record = Some(D)` the kernel also records triangular averages every `D` steps, as a
-/// map's cells do (the records are taken after every block of steps, as there). The timed
+/// map's cells do (the records are taken into reused buffers, as there, after every block
+/// of steps rather than once per run, so that they stay small). The timed
 /// pass follows an untimed warm-up of a quarter of the steps (at most 250 000), after
 /// which the lanes are put back at rest.
 ///
@@ -103,11 +104,13 @@ pub fn run(
 
 fn go<L: DamperLaw>(b: &mut LaneBatch, scheme: Scheme, road: &[f64], steps: u64, record: bool) {
     let mut left = steps;
+    let mut records = Vec::new();
     while left > 0 {
         let n = left.min(road.len() as u64) as usize;
         if record {
             b.advance_recording::<L>(scheme, &road[..n], true);
-            std::hint::black_box(b.take_records());
+            b.take_records_into(&mut records);
+            std::hint::black_box(&records);
         } else {
             b.advance::<L>(scheme, &road[..n], true);
         }

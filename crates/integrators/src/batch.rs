@@ -28,7 +28,8 @@ pub struct Plant {
 
 /// A chunk's lanes in the kernel's scaled units: velocities carried as `w = dt · v` (the
 /// step's displacement) and forces as `dt² F / M_s` (the step's change of `w_s`), so that
-/// one Euler step is six multiply-adds and six adds per lane. The scaling is exact
+/// one passive Euler step, with its two time-domain sums, is six multiplies or
+/// multiply-adds and six adds per lane. The scaling is exact
 /// algebra, not an approximation; only the rounding differs from the textbook form.
 #[derive(Debug, Clone, Copy, Default)]
 struct Chunk {
@@ -55,7 +56,7 @@ struct Chunk {
 /// `1, 2, …, D, D, …, 2, 1` (over `D (D+1)`), i.e. a boxcar of `D` convolved with one of
 /// `D + 1`, response `B_D(f) B_{D+1}(f)` with `B_N(f) = sin(π f N dt) / (N sin(π f dt))`,
 /// centred on step `(m+1) D − ½`. Twice a boxcar's attenuation of what aliases into the
-/// band, for two multiply-adds per step and lane: how records are decimated for spectral
+/// band, for two multiply-adds and two adds per step and lane: how records are decimated for spectral
 /// estimation.
 #[derive(Debug, Clone, Default)]
 struct ChunkRecord {
@@ -90,19 +91,21 @@ pub enum Isa {
     /// The best the CPU offers, detected at run time (AVX-512, AVX2 + FMA, or baseline).
     #[default]
     Detect,
-    /// AVX2 + FMA even where AVX-512 is available (the baseline where it is not).
+    /// AVX2 + FMA even where AVX-512 is available (the baseline where it is not): for
+    /// tests and diagnostics of the dispatch.
     Avx2,
     /// The baseline of the build target (SSE2 on x86-64), unfused.
     Baseline,
 }
 
-/// A batch of grid points (lanes) advanced together over one shared road.
+/// A batch of grid points (lanes) advanced together over one shared road, or one road per
+/// lane column.
 ///
 /// Each lane's arithmetic is independent of the others, so a lane's result does not depend
 /// on which batch it is in or on how batches are spread over threads.
 #[derive(Debug, Clone)]
 pub struct LaneBatch {
-    plant: Plant,
+    scaled: Scaled,
     dt: f64,
     chunks: Vec<Chunk>,
     records: Vec<ChunkRecord>,
@@ -118,12 +121,12 @@ impl LaneBatch {
     pub fn new(plant: Plant, points: &[(f64, f64)], bounds: Bounds, dt: f64) -> Self {
         let nchunks = points.len().div_ceil(LANES);
         let mut chunks = vec![Chunk::default(); nchunks];
+        let (w, f) = (dt / plant.ms, dt * dt / plant.ms);
         for c in 0..nchunks {
             for l in 0..LANES {
                 let (ks, cn) = points[(c * LANES + l).min(points.len() - 1)];
                 let co = Coefficients::new(cn, bounds);
                 let ch = &mut chunks[c];
-                let (w, f) = (dt / plant.ms, dt * dt / plant.ms);
                 ch.ke[l] = f * ks;
                 ch.nominal[l] = w * co.nominal;
                 ch.low[l] = w * co.low;
@@ -132,7 +135,7 @@ impl LaneBatch {
         }
         let records = vec![ChunkRecord::default(); nchunks];
         Self {
-            plant,
+            scaled: Scaled { r: plant.ms / plant.mu, t2: dt * dt * plant.kt / plant.mu },
             dt,
             chunks,
             records,
@@ -170,12 +173,18 @@ impl LaneBatch {
     /// reusing its vectors' memory: for callers that take records run after run.
     pub fn take_records_into(&mut self, out: &mut Vec<(Vec<f64>, Vec<f64>)>) {
         out.resize_with(self.len, Default::default);
-        for (i, (xs, xu)) in out.iter_mut().enumerate() {
-            let (r, l) = (&self.records[i / LANES], i % LANES);
+        for (xs, xu) in out.iter_mut() {
             xs.clear();
-            xs.extend(r.xs.iter().map(|v| v[l]));
             xu.clear();
-            xu.extend(r.xu.iter().map(|v| v[l]));
+        }
+        // Row by row, so that each chunk's records are read once, not once per lane.
+        for (r, lanes) in self.records.iter().zip(out.chunks_mut(LANES)) {
+            for (vs, vu) in r.xs.iter().zip(&r.xu) {
+                for (l, (xs, xu)) in lanes.iter_mut().enumerate() {
+                    xs.push(vs[l]);
+                    xu.push(vu[l]);
+                }
+            }
         }
         for r in &mut self.records {
             r.xs.clear();
@@ -196,9 +205,7 @@ impl LaneBatch {
     /// same points, keeping the records' memory: for simulating run after run.
     pub fn reset(&mut self) {
         for ch in &mut self.chunks {
-            let zero = [0.0; LANES];
-            (ch.xs, ch.xu, ch.ws, ch.wu, ch.sum_xs2, ch.sum_g2) =
-                (zero, zero, zero, zero, zero, zero);
+            store(ch, [[0.0; LANES]; 6]);
         }
         for r in &mut self.records {
             r.xs.clear();
@@ -286,10 +293,7 @@ impl LaneBatch {
         road: impl RoadSamples,
         accumulate: bool,
     ) {
-        let scaled = Scaled {
-            r: self.plant.ms / self.plant.mu,
-            t2: self.dt * self.dt * self.plant.kt / self.plant.mu,
-        };
+        let scaled = self.scaled;
         macro_rules! step {
             ($m:ty) => {
                 Step::<L, REC, $m, _> {
@@ -304,12 +308,15 @@ impl LaneBatch {
                 }
             };
         }
-        use pulp::Simd;
+        #[cfg(target_arch = "x86_64")]
         match (self.isa, pulp::x86::V3::try_new()) {
             (Isa::Detect, Some(_)) => pulp::Arch::new().dispatch(step!(Fused)),
-            (Isa::Avx2, Some(v3)) => Simd::vectorize(v3, step!(Fused)),
+            (Isa::Avx2, Some(v3)) => pulp::Simd::vectorize(v3, step!(Fused)),
             (Isa::Baseline, _) | (_, None) => step!(Separate).run(),
         }
+        // Elsewhere the x86 paths do not exist; the unfused step is the portable one.
+        #[cfg(not(target_arch = "x86_64"))]
+        step!(Separate).run();
         if accumulate {
             self.accumulated += road.len() as u64;
         }
@@ -458,8 +465,9 @@ fn suspension<L: DamperLaw, M: Madd>(
     wu: f64,
 ) -> f64 {
     let co = Coefficients { nominal: ch.nominal[l], low: ch.low[l], high: ch.high[l] };
-    // The laws are homogeneous of degree one in (c, v), so scaled coefficients times
-    // scaled velocities give the scaled force.
+    // The laws' forces are products of a coefficient and a velocity (clamped between
+    // such products), so `dt / M_s` coefficients times `dt`-scaled velocities give
+    // `dt² F / M_s`: both factors are positive.
     M::madd(ch.ke[l], xs - xu, L::force(&co, ws, wu))
 }
 
@@ -523,8 +531,8 @@ fn store(ch: &mut Chunk, [xs, xu, ws, wu, s1, s2]: Locals) {
 }
 
 /// One step of every lane of a chunk with `step` (from the lane's scaled state
-/// `[x_s, x_u, w_s, w_u]` and the road sample to the next state and `dt² a_s` at the start
-/// of the step), accumulating the step's starting `x_s²` and `(dt² a_s)²`.
+/// `[x_s, x_u, w_s, w_u]` and the road sample to the next state and `g = dt² F / M_s`
+/// (`−dt² a_s`) at the start of the step), accumulating the step's starting `x_s²` and `g²`.
 #[inline(always)]
 fn lanes<M: Madd, R: RoadSamples, S: LaneStep, const ACC: bool>(
     ch: &Chunk,
@@ -581,7 +589,7 @@ fn kernel_pair<M: Madd, R: RoadSamples, S: LaneStep, const ACC: bool>(
 }
 
 /// One lane's step: from the lane's scaled state `[x_s, x_u, w_s, w_u]` and the road sample
-/// to the next state and `dt² a_s` at the start of the step. A trait with an
+/// to the next state and `g = dt² F / M_s` (`−dt² a_s`) at the start of the step. A trait with an
 /// `#[inline(always)]` method rather than a closure: a closure the optimiser declines to
 /// inline is compiled without the kernel's target features, and its fused multiply-adds
 /// become library calls (measured: 30× slower).
@@ -953,6 +961,7 @@ mod tests {
             .max(check::<Skyhook>(&pts, &road, tol))
             .max(check::<Groundhook>(&pts, &road, tol));
         // The paths must really differ where FMA exists, or this test tests nothing.
+        #[cfg(target_arch = "x86_64")]
         if pulp::x86::V3::try_new().is_some() {
             assert!(worst > 0.0);
         }

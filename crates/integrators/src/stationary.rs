@@ -74,7 +74,7 @@ impl SchemeResponse {
     /// The response of `scheme` at `dt` for `car`.
     pub fn new(car: &QuarterCar, scheme: Scheme, dt: f64) -> Self {
         let (phi, gamma) = scheme.step_matrices(car, dt);
-        Self { phi, gamma: std::array::from_fn(|i| gamma[i]), dt }
+        Self { phi, gamma, dt }
     }
 
     /// The responses of `[x_s, x_u, v_s, v_u]` at `w` (rad/s).
