@@ -3,7 +3,7 @@
 //! correction. Fitting the parameters pulls the empirical distribution towards the
 //! reference, so the plain KS p-value is far too large; the null distribution of the
 //! statistic is instead simulated (Lilliefors' own method) from standard normal samples of
-//! the same size, drawn from seeded road streams, so the p-value is reproducible.
+//! the same size, drawn from one seeded road stream, so the p-value is reproducible.
 //!
 //! The convergence study tests thousands of samples of one size, so the null is
 //! simulated once per size ([`LillieforsNull`]) and each test is a lookup.
@@ -11,7 +11,7 @@
 use ridemap::roads::WhiteRoad;
 use statrs::distribution::{ContinuousCDF, Normal};
 
-/// The outcome of [`lilliefors`].
+/// The outcome of a test ([`lilliefors`], [`LillieforsNull::test`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lilliefors {
     /// `sup |F_n(x) − Φ((x − x̄) / s)|`.
@@ -68,16 +68,6 @@ impl LillieforsNull {
         Self { n, sorted }
     }
 
-    /// The sample size this null is for.
-    pub fn len(&self) -> usize {
-        self.n
-    }
-
-    /// Whether no samples were simulated.
-    pub fn is_empty(&self) -> bool {
-        self.sorted.is_empty()
-    }
-
     /// The test of `x` (of the null's size) against this null.
     ///
     /// # Panics
@@ -109,15 +99,7 @@ mod tests {
     /// Monte Carlo error.
     #[test]
     fn simulated_null_matches_the_published_critical_value() {
-        let road = WhiteRoad::new(1.0, 1.0).unwrap();
-        let mut buf = vec![0.0; 30];
-        let mut d: Vec<f64> = (0..4000)
-            .map(|i| {
-                road.stream(99, i).fill(&mut buf);
-                ks_fitted(&buf)
-            })
-            .collect();
-        d.sort_by(f64::total_cmp);
+        let d = LillieforsNull::simulate(30, 4000, 99).sorted;
         let q95 = d[(0.95 * d.len() as f64) as usize];
         assert!((q95 - 0.161).abs() < 0.006, "{q95}");
     }

@@ -35,7 +35,7 @@ use std::f64::consts::PI;
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use ridemap::cells::{RunSpectra, decimation_correction};
-use ridemap::control::{Bounds, Control, Groundhook, Passive, Skyhook};
+use ridemap::control::{Bounds, Control, DamperLaw, Groundhook, Passive, Skyhook};
 use ridemap::engine::{self, SimParams};
 use ridemap::integrators::{LANES, LaneBatch, Plant, Scheme, stationary};
 use ridemap::model::QuarterCarParams;
@@ -52,18 +52,18 @@ pub use stats::{Cell, Cheapest, Reduction};
 pub struct Protocol {
     /// A name for the printed report (`full` or `quick`).
     pub name: &'static str,
-    /// Independent repetitions of every cell. By default (full), 60, the study's.
+    /// Independent repetitions of every cell. In `full()`, 60, the study's; in `quick()`, 32.
     pub reps: usize,
-    /// Run counts of the tables, ascending; the largest is simulated. By default,
+    /// Run counts of the tables, ascending; the largest is simulated. In both protocols,
     /// 3, 7, 11, 20 (the study's).
     pub runs: Vec<usize>,
-    /// Durations after the burn-in, s, ascending; the longest is simulated. By default,
+    /// Durations after the burn-in, s, ascending; the longest is simulated. In `full()`,
     /// 50, 150, 300, 600, 1200 (the study's 50, 150, 600 for the passive damper and
     /// 600, 1200 for the semi-active laws, and 300 between).
     pub durations: Vec<f64>,
-    /// Road seed. By default, 1.
+    /// Road seed. In both protocols, 1.
     pub seed: u64,
-    /// Simulated samples of the Lilliefors null. By default, 20 000.
+    /// Simulated samples of the Lilliefors null. In `full()`, 20 000; in `quick()`, 2 000.
     pub null_sims: usize,
 }
 
@@ -133,8 +133,7 @@ impl Protocol {
 pub const CONTROLS: [Control; 3] = [Control::Passive, Control::Skyhook, Control::Groundhook];
 
 /// An estimator of the study's objectives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Estimator {
     /// The study's full-record FFT ratio.
     Paper,
@@ -156,19 +155,15 @@ impl Estimator {
 }
 
 /// The metrics of the study (names as in MISSION §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Metric {
     /// `∫|H1|² dw`, rad/s.
-    #[serde(rename = "rms_h1")]
     RmsH1,
     /// `max |H2 − 1|`.
-    #[serde(rename = "roadhold")]
     Roadhold,
     /// Where `|H1|` peaks, Hz.
-    #[serde(rename = "peak_hz")]
     PeakHz,
     /// `E[x_s²] / S`, rad/s.
-    #[serde(rename = "ms_disp")]
     MsDisp,
 }
 
@@ -421,6 +416,7 @@ impl Setup {
         let mut bufs = vec![vec![0.0; BLOCK]; g];
         let mut rows = vec![[0.0; LANES]; BLOCK];
         let (mut h1, mut h2) = (Vec::new(), Vec::new());
+        let mut road_factor: Vec<Vec<Vec<num_complex::Complex64>>> = vec![vec![Vec::new(); nd]; g];
         for run in 0..nn {
             let mut streams: Vec<_> =
                 reps.clone().map(|r| road.stream(pr.seed, (r * nn + run) as u64)).collect();
@@ -452,15 +448,13 @@ impl Setup {
             };
             feed(self.burn_steps, &mut batches, false);
             let mut pos = 0;
-            // ms[control][duration][slot][point] of this run.
-            let mut ms = vec![vec![vec![vec![0.0; np]; g]; nd]; CONTROLS.len()];
             for (di, &end) in self.steps.iter().enumerate() {
                 feed(end - pos, &mut batches, true);
                 pos = end;
                 for (c, b) in batches.iter().enumerate() {
-                    for slot in 0..g {
+                    for (slot, acc) in acc.iter_mut().enumerate() {
                         for p in 0..np {
-                            ms[c][di][slot][p] = b.sums(lane(p, slot)).0 / (end as f64 * s);
+                            acc[c][di].ms_sum[p] += b.sums(lane(p, slot)).0 / (end as f64 * s);
                         }
                     }
                 }
@@ -468,6 +462,17 @@ impl Setup {
             // One more block, so that the triangular records reach the last duration's end.
             feed(d, &mut batches, true);
             let skip = (self.burn_steps / d) as usize;
+            // The paper estimator's road factor `conj(Z) c / |Z|²` per slot and duration,
+            // shared by the three laws and nine points.
+            for (slot, q) in road_factor.iter_mut().enumerate() {
+                let z = &zd[slot][skip..];
+                for ((q, &end), corr) in q.iter_mut().zip(&self.steps).zip(&self.paper) {
+                    let m = (end / d) as usize;
+                    let (zf, _) = real_pair_dft(&z[..m], &z[..m]);
+                    q.clear();
+                    q.extend(zf.iter().zip(corr).map(|(z, c)| z.conj() * c / z.norm_sqr()));
+                }
+            }
             for (c, b) in batches.iter_mut().enumerate() {
                 if let Some(i) = b.first_non_finite() {
                     let (ks, cs) = lane_points[i];
@@ -497,22 +502,19 @@ impl Setup {
                                 Some(acc) => acc.accumulate(&sp)?,
                             }
                         }
-                        let (zf, _) = real_pair_dft(&z[..m], &z[..m]);
-                        let corr = &self.paper[di];
+                        let q = &road_factor[slot][di];
                         let dw = 2.0 * PI / (m as f64 * dt_d);
                         for (p, &(xs, xu)) in lanes.iter().enumerate() {
                             let (sf, uf) = real_pair_dft(xs, xu);
                             // H = X conj(Z) c / |Z|²; magnitudes as √(norm²) (hypot is slow).
                             h1.clear();
                             h2.clear();
-                            for k in 0..zf.len() {
-                                let q = zf[k].conj() * corr[k] / zf[k].norm_sqr();
-                                h1.push((sf[k] * q).norm_sqr().sqrt());
-                                h2.push((uf[k] * q - 1.0).norm_sqr().sqrt());
+                            for k in 0..q.len() {
+                                h1.push((sf[k] * q[k]).norm_sqr().sqrt());
+                                h2.push((uf[k] * q[k] - 1.0).norm_sqr().sqrt());
                             }
                             a.paper_h1[p].add_magnitudes(&h1, dw)?;
                             a.paper_road[p].add_magnitudes(&h2, dw)?;
-                            a.ms_sum[p] += ms[c][di][slot][p];
                         }
                     }
                 }
@@ -567,14 +569,17 @@ impl Setup {
 }
 
 fn advance(b: &mut LaneBatch, control: Control, road: &[[f64; LANES]], on: bool) {
-    let s = Scheme::Euler;
-    match (control, on) {
-        (Control::Passive, true) => b.advance_recording_per_lane::<Passive>(s, road, true),
-        (Control::Passive, false) => b.advance_per_lane::<Passive>(s, road, false),
-        (Control::Skyhook, true) => b.advance_recording_per_lane::<Skyhook>(s, road, true),
-        (Control::Skyhook, false) => b.advance_per_lane::<Skyhook>(s, road, false),
-        (Control::Groundhook, true) => b.advance_recording_per_lane::<Groundhook>(s, road, true),
-        (Control::Groundhook, false) => b.advance_per_lane::<Groundhook>(s, road, false),
+    fn go<L: DamperLaw>(b: &mut LaneBatch, road: &[[f64; LANES]], on: bool) {
+        if on {
+            b.advance_recording_per_lane::<L>(Scheme::Euler, road, true);
+        } else {
+            b.advance_per_lane::<L>(Scheme::Euler, road, false);
+        }
+    }
+    match control {
+        Control::Passive => go::<Passive>(b, road, on),
+        Control::Skyhook => go::<Skyhook>(b, road, on),
+        Control::Groundhook => go::<Groundhook>(b, road, on),
     }
 }
 
