@@ -464,11 +464,8 @@ impl BatchJob<'_> {
                 let (ks, cs) = pts[l];
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
-            let lanes: Vec<(&[f64], &[f64])> = records
-                .iter()
-                .take(pts.len())
-                .map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples]))
-                .collect();
+            let lanes: Vec<(&[f64], &[f64])> =
+                records.iter().map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples])).collect();
             let spectra = RunSpectra::many(&welch, z, &lanes, dt_d)?;
             for ((l, &(ks, cs)), run_pool) in pts.iter().enumerate().zip(spectra) {
                 let obj = self.objectives(&run_pool, ks, cs)?;

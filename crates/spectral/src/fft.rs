@@ -1,4 +1,5 @@
-//! Forward FFTs with plans cached per thread, and whole-record spectra of real signals.
+//! Forward FFTs with plans cached per thread, and unnormalised whole-record DFTs of real
+//! signals.
 
 use std::sync::Arc;
 

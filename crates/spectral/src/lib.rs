@@ -18,10 +18,11 @@
 //!   averages runs segment-weighted.
 //! - [`TransferEstimate`], [`Transfer`]: the H1 transfer estimate and coherence, band
 //!   integrals of `|H|²` and peaks.
-//! - [`PaperEstimate`]: the published study's full-record FFT-ratio estimator, kept for
-//!   comparison.
+//! - [`PaperEstimate`], [`Smoothed`]: the published study's full-record FFT-ratio
+//!   estimator and its smoothed magnitude, kept for comparison.
+//! - [`real_pair_dft`]: the unnormalised DFTs of two real records from one complex FFT.
 //! - [`DecimatorDesign`], [`Decimator`]: anti-alias filtering and downsampling by an
-//!   integer factor, streaming, bit-identical whatever the block size.
+//!   integer factor, streaming, bit-identical whatever the block size and instruction set.
 //!
 //! The crate knows nothing about suspensions.
 

@@ -82,8 +82,8 @@ impl PaperEstimate {
     }
 
     /// Adds one run: input record `z`, output record `x`, both sampled every `dt`.
-    /// Every run must have the length and the same `dt` as the first, so the bins
-    /// coincide.
+    /// Every run must give the bins of the first (the same count and spacing `dw`; the
+    /// same length and `dt` do).
     ///
     /// # Errors
     /// [`SpectralError::LengthMismatch`] when `z` and `x` differ in length,

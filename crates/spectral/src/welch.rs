@@ -123,7 +123,7 @@ impl Welch {
     /// [`SpectralError::InvalidParameter`] for a bad parameter or `dt`.
     pub fn psd(&self, x: &[f64], dt: f64) -> Result<Spectrum<f64>, SpectralError> {
         let s = self.sums(x, &[], dt)?;
-        Ok(self.scaled(s.zz, s.segments, dt))
+        Ok(self.scaled(s.zz, self.scale(s.segments, dt), s.segments, dt))
     }
 
     /// One-sided cross-spectrum `G_xy = conj(X) Y` scaling (per rad/s).
@@ -140,7 +140,7 @@ impl Welch {
         }
         let mut s = self.sums(x, &[y], dt)?;
         let zx = s.zx.pop().expect("one output");
-        Ok(self.scaled(zx, s.segments, dt))
+        Ok(self.scaled(zx, self.scale(s.segments, dt), s.segments, dt))
     }
 
     /// `(G_zz, G_zx, G_xx)` of an input `z` and output `x` from one pass (two FFTs per
@@ -178,13 +178,13 @@ impl Welch {
         dt: f64,
     ) -> Result<(Spectrum<f64>, Vec<(Spectrum<Complex64>, Spectrum<f64>)>), SpectralError> {
         let s = self.sums(z, xs, dt)?;
-        let n = s.segments;
+        let (n, c) = (s.segments, self.scale(s.segments, dt));
         let outs =
             s.zx.into_iter()
                 .zip(s.xx)
-                .map(|(zx, xx)| (self.scaled(zx, n, dt), self.scaled(xx, n, dt)))
+                .map(|(zx, xx)| (self.scaled(zx, c, n, dt), self.scaled(xx, c, n, dt)))
                 .collect();
-        Ok((self.scaled(s.zz, n, dt), outs))
+        Ok((self.scaled(s.zz, c, n, dt), outs))
     }
 
     fn sums(&self, z: &[f64], xs: &[&[f64]], dt: f64) -> Result<Sums, SpectralError> {
@@ -246,16 +246,22 @@ impl Welch {
         Ok(s)
     }
 
-    /// Applies the one-sided per-rad/s scaling of the crate docs to per-bin sums, in
-    /// place (a study estimates thousands of spectra; fresh buffers cost page faults).
-    fn scaled<T>(&self, mut sums: Vec<T>, segments: usize, dt: f64) -> Spectrum<T>
+    /// The one-sided per-rad/s scale of the crate docs for `segments` segments: the
+    /// interior bins' factor `dt / (π L U S)`.
+    fn scale(&self, segments: usize, dt: f64) -> f64 {
+        let l = self.segment_len;
+        let (win, _) = self.plan();
+        let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
+        dt / (PI * l as f64 * u * segments as f64)
+    }
+
+    /// Applies `scale` (from [`Welch::scale`]; halved at DC and Nyquist) to per-bin sums,
+    /// in place (a study estimates thousands of spectra; fresh buffers cost page faults).
+    fn scaled<T>(&self, mut sums: Vec<T>, scale: f64, segments: usize, dt: f64) -> Spectrum<T>
     where
         T: Copy + std::ops::Mul<f64, Output = T>,
     {
         let l = self.segment_len;
-        let (win, _) = self.plan();
-        let u = win.iter().map(|v| v * v).sum::<f64>() / l as f64;
-        let scale = dt / (PI * l as f64 * u * segments as f64);
         for (k, a) in sums.iter_mut().enumerate() {
             let edge = k == 0 || (l.is_multiple_of(2) && k == l / 2);
             *a = *a * if edge { 0.5 * scale } else { scale };

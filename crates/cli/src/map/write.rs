@@ -213,7 +213,8 @@ pub struct OptimumRow {
     pub c_s: f64,
     /// The minimum and its standard error.
     pub value: Estimate,
-    /// The passive value at the same point, when passive was mapped: from a passive map
+    /// The passive value at the same point, when passive was simulated (mapped, or run
+    /// as the control variate's companion): from a passive map
     /// of the same duration over the same roads when there is one (always with the
     /// control variate), else from the passive map (Groundhook's longer runs against
     /// the passive 600 s ones by default: then the pairing covers the first 600 s of
