@@ -3,10 +3,10 @@
 //! Throughput is reported in lane-steps (elements) per second.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ridemap::control::{Bounds, DamperLaw, Groundhook, Passive, Skyhook};
-use ridemap::integrators::{LaneBatch, Plant, Scheme};
-use ridemap::model::QuarterCar;
-use ridemap::roads::WhiteRoad;
+use ridemap_engine::control::{Bounds, DamperLaw, Groundhook, Passive, Skyhook};
+use ridemap_engine::integrators::{LaneBatch, Mode, Plant, Scheme};
+use ridemap_engine::model::QuarterCar;
+use ridemap_engine::roads::{RoadModel, WhiteRoad};
 use std::hint::black_box;
 
 const POINTS: usize = 256;
@@ -19,13 +19,13 @@ fn points() -> Vec<(f64, f64)> {
 fn bench_law<L: DamperLaw>(c: &mut Criterion) {
     let plant = Plant { ms: 250.0, mu: 25.0, kt: 1e5 };
     let mut road = vec![0.0; STEPS];
-    WhiteRoad::new(0.01, 1e-4).unwrap().stream(1, 0).fill(&mut road);
-    let mut group = c.benchmark_group(format!("kernel/{}", L::CONTROL.name()));
+    WhiteRoad::new(0.01).unwrap().stream(1, 0, 1e-4).fill(&mut road);
+    let mut group = c.benchmark_group(format!("kernel/{}", L::NAME));
     group.throughput(Throughput::Elements((POINTS * STEPS) as u64));
     for scheme in [Scheme::Euler, Scheme::Rk4] {
         let mut batch = LaneBatch::new(plant, &points(), Bounds::default(), 1e-4);
         group.bench_function(scheme.name(), |b| {
-            b.iter(|| batch.advance::<L>(scheme, black_box(&road), true));
+            b.iter(|| batch.advance::<L, _>(scheme, black_box(&road), Mode::ACCUMULATE));
         });
     }
     // As in a map's cells: recording triangular averages every 200 steps.
@@ -34,7 +34,7 @@ fn bench_law<L: DamperLaw>(c: &mut Criterion) {
     let mut records = Vec::new();
     group.bench_function("euler_recording", |b| {
         b.iter(|| {
-            batch.advance_recording::<L>(Scheme::Euler, black_box(&road), true);
+            batch.advance::<L, _>(Scheme::Euler, black_box(&road), Mode::RECORD);
             batch.take_records_into(&mut records);
             black_box(&records);
         });

@@ -2,21 +2,23 @@
 //! (Lyapunov) map of the default grid, and a small whole map.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ridemap::cells::RunSpectra;
-use ridemap::map::{MapConfig, evaluate};
-use ridemap::model::{PeakSearch, QuarterCarParams};
-use ridemap::optimize::{Grid, LogAxis};
-use ridemap::roads::WhiteRoad;
-use ridemap::spectral::Welch;
+use ridemap_engine::cells::RunSpectra;
+use ridemap_engine::exact::PassiveSolution;
+use ridemap_engine::model::PeakSearch;
+use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::roads::{RoadModel, WhiteRoad};
+use ridemap_engine::spec::study_road;
+use ridemap_engine::spectral::Welch;
+use ridemap_engine::{LawRun, MapSpec, Vehicle, evaluate};
 use std::hint::black_box;
 
 /// One point-run of the default map: 600 s at 50 Hz (30 000 samples), 16 384-sample
 /// segments, road against `x_s` and `x_u`.
 fn welch_point_run(c: &mut Criterion) {
     let n = 30_000;
-    let road = WhiteRoad::new(1.0, 0.02).unwrap();
+    let road = WhiteRoad::new(1.0).unwrap();
     let mut z = vec![0.0; n];
-    road.stream(1, 0).fill(&mut z);
+    road.stream(1, 0, 0.02).fill(&mut z);
     let xs: Vec<f64> = z.windows(3).map(|w| 0.5 * w[0] + 0.3 * w[1] + 0.2 * w[2]).collect();
     let xu: Vec<f64> = z.windows(3).map(|w| 0.2 * w[0] - 0.1 * w[1] + 0.4 * w[2]).collect();
     let z = &z[..xs.len()];
@@ -35,19 +37,16 @@ fn analytic_map(c: &mut Criterion) {
     let axis = LogAxis::new(1e2, 1e5, 41).unwrap();
     let cells = Grid { ks: axis, cs: axis }.cells();
     let search = PeakSearch::default();
+    let road = study_road();
+    let vehicle = Vehicle::default();
     let mut group = c.benchmark_group("analytic");
     group.sample_size(10);
     group.throughput(Throughput::Elements(cells.len() as u64));
     group.bench_function("map_41x41", |b| {
         b.iter(|| {
             for &(ks, cs) in &cells {
-                let car =
-                    QuarterCarParams { ks, cs, ..QuarterCarParams::default() }.build().unwrap();
-                black_box((
-                    car.mean_squares().unwrap(),
-                    car.roadhold(&search),
-                    car.peak_h1(&search),
-                ));
+                let car = vehicle.at(ks, cs).build().unwrap();
+                black_box(PassiveSolution::new(car, &*road, &search).values().unwrap());
             }
         })
     });
@@ -56,17 +55,17 @@ fn analytic_map(c: &mut Criterion) {
 
 /// A small whole map: 9 × 9 cells, all three controllers, 2 runs × 30 s.
 fn small_map(c: &mut Criterion) {
-    let cfg = MapConfig {
-        points: 9,
+    let axis = LogAxis::new(1e2, 1e5, 9).unwrap();
+    let spec = MapSpec {
+        grid: Grid { ks: axis, cs: axis },
         runs: 2,
-        duration: 30.0,
-        groundhook_duration: 30.0,
-        ..MapConfig::default()
+        laws: MapSpec::default().laws.iter().map(|r| LawRun { duration: 30.0, ..*r }).collect(),
+        ..MapSpec::default()
     };
     let mut group = c.benchmark_group("map");
     group.sample_size(10);
     group.bench_function("small_9x9_3laws_2x30s", |b| {
-        b.iter(|| evaluate(black_box(&cfg), |_| {}, &|_| {}).unwrap())
+        b.iter(|| evaluate(black_box(&spec), |_| {}, &|_| {}).unwrap())
     });
     group.finish();
 }

@@ -7,9 +7,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use ridemap::engine::{self, SimParams};
-use ridemap::integrators::{Scheme, stationary};
-use ridemap::model::QuarterCarParams;
+use ridemap_engine::exact::scheme_expectation;
+use ridemap_engine::integrators::Scheme;
+use ridemap_engine::objectives::{MS_ACC, MS_DISP};
+use ridemap_engine::study::NINE_POINTS;
+use ridemap_engine::{Parallelism, SimParams, Vehicle, simulate};
 
 use ridemap_validation::{convergence, map_accuracy, rk4_dt};
 
@@ -27,12 +29,7 @@ const FULL: Settings = Settings { runs: 40, duration: 600.0, csv: "analytic.csv"
 
 /// The study's nine points and a 5 × 5 log grid over [1e2, 1e5]².
 fn points() -> Vec<(&'static str, f64, f64)> {
-    let mut v = Vec::new();
-    for ks in [1e3, 1e4, 1e5] {
-        for cs in [1e3, 1e4, 1e5] {
-            v.push(("study", ks, cs));
-        }
-    }
+    let mut v: Vec<_> = NINE_POINTS.iter().map(|&(ks, cs)| ("study", ks, cs)).collect();
     let axis: Vec<f64> = (0..5).map(|i| 10f64.powf(2.0 + 0.75 * i as f64)).collect();
     for &ks in &axis {
         for &cs in &axis {
@@ -74,23 +71,30 @@ fn main() -> ExitCode {
 fn run() -> Result<bool> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut quick = false;
+    let mut parallelism = Parallelism::Global;
     let mut out_dir = PathBuf::from("validation");
     let mut it = args.iter();
     let study = match it.next().map(String::as_str) {
         Some(s @ ("analytic" | "map-accuracy" | "rk4-dt" | "convergence")) => s.to_string(),
         other => bail!(
-            "usage: ridemap-validation analytic|map-accuracy|rk4-dt|convergence [--quick] [--out DIR] (got {other:?})"
+            "usage: ridemap-validation analytic|map-accuracy|rk4-dt|convergence [--quick] [--out DIR] [--threads N] (got {other:?})"
         ),
     };
     while let Some(a) = it.next() {
         match a.as_str() {
             "--quick" => quick = true,
             "--out" => out_dir = it.next().context("--out needs a directory")?.into(),
-            _ => bail!("unknown argument `{a}`: expected --quick or --out DIR"),
+            "--threads" => {
+                let n = it.next().context("--threads needs a number")?;
+                let n =
+                    n.parse().with_context(|| format!("`threads` = {n} is not a whole number"))?;
+                parallelism = Parallelism::Threads(n);
+            }
+            _ => bail!("unknown argument `{a}`: expected --quick, --out DIR or --threads N"),
         }
     }
     if study == "map-accuracy" {
-        return map_accuracy::run(quick, &out_dir);
+        return map_accuracy::run(quick, &out_dir, parallelism);
     }
     if study == "rk4-dt" {
         return rk4_dt::run(quick, &out_dir);
@@ -99,7 +103,7 @@ fn run() -> Result<bool> {
         let protocol =
             if quick { convergence::Protocol::quick() } else { convergence::Protocol::full() };
         let dir = out_dir.join(if quick { "convergence/quick" } else { "convergence" });
-        let (study, _) = convergence::run_and_write(&protocol, &dir)?;
+        let (study, _) = parallelism.install(|| convergence::run_and_write(&protocol, &dir))??;
         println!(
             "convergence ({}): {} repetitions in {:.0} s; wrote tables.md, cells.csv, reductions.csv, cheapest.csv to {}",
             protocol.name,
@@ -112,7 +116,7 @@ fn run() -> Result<bool> {
     let s = if quick { &QUICK } else { &FULL };
     let pts = points();
     let grid: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
-    let car = QuarterCarParams::default();
+    let car = Vehicle::default();
     println!(
         "validate-analytic{}: passive damper, {} points, {} runs × {} s per scheme at dt = 1e-4 s, seed 1",
         if quick { " --quick" } else { "" },
@@ -128,10 +132,15 @@ fn run() -> Result<bool> {
     let mut rows = Vec::new();
     let mut ok = true;
     for scheme in [Scheme::Euler, Scheme::Rk4] {
-        let params =
-            SimParams { scheme, runs: s.runs, duration: s.duration, ..SimParams::default() };
+        let params = SimParams {
+            scheme,
+            runs: s.runs,
+            duration: s.duration,
+            parallelism,
+            ..SimParams::default()
+        };
         let t0 = Instant::now();
-        let info = engine::simulate(car, &grid, &params)?;
+        let info = simulate(car, &grid, &params)?;
         let secs = t0.elapsed().as_secs_f64();
         let burn_steps = (info.burn_in / params.dt).round() as u64;
         println!(
@@ -139,13 +148,17 @@ fn run() -> Result<bool> {
             secs, info.burn_in, info.steps
         );
         for (p, est) in pts.iter().zip(&info.points) {
-            let qc = QuarterCarParams { ks: p.1, cs: p.2, ..car }.build()?;
+            let qc = car.at(p.1, p.2).build()?;
             let exact = qc.mean_squares()?;
             let expected =
-                stationary::estimator_expectation(&qc, scheme, params.dt, burn_steps, info.steps)?;
+                scheme_expectation(&qc, scheme, params.dt, &*params.road, burn_steps, info.steps)?;
+            let (disp, acc) = (
+                est.get(&MS_DISP).expect("a time-domain objective"),
+                est.get(&MS_ACC).expect("a time-domain objective"),
+            );
             for (quantity, ex, sch, e, se) in [
-                ("ms_disp", exact.0, expected.0, est.ms_disp, est.ms_disp_se),
-                ("ms_acc", exact.1, expected.1, est.ms_acc, est.ms_acc_se),
+                ("ms_disp", exact.0, expected[0], disp.value, disp.se),
+                ("ms_acc", exact.1, expected[1], acc.value, acc.se),
             ] {
                 let z = (e - ex) / se;
                 let z_scheme = (e - sch) / se;

@@ -18,11 +18,13 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use ridemap::cells::{SpectralSettings, estimate_cells};
-use ridemap::engine::SimParams;
-use ridemap::integrators::{Scheme, stationary};
-use ridemap::model::{PeakSearch, QuarterCarParams};
-use ridemap::optimize::{Grid, LogAxis};
+use ridemap_engine::cells::estimate_cells;
+use ridemap_engine::exact::scheme_expectation;
+use ridemap_engine::integrators::Scheme;
+use ridemap_engine::model::PeakSearch;
+use ridemap_engine::objectives::{MS_DISP, RMS_H1, ROADHOLD};
+use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::{Parallelism, SimParams, SpectralSpec, Vehicle};
 
 use crate::reference::SchemeReference;
 
@@ -51,55 +53,56 @@ struct Row {
 /// printed; the check uses Student's t at 6 dof, two-sided 1e-3: 5.96.
 const Z: f64 = 5.96;
 
-pub fn run(quick: bool, out_dir: &Path) -> Result<bool> {
+pub fn run(quick: bool, out_dir: &Path, parallelism: Parallelism) -> Result<bool> {
     // Per cell, both use the default map's settings; --quick only coarsens the grid.
     let (points, runs, duration) = if quick { (9, 7, 600.0) } else { (41, 7, 600.0) };
     let axis = LogAxis::new(1e2, 1e5, points)?;
     let grid = Grid { ks: axis, cs: axis };
     let cells = grid.cells();
-    let car = QuarterCarParams::default();
+    let car = Vehicle::default();
     let scheme = Scheme::Euler;
-    let params = SimParams { scheme, runs, duration, ..SimParams::default() };
+    let params = SimParams { scheme, runs, duration, parallelism, ..SimParams::default() };
     println!(
         "map-accuracy{}: passive, {points} × {points} grid over [1e2, 1e5]², {scheme} at dt = {} s, {runs} runs × {duration} s",
         if quick { " --quick" } else { "" },
         params.dt
     );
     let t0 = Instant::now();
-    let info = estimate_cells(car, &cells, &params, &SpectralSettings::default())?;
+    let info = estimate_cells(car, &cells, &params, &SpectralSpec::default())?;
     let secs = t0.elapsed().as_secs_f64();
     let (burn_steps, steps) = (info.burn_steps, info.steps);
     let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
     let mut rows = Vec::with_capacity(cells.len());
     for c in &info.cells {
-        let qc = QuarterCarParams { ks: c.ks, cs: c.cs, ..car }.build()?;
+        let qc = car.at(c.ks, c.cs).build()?;
         let (rms_exact, _) = qc.mean_squares()?;
-        let (ms_expected, _) =
-            stationary::estimator_expectation(&qc, scheme, params.dt, burn_steps, steps)?;
+        let [ms_expected, _] =
+            scheme_expectation(&qc, scheme, params.dt, &*params.road, burn_steps, steps)?;
+        let (ms, rms, road) = (c.get(&MS_DISP), c.get(&RMS_H1), c.get(&ROADHOLD));
         let reference = SchemeReference::new(&qc, scheme, params.dt, info.max_hz)?;
         let band = reference.band_rms_h1;
         let road_scheme = reference.roadhold;
         let road_exact = qc.roadhold(&search);
         let width = reference.roadhold_width_hz;
         let beta = 4.0 / 3.0 * (info.resolution_hz / width).powi(2);
-        let z_ms = (c.ms_disp.value - ms_expected) / c.ms_disp.se;
+        let z_ms = (ms.value - ms_expected) / ms.se;
         let ok = z_ms.abs() <= Z
-            && (c.rms_h1.value - band).abs() <= Z * c.rms_h1.se + 2.0 * beta * band
-            && (c.roadhold.value / road_scheme.value - 1.0).abs() <= 0.02 + 2.0 * beta;
+            && (rms.value - band).abs() <= Z * rms.se + 2.0 * beta * band
+            && (road.value / road_scheme.value - 1.0).abs() <= 0.02 + 2.0 * beta;
         rows.push(Row {
             k_s: c.ks,
             c_s: c.cs,
-            ms_disp: c.ms_disp.value,
-            ms_disp_se: c.ms_disp.se,
+            ms_disp: ms.value,
+            ms_disp_se: ms.se,
             ms_disp_expected: ms_expected,
             ms_disp_exact: rms_exact,
             z_ms_disp: z_ms,
-            rms_h1: c.rms_h1.value,
-            rms_h1_se: c.rms_h1.se,
+            rms_h1: rms.value,
+            rms_h1_se: rms.se,
             rms_h1_scheme_band: band,
             rms_h1_exact: rms_exact,
             smoothing_bias: beta,
-            roadhold: c.roadhold.value,
+            roadhold: road.value,
             roadhold_scheme: road_scheme.value,
             roadhold_exact: road_exact.value,
             ok,

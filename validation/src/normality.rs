@@ -8,7 +8,7 @@
 //! The convergence study tests thousands of samples of one size, so the null is
 //! simulated once per size ([`LillieforsNull`]) and each test is a lookup.
 
-use ridemap::roads::WhiteRoad;
+use ridemap_engine::roads::{SampleStream, WhiteRoad};
 use statrs::distribution::{ContinuousCDF, Normal};
 
 /// The outcome of a test ([`lilliefors`], [`LillieforsNull::test`]).
@@ -56,7 +56,7 @@ impl LillieforsNull {
         assert!(n >= 3, "a normality test needs at least 3 values");
         // Consecutive samples of one stream: a stream per simulation would cost a jump
         // each, and jumps to far substreams are not free (8 s for 20 000).
-        let mut stream = WhiteRoad::new(1.0, 1.0).expect("unit parameters").stream(seed, 0);
+        let mut stream = WhiteRoad::new(1.0).expect("a unit sigma").white_stream(seed, 0);
         let mut buf = vec![0.0; n];
         let mut sorted: Vec<f64> = (0..sims)
             .map(|_| {
@@ -108,11 +108,11 @@ mod tests {
     /// (the study's repetition count) are rejected.
     #[test]
     fn detects_non_normal_samples() {
-        let road = WhiteRoad::new(1.0, 1.0).unwrap();
+        let road = WhiteRoad::new(1.0).unwrap();
         let mut normal = vec![0.0; 60];
         let mut rejected = 0;
         for i in 0..20 {
-            road.stream(7, i).fill(&mut normal);
+            road.white_stream(7, i).fill(&mut normal);
             if lilliefors(&normal, 300, 1).p_value < 0.05 {
                 rejected += 1;
             }
@@ -120,7 +120,7 @@ mod tests {
         // Binomial(20, 0.05): P(X ≥ 6) < 0.003.
         assert!(rejected < 6, "{rejected} of 20 normal samples rejected");
         let mut u = vec![0.0; 120];
-        road.stream(8, 0).fill(&mut u);
+        road.white_stream(8, 0).fill(&mut u);
         // -ln(Φ(z)) of a normal z is exponential-like: strongly skewed.
         let std = Normal::new(0.0, 1.0).unwrap();
         let expo: Vec<f64> = u.iter().take(60).map(|&z| -std.cdf(z).ln()).collect();

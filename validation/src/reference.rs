@@ -4,8 +4,10 @@
 use std::f64::consts::PI;
 
 use anyhow::Result;
-use ridemap::integrators::{Scheme, stationary};
-use ridemap::model::{Peak, PeakSearch, QuarterCar};
+use ridemap_engine::integrators::outputs::N_OUTPUTS;
+use ridemap_engine::integrators::{Scheme, stationary};
+use ridemap_engine::model::{Peak, PeakSearch, QuarterCar};
+use ridemap_engine::objectives::{Estimand, Objective, Response};
 
 /// One passive point's exact scheme answers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,5 +38,19 @@ impl SchemeReference {
             roadhold_width_hz: search.half_power_width(road, roadhold),
             peak_h1: search.run(|w| response.at(w)[0].norm()),
         })
+    }
+
+    /// The scheme's exact answer for objective `o` as the map estimates it, with `sums`
+    /// the exact expectations of the time-domain estimators
+    /// (`ridemap_engine::exact::scheme_expectation`); `None` where none is computed here.
+    pub fn value(&self, o: &Objective, sums: &[f64; N_OUTPUTS]) -> Option<f64> {
+        let peak = |r: Response| if r.on_wheel() { self.roadhold } else { self.peak_h1 };
+        match o.estimand {
+            Estimand::BandIntegralSq { response: Response::H1, .. } => Some(self.band_rms_h1),
+            Estimand::BandIntegralSq { .. } => None,
+            Estimand::PeakValue { response, .. } => Some(peak(response).value),
+            Estimand::PeakHz { response, .. } => Some(peak(response).hz),
+            Estimand::MeanSquare(out) => out.index().map(|k| sums[k]),
+        }
     }
 }

@@ -10,9 +10,9 @@
 use std::path::Path;
 
 use anyhow::Result;
-use ridemap::integrators::{Scheme, stability, stationary};
-use ridemap::model::{PeakSearch, QuarterCarParams};
-use ridemap::optimize::{Grid, LogAxis};
+use ridemap_engine::integrators::{Scheme, stability, stationary};
+use ridemap_engine::model::{PeakSearch, QuarterCarParams};
+use ridemap_engine::optimize::{Grid, LogAxis};
 
 #[derive(serde::Serialize)]
 struct Row {

@@ -5,9 +5,11 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use ridemap::bench::{PeakOp, peak, run};
-use ridemap::control::Control;
-use ridemap::integrators::Scheme;
+use ridemap_benches::{PeakOp, peak};
+use ridemap_engine::Parallelism;
+use ridemap_engine::bench::run;
+use ridemap_engine::control::Control;
+use ridemap_engine::integrators::Scheme;
 
 /// Operations per lane-step on the fused path, counted from the kernel's code
 /// (`benches/README.md`): `(FMA-unit ops, add-unit ops)`; multiplies and multiply-adds
@@ -86,7 +88,7 @@ fn main() {
         "law", "scheme", "mode", "lane-steps/s", "ops F+A", "bound", "of bound", "NumPy", "×NumPy"
     );
     for scheme in [Scheme::Euler, Scheme::Rk4] {
-        for control in [Control::Passive, Control::Skyhook, Control::Groundhook] {
+        for control in Control::ALL {
             for record in [false, true] {
                 if record && scheme == Scheme::Rk4 {
                     continue;
@@ -95,9 +97,16 @@ fn main() {
                 let rate = median(
                     (0..3)
                         .map(|_| {
-                            run(control, scheme, 4096, steps, record.then_some(200))
-                                .expect("valid bench settings")
-                                .lane_steps_per_s
+                            run(
+                                control,
+                                scheme,
+                                4096,
+                                steps,
+                                record.then_some(200),
+                                Parallelism::Global,
+                            )
+                            .expect("valid bench settings")
+                            .lane_steps_per_s
                         })
                         .collect(),
                 );

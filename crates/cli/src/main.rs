@@ -3,11 +3,14 @@
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use ridemap::control::{Bounds, Control};
-use ridemap::engine::{self, BurnIn, SimError, SimParams};
 use ridemap::format::sig;
-use ridemap::integrators::Scheme;
-use ridemap::model::{PeakSearch, QuarterCarParams};
+use ridemap::map::{self, MapConfig};
+use ridemap_engine::control::{Bounds, Control};
+use ridemap_engine::exact::PassiveSolution;
+use ridemap_engine::integrators::Scheme;
+use ridemap_engine::model::{PeakSearch, QuarterCarParams};
+use ridemap_engine::spec::study_road;
+use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, invalid};
 use serde_json::json;
 
 mod output;
@@ -16,6 +19,10 @@ mod output;
 #[derive(Debug, Parser)]
 #[command(name = "ridemap", version, about)]
 struct Cli {
+    /// Threads to spread the work over (default: every core). Results are the same bits
+    /// whatever the count.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
     #[command(subcommand)]
     command: Command,
 }
@@ -85,6 +92,10 @@ impl CarArgs {
     fn params(&self) -> QuarterCarParams {
         QuarterCarParams { ms: self.ms, mu: self.mu, kt: self.kt, ks: self.ks, cs: self.cs }
     }
+
+    fn vehicle(&self) -> Vehicle {
+        Vehicle { ms: self.ms, mu: self.mu, kt: self.kt }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -129,9 +140,11 @@ const MAP_SETTINGS: &str = "Settings of a --config TOML file (flags override the
   ks_min = 1e2, ks_max = 1e5  suspension stiffness range, N/m (log-spaced)
   cs_min = 1e2, cs_max = 1e5  damping range, N·s/m (log-spaced)
   runs = 7                    independent roads per cell, ≥ 2
-  duration = 600              s per run, passive and Skyhook
-  groundhook_duration = 1200  s per run, Groundhook
-  dt = 1e-4                   time step, s, in (0, 0.1]
+  duration = 600              s per run, for every law without a duration of its own
+  [durations]                 s per run per law, e.g. groundhook = 1200 (the study's
+                              Groundhook duration, used unless set); the older key
+                              groundhook_duration = 1200 is still accepted
+  dt = 1e-4                   time step, s, in (0, 0.1]; the spectral band stays 20 Hz
   integrator = \"euler\"        euler or rk4
   controllers = [\"passive\", \"skyhook\", \"groundhook\"]
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
@@ -154,10 +167,13 @@ struct MapArgs {
     /// Runs (roads) per cell (default 7).
     #[arg(long)]
     runs: Option<usize>,
-    /// Simulated time per run, s, for every controller (default 600; Groundhook 1200).
+    /// Simulated time per run, s, for every law (default 600; Groundhook 1200).
     #[arg(long, allow_negative_numbers = true)]
     duration: Option<f64>,
-    /// Groundhook's simulated time per run, s (default 1200, or --duration if given).
+    /// One law's simulated time per run, LAW=SECONDS (repeatable, or comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    law_duration: Vec<String>,
+    /// Groundhook's simulated time per run, s (the same as --law-duration groundhook=S).
     #[arg(long, allow_negative_numbers = true)]
     groundhook_duration: Option<f64>,
     /// Comma-separated controllers (default passive,skyhook,groundhook).
@@ -179,14 +195,15 @@ struct MapArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let parallelism = cli.threads.map_or(Parallelism::Global, Parallelism::Threads);
+    let result = parallelism.validate().and_then(|()| match cli.command {
         Command::Analytic { car, json } => analytic(&car, json),
-        Command::Simulate(args) => simulate(&args),
+        Command::Simulate(args) => simulate(&args, parallelism),
         Command::Bench { control, points, steps, integrator, record, json } => {
-            bench(control, points, steps, integrator, record, json)
+            bench(control, points, steps, integrator, record, json, parallelism)
         }
-        Command::Map(args) => map(&args),
-    };
+        Command::Map(args) => run_map(&args, parallelism),
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -196,14 +213,11 @@ fn main() -> ExitCode {
     }
 }
 
-fn map(args: &MapArgs) -> Result<(), SimError> {
-    use ridemap::map::{self, MapConfig};
+fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<(), SimError> {
     let mut cfg = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| SimError::InvalidSetting {
-                field: "config",
-                value: path.display().to_string(),
-                allowed: format!("a readable TOML file ({e})"),
+            let text = std::fs::read_to_string(path).map_err(|e| {
+                invalid("config", path.display(), format!("a readable TOML file ({e})"))
             })?;
             MapConfig::from_toml(&text, &path.display().to_string())?
         }
@@ -216,11 +230,16 @@ fn map(args: &MapArgs) -> Result<(), SimError> {
         cfg.runs = v;
     }
     if let Some(v) = args.duration {
-        cfg.duration = v;
-        cfg.groundhook_duration = v;
+        cfg.set_every_duration(v);
     }
     if let Some(v) = args.groundhook_duration {
-        cfg.groundhook_duration = v;
+        cfg.durations.insert(Control::Groundhook.name().into(), v);
+    }
+    for pair in &args.law_duration {
+        let bad = || invalid("law-duration", pair, "must be LAW=SECONDS, e.g. groundhook=1200");
+        let (law, seconds) = pair.split_once('=').ok_or_else(bad)?;
+        let seconds: f64 = seconds.trim().parse().map_err(|_| bad())?;
+        cfg.durations.insert(law.trim().to_string(), seconds);
     }
     if let Some(v) = &args.controllers {
         cfg.controllers = v.clone();
@@ -234,7 +253,7 @@ fn map(args: &MapArgs) -> Result<(), SimError> {
     if let Some(v) = &args.variance_reduction {
         cfg.variance_reduction = v.clone();
     }
-    cfg.validate()?;
+    let spec = cfg.to_spec(parallelism)?;
     let out = std::path::PathBuf::from(&cfg.out);
     map::check_out(&out, args.force)?;
     eprintln!(
@@ -253,10 +272,10 @@ fn map(args: &MapArgs) -> Result<(), SimError> {
         )
         .expect("a valid template"),
     );
-    let result = map::evaluate(&cfg, |total| bar.set_length(total), &|n| bar.inc(n));
+    let result = ridemap_engine::evaluate(&spec, |total| bar.set_length(total), &|n| bar.inc(n));
     bar.finish_and_clear();
     let result = result?;
-    let files = map::write(&result, &out, args.force)?;
+    let files = map::write(&result, &cfg, &out, args.force)?;
     println!("wrote {} files to {} in {:.1} s:", files.len(), out.display(), result.seconds);
     for f in files {
         println!("  {}", f.display());
@@ -271,22 +290,19 @@ fn bench(
     scheme: Scheme,
     record: Option<usize>,
     json: bool,
+    parallelism: Parallelism,
 ) -> Result<(), SimError> {
-    if record == Some(0) {
-        return Err(SimError::InvalidSetting {
-            field: "record",
-            value: "0".into(),
-            allowed: "≥ 1 steps per record".into(),
-        });
-    }
     if !(1.0..=1e13).contains(&steps) {
-        return Err(SimError::InvalidSetting {
-            field: "steps",
-            value: steps.to_string(),
-            allowed: "a whole number in [1, 1e13]".into(),
-        });
+        return Err(invalid("steps", steps, "a whole number in [1, 1e13]"));
     }
-    let info = ridemap::bench::run(control, scheme, points, steps.round() as u64, record)?;
+    let info = ridemap_engine::bench::run(
+        control,
+        scheme,
+        points,
+        steps.round() as u64,
+        record,
+        parallelism,
+    )?;
     if json {
         let v = json!({
             "lane_steps_per_s": info.lane_steps_per_s,
@@ -296,7 +312,7 @@ fn bench(
             "control": control.name(),
             "integrator": scheme.name(),
             "record_every": record,
-            "threads": rayon::current_num_threads(),
+            "threads": info.threads,
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
     } else {
@@ -308,7 +324,7 @@ fn bench(
             info.steps,
             info.seconds,
             info.lane_steps_per_s,
-            rayon::current_num_threads()
+            info.threads
         );
     }
     Ok(())
@@ -316,10 +332,9 @@ fn bench(
 
 fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
     let car = args.params().build()?;
-    let (rms_h1, ms_acc) = car.mean_squares()?;
+    let road = study_road();
     let search = PeakSearch::default();
-    let road = car.roadhold(&search);
-    let peak = car.peak_h1(&search);
+    let values = PassiveSolution::new(car, &*road, &search).values()?;
     let modes = car.modes()?;
     if json {
         let modes: Vec<_> = modes
@@ -333,14 +348,11 @@ fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
                 })
             })
             .collect();
-        let v = json!({
-            "rms_h1": rms_h1,
-            "ms_acc": ms_acc,
-            "roadhold": road.value,
-            "roadhold_hz": road.hz,
-            "peak_hz": peak.hz,
-            "modes": modes,
-        });
+        let mut v = serde_json::Map::new();
+        for (o, &x) in values.iter() {
+            v.insert(o.name.into(), json!(x));
+        }
+        v.insert("modes".into(), json!(modes));
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
         return Ok(());
     }
@@ -351,13 +363,8 @@ fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
     println!(
         "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n"
     );
-    let rows = vec![
-        output::row("rms_h1", rms_h1, "rad/s", "∫₀^∞ |H1|² dw = E[x_s²]/S"),
-        output::row("ms_acc", ms_acc, "rad/s⁵", "∫₀^∞ |w² H1|² dw = E[a_s²]/S"),
-        output::row("roadhold", road.value, "-", "max_w |H2 − 1|, tyre deflection / road"),
-        output::row("roadhold_hz", road.hz, "Hz", "where that peak lies"),
-        output::row("peak_hz", peak.hz, "Hz", "where |H1| peaks"),
-    ];
+    let rows: Vec<Vec<String>> =
+        values.iter().map(|(o, &x)| output::row(o.name, x, o.unit, o.meaning)).collect();
     output::print_table(&["quantity", "value", "unit", "meaning"], &rows);
     println!("\nModes (eigenvalues of A):");
     let rows: Vec<Vec<String>> = modes
@@ -374,15 +381,14 @@ fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
     Ok(())
 }
 
-fn simulate(args: &SimulateArgs) -> Result<(), SimError> {
+fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimError> {
     let burn_in = if args.burn_in == "auto" {
         BurnIn::Auto
     } else {
-        let v: f64 = args.burn_in.parse().map_err(|_| SimError::InvalidSetting {
-            field: "burn-in",
-            value: args.burn_in.clone(),
-            allowed: "a number of seconds ≥ 0, or `auto`".into(),
-        })?;
+        let v: f64 = args
+            .burn_in
+            .parse()
+            .map_err(|_| invalid("burn-in", &args.burn_in, "a number of seconds ≥ 0, or `auto`"))?;
         BurnIn::Seconds(v)
     };
     let params = SimParams {
@@ -394,23 +400,26 @@ fn simulate(args: &SimulateArgs) -> Result<(), SimError> {
         burn_in,
         runs: args.runs,
         seed: args.seed,
+        parallelism,
         ..SimParams::default()
     };
-    let car = args.car.params();
-    let built = car.build()?;
-    let info = engine::simulate(car, &[(args.car.ks, args.car.cs)], &params)?;
+    let car = args.car.params().build()?;
+    let info =
+        ridemap_engine::simulate(args.car.vehicle(), &[(args.car.ks, args.car.cs)], &params)?;
     let p = &info.points[0];
-    let exact = if args.control == Control::Passive { Some(built.mean_squares()?) } else { None };
+    let search = PeakSearch::default();
+    let solution = PassiveSolution::new(car, &*params.road, &search);
+    let exact = |o| -> Result<Option<f64>, SimError> {
+        if args.control.is_semi_active() { Ok(None) } else { solution.value(o).map(Some) }
+    };
     if args.json {
-        let mut v = json!({
-            "ms_disp": p.ms_disp,
-            "ms_disp_se": p.ms_disp_se,
-            "ms_acc": p.ms_acc,
-            "ms_acc_se": p.ms_acc_se,
-        });
-        if let Some((d, a)) = exact {
-            v["ms_disp_exact"] = json!(d);
-            v["ms_acc_exact"] = json!(a);
+        let mut v = serde_json::Map::new();
+        for (o, e) in &p.estimates {
+            v.insert(o.name.into(), json!(e.value));
+            v.insert(format!("{}_se", o.name), json!(e.se));
+            if let Some(x) = exact(o)? {
+                v.insert(format!("{}_exact", o.name), json!(x));
+            }
         }
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
         return Ok(());
@@ -430,23 +439,16 @@ fn simulate(args: &SimulateArgs) -> Result<(), SimError> {
     println!(
         "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n"
     );
-    let fmt_exact = |v: Option<f64>| v.map_or("-".to_string(), |v| sig(v, 6));
-    let rows = vec![
-        vec![
-            "ms_disp".into(),
-            sig(p.ms_disp, 6),
-            sig(p.ms_disp_se, 2),
-            fmt_exact(exact.map(|e| e.0)),
-            "rad/s".into(),
-        ],
-        vec![
-            "ms_acc".into(),
-            sig(p.ms_acc, 6),
-            sig(p.ms_acc_se, 2),
-            fmt_exact(exact.map(|e| e.1)),
-            "rad/s⁵".into(),
-        ],
-    ];
+    let mut rows = Vec::new();
+    for (o, e) in &p.estimates {
+        rows.push(vec![
+            o.name.to_string(),
+            sig(e.value, 6),
+            sig(e.se, 2),
+            exact(o)?.map_or("-".to_string(), |v| sig(v, 6)),
+            o.unit.to_string(),
+        ]);
+    }
     output::print_table(&["quantity", "estimate", "± se", "exact", "unit"], &rows);
     Ok(())
 }

@@ -33,7 +33,7 @@ fn small_map_writes_its_files_and_refuses_to_overwrite() {
     let first: Vec<&str> = lines[1].split(',').collect();
     assert_eq!(first[0], "passive");
     let (ks, cs): (f64, f64) = (first[1].parse().unwrap(), first[2].parse().unwrap());
-    let exact = ridemap::model::QuarterCar::new(ks, cs).unwrap().rms_h1().unwrap();
+    let exact = ridemap_engine::model::QuarterCar::new(ks, cs).unwrap().rms_h1().unwrap();
     let col = header.iter().position(|h| *h == "rms_h1_exact").unwrap();
     assert_eq!(first[col].parse::<f64>().unwrap(), exact);
     for f in [

@@ -1,4 +1,4 @@
-//! Damper laws: passive, Skyhook and Groundhook (MISSION §5).
+//! Damper laws (MISSION §5) and their registry.
 //!
 //! # Conventions
 //! - The damper force `f` is the force the damper puts on the **wheel**, positive up;
@@ -12,10 +12,24 @@
 //!   `−C_ground v_u` on the wheel, i.e. `f = −C_ground v_u`. Here `C_sky = C_ground =
 //!   c_nom`, the map's damping value.
 //!
-//! The crate knows nothing about integrators or roads; laws are zero-sized types so that
-//! a kernel monomorphised over a law has no branch in its hot loop.
+//! # The registry
+//! A law is a zero-sized type implementing [`DamperLaw`] (its name, description, whether
+//! it is semi-active, its study duration and its force), one file under `laws/`, plus one
+//! line in the [`registry!`] invocation below, which generates the value enum [`Control`]
+//! with [`Control::ALL`], parsing, names, and the one dispatch from a value to the law's
+//! type, [`Control::dispatch`]: kernels are monomorphised over the law, so the hot loop
+//! has no branch on it.
+//!
+//! The crate knows nothing about integrators or roads.
 
 use thiserror::Error;
+
+mod laws;
+mod registry;
+
+use registry::registry;
+
+pub use laws::{Groundhook, Passive, Skyhook};
 
 /// Why damper bounds are invalid.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -78,63 +92,6 @@ impl Bounds {
     }
 }
 
-/// Which damper law, as a plain value (for configuration and dispatch).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Control {
-    /// Linear damper at `c_nom`.
-    Passive,
-    /// Skyhook: a damper from body to sky.
-    Skyhook,
-    /// Groundhook: a damper from wheel to ground.
-    Groundhook,
-}
-
-impl Control {
-    /// All laws, in report order.
-    pub const ALL: [Control; 3] = [Control::Passive, Control::Skyhook, Control::Groundhook];
-
-    /// The name used on the command line and in output files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Control::Passive => "passive",
-            Control::Skyhook => "skyhook",
-            Control::Groundhook => "groundhook",
-        }
-    }
-
-    /// Whether the law varies the damping coefficient (and so visits floor and ceiling).
-    pub fn is_semi_active(self) -> bool {
-        self != Control::Passive
-    }
-
-    /// The damping coefficients the law can select: `[c_nom]` for passive, the floor and
-    /// ceiling coefficients otherwise.
-    pub fn extreme_coefficients(self, c_nom: f64, bounds: Bounds) -> Vec<f64> {
-        match self {
-            Control::Passive => vec![c_nom],
-            _ => vec![bounds.floor * c_nom, bounds.ceiling * c_nom],
-        }
-    }
-
-    /// Damper force on the wheel (N), see the crate docs.
-    pub fn force(self, c: &Coefficients, vs: f64, vu: f64) -> f64 {
-        match self {
-            Control::Passive => Passive::force(c, vs, vu),
-            Control::Skyhook => Skyhook::force(c, vs, vu),
-            Control::Groundhook => Groundhook::force(c, vs, vu),
-        }
-    }
-}
-
-impl std::str::FromStr for Control {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Control::ALL.into_iter().find(|c| c.name() == s).ok_or_else(|| {
-            format!("unknown controller `{s}`: expected passive, skyhook or groundhook")
-        })
-    }
-}
-
 /// Coefficients of one damper (N·s/m): nominal, floor and ceiling values.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coefficients {
@@ -153,12 +110,40 @@ impl Coefficients {
     }
 }
 
-/// A damper law as a type, for monomorphised kernels.
+/// A damper law as a type, for monomorphised kernels. Implement it in a file of its own
+/// under `laws/` and add the type to the [`registry!`] in `lib.rs`.
 pub trait DamperLaw: Copy + Send + Sync + 'static {
-    /// The value form of the law.
-    const CONTROL: Control;
-    /// Damper force on the wheel (N).
+    /// The name on the command line and in output files.
+    const NAME: &'static str;
+    /// One line saying what the law does, for help texts.
+    const DESCRIPTION: &'static str;
+    /// Whether the law varies the damping coefficient (and so visits floor and ceiling).
+    const SEMI_ACTIVE: bool;
+    /// Simulated time per run the study used for this law when it differs from the
+    /// map's duration (the study ran Groundhook 1200 s against 600 s for the others), s.
+    const STUDY_DURATION: Option<f64> = None;
+
+    /// Damper force on the wheel (N), see the crate docs.
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64;
+
+    /// The damping coefficients the law can select: `[c_nom]` for a passive damper, the
+    /// floor and ceiling coefficients for a semi-active one (where stability is checked).
+    fn extreme_coefficients(c_nom: f64, bounds: Bounds) -> Vec<f64> {
+        if Self::SEMI_ACTIVE {
+            vec![bounds.floor * c_nom, bounds.ceiling * c_nom]
+        } else {
+            vec![c_nom]
+        }
+    }
+}
+
+/// Something to do with a law's type, for [`Control::dispatch`]: the one place where a
+/// law value becomes its type.
+pub trait WithLaw {
+    /// What it returns.
+    type Output;
+    /// Runs with the law `L`.
+    fn run<L: DamperLaw>(self) -> Self::Output;
 }
 
 /// `desired` clamped between `a` and `b`, whichever order they come in.
@@ -173,121 +158,37 @@ pub fn clamp_between(desired: f64, a: f64, b: f64) -> f64 {
     if up < hi { up } else { hi }
 }
 
-/// Linear damper.
-#[derive(Debug, Clone, Copy)]
-pub struct Passive;
-/// Skyhook law.
-#[derive(Debug, Clone, Copy)]
-pub struct Skyhook;
-/// Groundhook law.
-#[derive(Debug, Clone, Copy)]
-pub struct Groundhook;
-
-impl DamperLaw for Passive {
-    const CONTROL: Control = Control::Passive;
-    #[inline(always)]
-    fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {
-        c.nominal * (vs - vu)
-    }
-}
-
-impl DamperLaw for Skyhook {
-    const CONTROL: Control = Control::Skyhook;
-    #[inline(always)]
-    fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {
-        let rel = vs - vu;
-        clamp_between(c.nominal * vs, c.low * rel, c.high * rel)
-    }
-}
-
-impl DamperLaw for Groundhook {
-    const CONTROL: Control = Control::Groundhook;
-    #[inline(always)]
-    fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {
-        let rel = vs - vu;
-        clamp_between(-c.nominal * vu, c.low * rel, c.high * rel)
-    }
+registry! {
+    /// Linear damper at `c_nom`.
+    Passive => laws::Passive,
+    /// Skyhook: a damper from body to sky.
+    Skyhook => laws::Skyhook,
+    /// Groundhook: a damper from wheel to ground.
+    Groundhook => laws::Groundhook,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn coef() -> Coefficients {
-        Coefficients::new(1000.0, Bounds::default())
-    }
-
-    /// Hand-worked: c = C vs/(vs − vu) clipped to [500, 1500], force = c (vs − vu).
     #[test]
-    fn skyhook_hand_cases() {
-        let c = coef();
-        // vs = 1, vu = 0: c = 1000 → f = 1000.
-        assert_eq!(Skyhook::force(&c, 1.0, 0.0), 1000.0);
-        // vs = 1, vu = 0.5: c = 2000 → ceiling 1500 → f = 750.
-        assert_eq!(Skyhook::force(&c, 1.0, 0.5), 750.0);
-        // vs = 1, vu = -1: c = 500 → f = 1000.
-        assert_eq!(Skyhook::force(&c, 1.0, -1.0), 1000.0);
-        // vs = 1, vu = -3: c = 250 → floor 500 → f = 2000.
-        assert_eq!(Skyhook::force(&c, 1.0, -3.0), 2000.0);
-        // vs = 1, vu = 2: c = -1000 (wants to push) → floor 500 → f = -500.
-        assert_eq!(Skyhook::force(&c, 1.0, 2.0), -500.0);
-        // Mirror: both velocities negated negates the force.
-        assert_eq!(Skyhook::force(&c, -1.0, -2.0), 500.0);
-        assert_eq!(Skyhook::force(&c, -1.0, -0.5), -750.0);
-        // Zero relative velocity: no force, whatever vs.
-        assert_eq!(Skyhook::force(&c, 0.7, 0.7), 0.0);
-        assert_eq!(Skyhook::force(&c, 0.0, 0.0), 0.0);
-    }
-
-    /// Hand-worked: c = C vu/(vu − vs) clipped to [500, 1500].
-    #[test]
-    fn groundhook_hand_cases() {
-        let c = coef();
-        // vs = 0, vu = 1: c = 1000, rel = -1 → f = -1000.
-        assert_eq!(Groundhook::force(&c, 0.0, 1.0), -1000.0);
-        // vs = 0.5, vu = 1: c = 2000 → 1500, rel = -0.5 → f = -750.
-        assert_eq!(Groundhook::force(&c, 0.5, 1.0), -750.0);
-        // vs = 3, vu = 1: c = -500 → floor 500, rel = 2 → f = 1000.
-        assert_eq!(Groundhook::force(&c, 3.0, 1.0), 1000.0);
-        // vs = -1, vu = 1: c = 500, rel = -2 → f = -1000.
-        assert_eq!(Groundhook::force(&c, -1.0, 1.0), -1000.0);
-        assert_eq!(Groundhook::force(&c, -0.5, -1.0), 750.0);
-        assert_eq!(Groundhook::force(&c, 2.0, 2.0), 0.0);
-    }
-
-    /// The division-free form equals c(v) · rel with c computed by division and
-    /// clipped, wherever the relative velocity is non-zero.
-    #[test]
-    fn division_free_equals_clipped_coefficient() {
-        let c = coef();
-        let vals = [-2.0, -1.0, -0.3, 0.0, 0.2, 0.9, 1.7];
-        for &vs in &vals {
-            for &vu in &vals {
-                let rel = vs - vu;
-                if rel == 0.0 {
-                    continue;
-                }
-                let sky = (c.nominal * vs / rel).clamp(c.low, c.high) * rel;
-                let gnd = (c.nominal * vu / (vu - vs)).clamp(c.low, c.high) * rel;
-                assert!((Skyhook::force(&c, vs, vu) - sky).abs() < 1e-12);
-                assert!((Groundhook::force(&c, vs, vu) - gnd).abs() < 1e-12);
-            }
-        }
-    }
-
-    #[test]
-    fn passive_and_dispatch() {
-        let c = coef();
-        assert_eq!(Passive::force(&c, 1.0, 0.25), 750.0);
+    fn registry_names_parse_and_dispatch() {
         for law in Control::ALL {
             assert_eq!(law.name().parse::<Control>().unwrap(), law);
         }
+        let c = Coefficients::new(1000.0, Bounds::default());
         assert_eq!(Control::Skyhook.force(&c, 1.0, 0.5), 750.0);
-        assert!("sky".parse::<Control>().is_err());
+        let e = "sky".parse::<Control>().unwrap_err();
+        assert_eq!(e, "unknown controller `sky`: expected passive, skyhook or groundhook");
+        assert_eq!(Control::names(), "passive, skyhook or groundhook");
         assert_eq!(
             Control::Skyhook.extreme_coefficients(1000.0, Bounds::default()),
             vec![500.0, 1500.0]
         );
+        assert_eq!(Control::Passive.extreme_coefficients(1000.0, Bounds::default()), [1000.0]);
+        assert!(!Control::Passive.is_semi_active() && Control::Groundhook.is_semi_active());
+        assert_eq!(Control::Groundhook.study_duration(), Some(1200.0));
+        assert_eq!(Control::Skyhook.study_duration(), None);
     }
 
     #[test]

@@ -1,6 +1,9 @@
-//! Exact long-run mean squares of a *discretised* passive car under the held white road:
-//! the discrete Lyapunov equation `P = Φ P Φᵀ + σ² Γ Γᵀ`. Compared with the continuous
-//! values of `ridemap-model` this is the integrator's bias, predicted exactly.
+//! Exact answers of a *discretised* passive car: its long-run mean squares under the held
+//! white road (the discrete Lyapunov equation `P = Φ P Φᵀ + σ² Γ Γᵀ`), the mean state
+//! covariance over an estimator's window from rest for any white-driven linear recursion
+//! (a road model's shaping filter composed with the scheme is one), and its frequency
+//! response. Compared with the continuous values of `ridemap-model` this is the
+//! integrator's bias, predicted exactly.
 
 use std::f64::consts::PI;
 
@@ -23,33 +26,27 @@ pub fn mean_squares(car: &QuarterCar, scheme: Scheme, dt: f64) -> Result<(f64, f
     ))
 }
 
-/// Exact expectation of the time-domain estimator itself: `(1/N) Σ_{n=N₀}^{N₀+N−1}
-/// E[x_s(t_n)²] / S` (and the same for `a_s`) for `scheme` started from rest, skipping
-/// `burn_steps = N₀` steps and averaging `steps = N`. The start-up transient is included:
-/// with `P_n = P_∞ − Φⁿ P_∞ Φⁿᵀ`, the sum of the transient terms is `X − Φᴺ X Φᴺᵀ` where
-/// `X = Φ X Φᵀ + Φ^{N₀} P_∞ Φ^{N₀ᵀ}`.
-pub fn estimator_expectation(
-    car: &QuarterCar,
-    scheme: Scheme,
-    dt: f64,
+/// The mean over a window of the state covariance of `x_{n+1} = Φ x_n + w_n`,
+/// `Cov(w_n) = Q`, started from rest: `(1/N) Σ_{n=N₀}^{N₀+N−1} P_n` with `N₀ = burn_steps`
+/// and `N = steps`. The start-up transient is included: with `P_n = P_∞ − Φⁿ P_∞ Φⁿᵀ`, the
+/// sum of the transient terms is `X − Φᴺ X Φᴺᵀ` where `X = Φ X Φᵀ + Φ^{N₀} P_∞ Φ^{N₀ᵀ}`. The
+/// exact expectation of a time-domain mean square `(1/N) Σ (c x_n)²` is `c M cᵀ`.
+///
+/// # Errors
+/// When a Stein equation cannot be solved (an unstable `Φ`).
+pub fn window_mean_covariance(
+    phi: &Mat<f64>,
+    q: &Mat<f64>,
     burn_steps: u64,
     steps: u64,
-) -> Result<(f64, f64), ModelError> {
-    let (phi, gamma) = scheme.step_matrices(car, dt);
-    let q = Mat::from_fn(4, 4, |i, j| gamma[i] * gamma[j]);
-    let p_inf = linalg::discrete(&phi, &q)?;
-    let phi_n0 = power(&phi, burn_steps);
+) -> Result<Mat<f64>, ModelError> {
+    let p_inf = linalg::discrete(phi, q)?;
+    let phi_n0 = power(phi, burn_steps);
     let y = &phi_n0 * &p_inf * phi_n0.transpose();
-    let x = linalg::discrete(&phi, &y)?;
-    let phi_n = power(&phi, steps);
+    let x = linalg::discrete(phi, &y)?;
+    let phi_n = power(phi, steps);
     let transient = &x - &phi_n * &x * phi_n.transpose();
-    let mean = &p_inf - transient * (1.0 / steps as f64);
-    let ss = car.state_space();
-    let norm = PI / dt;
-    Ok((
-        norm * linalg::quadratic_form(&ss.c_disp, &mean),
-        norm * linalg::quadratic_form(&ss.c_acc, &mean),
-    ))
+    Ok(&p_inf - transient * (1.0 / steps as f64))
 }
 
 /// Frequency response of the discretised passive scheme from the held road to the state,
@@ -143,7 +140,7 @@ mod tests {
     /// Direct recursion `P_{n+1} = Φ P_n Φᵀ + Q` from rest, averaged over the window,
     /// equals the closed form.
     #[test]
-    fn estimator_expectation_matches_direct_recursion() {
+    fn window_mean_matches_direct_recursion() {
         let car = QuarterCar::new(1e5, 100.0).unwrap();
         let (dt, n0, n) = (1e-3, 300u64, 2000u64);
         let (phi, gamma) = Scheme::Rk4.step_matrices(&car, dt);
@@ -157,12 +154,13 @@ mod tests {
             p = &phi * &p * phi.transpose() + &q;
         }
         let ss = car.state_space();
-        let want = PI / dt * linalg::quadratic_form(&ss.c_disp, &sum) / n as f64;
-        let (got, _) = estimator_expectation(&car, Scheme::Rk4, dt, n0, n).unwrap();
+        let want = linalg::quadratic_form(&ss.c_disp, &sum) / n as f64;
+        let m = window_mean_covariance(&phi, &q, n0, n).unwrap();
+        let got = linalg::quadratic_form(&ss.c_disp, &m);
         assert!((got / want - 1.0).abs() < 1e-9, "{got} vs {want}");
         // The transient matters here: the stationary value is clearly different.
         let (stat, _) = mean_squares(&car, Scheme::Rk4, dt).unwrap();
-        assert!((stat / want - 1.0).abs() > 1e-2);
+        assert!((stat / (PI / dt * want) - 1.0).abs() > 1e-2);
     }
 
     /// The band integral agrees with Simpson's rule applied directly to the scheme's

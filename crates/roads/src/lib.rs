@@ -1,22 +1,37 @@
-//! Road inputs: Gaussian white-noise displacement, one sample per time step, held over
-//! the step (MISSION §4).
+//! Road inputs: models of the road under the tyre, their seeded sample streams, and their
+//! spectra and state-space forms for exact answers.
 //!
 //! # Conventions
-//! - A road with standard deviation `sigma` (m) sampled every `dt` (s) has two-sided PSD
-//!   `sigma² dt / (2π)` per rad/s over `|w| < π/dt`, so its **one-sided** PSD is
-//!   `S = sigma² dt / π` (m² per rad/s), flat up to the Nyquist frequency `π/dt` rad/s.
-//!   [`WhiteRoad::one_sided_psd`] returns `S`; dividing a mean square by it gives a
-//!   quantity per unit one-sided road PSD in rad/s, as ridemap's objectives are.
-//! - Every run draws its own road from a Xoshiro256++ stream keyed by `(seed, run)`: the
-//!   generator seeded from `seed` (SplitMix64) and jumped `run · 2^128` steps, so runs
-//!   never overlap and a run's road does not depend on which thread draws it.
+//! - A road is sampled every `dt` seconds and each sample is **held** over its step.
+//! - PSDs are **one-sided**, in m² per rad/s.
+//! - Every run draws its own road from a Xoshiro256++ stream keyed by `(seed, run)`
+//!   ([`substream`]): the generator seeded from `seed` (SplitMix64) and jumped
+//!   `run · 2^128` steps, so runs never overlap and a run's road does not depend on which
+//!   thread draws it.
+//! - Objectives "per unit road PSD" are divided by the model's
+//!   [`RoadModel::reference_psd`] (the white road's flat level).
+//! - A [`ShapingFilter`] describes the road as the output of a linear filter driven by
+//!   white noise, in continuous time (for the exact values of the continuous car) and in
+//!   discrete time (what the stream does, for the exact expectation of a scheme); its
+//!   noise is scaled **per unit reference PSD**, so that mean squares computed from it are
+//!   already normalised.
+//!
+//! # Adding a road model
+//! One file with a type implementing [`RoadModel`] (and its stream), one entry in
+//! [`by_name`]. The white road ([`WhiteRoad`], MISSION §4) is the first.
 //!
 //! The crate knows nothing about suspensions.
 
-use rand_distr::{Distribution, StandardNormal};
+use std::fmt::Debug;
+use std::sync::Arc;
+
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use thiserror::Error;
+
+mod white;
+
+pub use white::{WhiteRoad, WhiteStream};
 
 /// Why a road could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -31,53 +46,98 @@ pub enum RoadError {
         /// Its unit.
         unit: &'static str,
     },
+    /// No road model has this name.
+    #[error("`road` = {0} is out of range: {allowed}", allowed = allowed())]
+    Unknown(String),
 }
 
-/// Gaussian white road displacement, held over each time step.
+fn allowed() -> String {
+    format!("expected one of {}", NAMES.join(", "))
+}
+
+/// The road models by name, in the order `--help` lists them.
+pub const NAMES: [&str; 1] = ["white"];
+
+/// The settings a road model may read, with the study's defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WhiteRoad {
-    sigma: f64,
-    dt: f64,
+pub struct RoadSettings {
+    /// Standard deviation of the white road's samples, m. By default, 0.01 m.
+    pub sigma: f64,
 }
 
-impl WhiteRoad {
-    /// A road of standard deviation `sigma` (m) sampled every `dt` (s).
+impl Default for RoadSettings {
+    fn default() -> Self {
+        Self { sigma: 0.01 }
+    }
+}
+
+/// The road model called `name` (one of [`NAMES`]) with `settings`.
+///
+/// # Errors
+/// [`RoadError::Unknown`] for another name, or the model's own parameter errors.
+pub fn by_name(name: &str, settings: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
+    match name {
+        "white" => Ok(Arc::new(WhiteRoad::new(settings.sigma)?)),
+        _ => Err(RoadError::Unknown(name.to_string())),
+    }
+}
+
+/// A model of the road: what the tyre rolls over, one sample per time step.
+pub trait RoadModel: Debug + Send + Sync {
+    /// The model's name, as [`by_name`] takes it.
+    fn name(&self) -> String;
+
+    /// Checks that the model can be sampled every `dt` seconds.
     ///
     /// # Errors
-    /// [`RoadError::InvalidParameter`] naming `sigma` or `dt`.
-    pub fn new(sigma: f64, dt: f64) -> Result<Self, RoadError> {
-        for (field, value, unit) in [("sigma", sigma, "m"), ("dt", dt, "s")] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(RoadError::InvalidParameter { field, value, unit });
-            }
-        }
-        Ok(Self { sigma, dt })
-    }
+    /// [`RoadError::InvalidParameter`] naming `dt` or one of the model's parameters.
+    fn check(&self, dt: f64) -> Result<(), RoadError>;
 
-    /// Standard deviation of one sample, m.
-    pub fn sigma(&self) -> f64 {
-        self.sigma
-    }
+    /// The samples of run `run` for seed `seed`, one every `dt` seconds (m).
+    fn stream(&self, seed: u64, run: u64, dt: f64) -> Box<dyn SampleStream>;
 
-    /// Sample interval, s.
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
+    /// One-sided PSD of the held samples at angular frequency `w` (rad/s), m² per rad/s.
+    fn one_sided_psd(&self, w: f64, dt: f64) -> f64;
 
-    /// One-sided PSD `S = sigma² dt / π` in m² per rad/s, flat over `0 ≤ w < π/dt`.
-    pub fn one_sided_psd(&self) -> f64 {
-        self.sigma * self.sigma * self.dt / std::f64::consts::PI
-    }
+    /// The PSD level that objectives "per unit road PSD" are divided by, m² per rad/s.
+    fn reference_psd(&self, dt: f64) -> f64;
 
-    /// One-sided PSD at angular frequency `w` (rad/s): `S` below the Nyquist frequency,
-    /// zero above (a sampled sequence has no power beyond it).
-    pub fn one_sided_psd_at(&self, w: f64) -> f64 {
-        if w.abs() < std::f64::consts::PI / self.dt { self.one_sided_psd() } else { 0.0 }
-    }
+    /// The road as a continuous-time filter of white noise, per unit reference PSD.
+    fn continuous(&self) -> ShapingFilter;
 
-    /// The sample stream of run `run` for seed `seed`.
-    pub fn stream(&self, seed: u64, run: u64) -> RoadStream {
-        RoadStream { rng: substream(seed, run), sigma: self.sigma }
+    /// The samples as a discrete-time filter of unit white noise, per unit reference PSD,
+    /// at `dt`.
+    fn discrete(&self, dt: f64) -> ShapingFilter;
+}
+
+/// A stream of road samples, in order.
+pub trait SampleStream: Send {
+    /// Fills `out` with the next `out.len()` samples (m).
+    fn fill(&mut self, out: &mut [f64]);
+}
+
+/// A road as the output `z = C ξ + D ε` of a linear filter `ξ' = A ξ + B ε` (continuous
+/// time) or `ξ_{n+1} = A ξ_n + B ε_n` (discrete time) driven by white noise `ε` of
+/// intensity `noise` (continuous: `E[ε(t) ε(t+τ)] = noise · δ(τ)`; discrete: the variance
+/// of `ε_n`), per unit of the model's reference PSD. A white road has no states and `D = 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapingFilter {
+    /// `A`, `n × n`, row-major.
+    pub a: Vec<f64>,
+    /// `B`, `n`.
+    pub b: Vec<f64>,
+    /// `C`, `n`.
+    pub c: Vec<f64>,
+    /// `D`.
+    pub d: f64,
+    /// The noise's intensity (continuous) or variance (discrete), per unit reference PSD.
+    pub noise: f64,
+}
+
+impl ShapingFilter {
+    /// Number of filter states.
+    pub fn states(&self) -> usize {
+        self.b.len()
     }
 }
 
@@ -91,68 +151,16 @@ pub fn substream(seed: u64, run: u64) -> Xoshiro256PlusPlus {
     rng
 }
 
-/// The samples of one road realisation, in order.
-#[derive(Debug, Clone)]
-pub struct RoadStream {
-    rng: Xoshiro256PlusPlus,
-    sigma: f64,
-}
-
-impl RoadStream {
-    /// Fills `out` with the next `out.len()` samples (m).
-    pub fn fill(&mut self, out: &mut [f64]) {
-        for z in out {
-            let n: f64 = StandardNormal.sample(&mut self.rng);
-            *z = self.sigma * n;
-        }
-    }
-
-    /// The next sample (m).
-    pub fn next_sample(&mut self) -> f64 {
-        let n: f64 = StandardNormal.sample(&mut self.rng);
-        self.sigma * n
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn rejects_bad_parameters_by_name() {
-        assert!(WhiteRoad::new(0.0, 1e-4).unwrap_err().to_string().contains("`sigma` = 0"));
-        assert!(WhiteRoad::new(1.0, f64::NAN).unwrap_err().to_string().contains("`dt` = NaN"));
-    }
-
-    #[test]
-    fn streams_are_keyed_and_reproducible() {
-        let road = WhiteRoad::new(1.0, 1e-3).unwrap();
-        let draw = |seed, run| {
-            let mut v = vec![0.0; 16];
-            road.stream(seed, run).fill(&mut v);
-            v
-        };
-        assert_eq!(draw(7, 3), draw(7, 3));
-        assert_ne!(draw(7, 3), draw(7, 4));
-        assert_ne!(draw(7, 3), draw(8, 3));
-        // fill and next_sample draw the same sequence.
-        let mut s = road.stream(7, 3);
-        let one: Vec<f64> = (0..16).map(|_| s.next_sample()).collect();
-        assert_eq!(one, draw(7, 3));
-    }
-
-    /// Sample mean and variance within their standard errors (z < 5).
-    #[test]
-    fn samples_have_the_stated_moments() {
-        let road = WhiteRoad::new(0.02, 1e-4).unwrap();
-        let n = 1_000_000;
-        let mut v = vec![0.0; n];
-        road.stream(1, 0).fill(&mut v);
-        let mean = v.iter().sum::<f64>() / n as f64;
-        let var = v.iter().map(|x| x * x).sum::<f64>() / n as f64;
-        let s2 = 0.02f64.powi(2);
-        assert!(mean.abs() < 5.0 * 0.02 / (n as f64).sqrt());
-        // var of a sample mean of x² is 2 σ⁴ / n for a Gaussian.
-        assert!((var - s2).abs() < 5.0 * (2.0 / n as f64).sqrt() * s2);
+    fn models_by_name() {
+        let w = by_name("white", &RoadSettings::default()).unwrap();
+        assert_eq!(w.name(), "white");
+        let e = by_name("cobbles", &RoadSettings::default()).unwrap_err().to_string();
+        assert_eq!(e, "`road` = cobbles is out of range: expected one of white");
+        assert!(by_name("white", &RoadSettings { sigma: 0.0 }).is_err());
     }
 }

@@ -1,20 +1,19 @@
 //! Pins the road's PSD convention (MISSION §4): the Welch spectrum of a generated record
 //! equals `sigma² dt / π` per rad/s across the band, within its standard error.
 
-use ridemap_roads::WhiteRoad;
+use ridemap_roads::{RoadModel, WhiteRoad};
 use ridemap_spectral::{Spectrum, Welch};
 
 #[test]
 fn generated_record_has_the_stated_one_sided_psd() {
-    let road = WhiteRoad::new(0.01, 1e-4).unwrap();
-    let s_one_sided = road.one_sided_psd();
+    let (road, dt) = (WhiteRoad::new(0.01).unwrap(), 1e-4);
+    let s_one_sided = road.reference_psd(dt);
     assert!((s_one_sided - 0.01f64.powi(2) * 1e-4 / std::f64::consts::PI).abs() < 1e-24);
 
     let mut z = vec![0.0; 4_000_000];
-    road.stream(2026, 0).fill(&mut z);
+    road.stream(2026, 0, dt).fill(&mut z);
     let welch = Welch { segment_len: 1024, ..Welch::default() };
-    let chunks: Vec<Spectrum<f64>> =
-        z.chunks(200_000).map(|c| welch.psd(c, road.dt()).unwrap()).collect();
+    let chunks: Vec<Spectrum<f64>> = z.chunks(200_000).map(|c| welch.psd(c, dt).unwrap()).collect();
     let nb = chunks[0].values.len();
     // Low, middle and top of the band up to (not including) the Nyquist bin.
     for band in [(1, nb / 8), (nb / 8, nb / 2), (nb / 2, nb - 1)] {
@@ -36,7 +35,7 @@ fn generated_record_has_the_stated_one_sided_psd() {
 
 #[test]
 fn psd_at_is_flat_below_nyquist_only() {
-    let road = WhiteRoad::new(1.0, 1e-3).unwrap();
-    assert_eq!(road.one_sided_psd_at(1.0), road.one_sided_psd());
-    assert_eq!(road.one_sided_psd_at(4000.0), 0.0);
+    let road = WhiteRoad::new(1.0).unwrap();
+    assert_eq!(road.one_sided_psd(1.0, 1e-3), road.reference_psd(1e-3));
+    assert_eq!(road.one_sided_psd(4000.0, 1e-3), 0.0);
 }

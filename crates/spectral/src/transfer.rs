@@ -107,7 +107,19 @@ impl Transfer {
     /// bins from DC has much of its `∫|H|²` there, so when the static gain is known (a
     /// transmissibility of 1 at DC, say), pass it.
     pub fn band_integral_sq(&self, w_max: f64, h_dc: Option<f64>) -> f64 {
-        let mut v: Vec<f64> = self.h.iter().map(|c| c.norm_sqr()).collect();
+        self.band_integral_of(w_max, h_dc, |c| c.norm_sqr())
+    }
+
+    /// As [`Transfer::band_integral_sq`] for `∫₀^{w_max} f(H) dw`, with `f(H)` a squared
+    /// magnitude of a function of `H` (`|H − 1|²`, say) and `h_dc` that function's
+    /// magnitude at DC.
+    pub fn band_integral_of(
+        &self,
+        w_max: f64,
+        h_dc: Option<f64>,
+        f: impl Fn(Complex64) -> f64,
+    ) -> f64 {
+        let mut v: Vec<f64> = self.h.iter().map(|&c| f(c)).collect();
         if let (Some(h0), Some(v0)) = (h_dc, v.first_mut()) {
             *v0 = h0 * h0;
         }

@@ -32,15 +32,23 @@ mod stats;
 
 use std::f64::consts::PI;
 
+use std::sync::LazyLock;
+
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
-use ridemap::cells::{RunSpectra, decimation_correction};
-use ridemap::control::{Bounds, Control, DamperLaw, Groundhook, Passive, Skyhook};
-use ridemap::engine::{self, SimParams};
-use ridemap::integrators::{LANES, LaneBatch, Plant, Scheme, stationary};
-use ridemap::model::QuarterCarParams;
-use ridemap::roads::WhiteRoad;
-use ridemap::spectral::{Decimator, DecimatorDesign, PaperEstimate, Welch, real_pair_dft};
+use ridemap_engine::cells::{RunSpectra, decimation_correction};
+use ridemap_engine::control::{Bounds, Control};
+use ridemap_engine::drive::{BLOCK, Feed, drive};
+use ridemap_engine::exact::scheme_expectation;
+use ridemap_engine::integrators::{LANES, LaneBatch, Mode, Plant, Scheme};
+use ridemap_engine::objectives::{
+    Estimand, OBJECTIVES, Objective, PEAK_HZ, RMS_H1, ROADHOLD, Response, ResponseEstimate,
+};
+use ridemap_engine::roads::{RoadModel, SampleStream};
+use ridemap_engine::spec::{SpectralPlan, study_road};
+use ridemap_engine::spectral::{Decimator, PaperEstimate, Smoothed, Welch, real_pair_dft};
+use ridemap_engine::study::NINE_POINTS;
+use ridemap_engine::{SimParams, SpectralSpec, Vehicle, simulate::prepare};
 
 use crate::reference::SchemeReference;
 
@@ -117,20 +125,18 @@ impl Protocol {
         for &d in &self.durations {
             // Whole decimation blocks (0.02 s at dt = 1e-4) and at least two 512-sample
             // Welch segments.
-            let blocks = d / (DT * DECIMATION as f64);
+            let dt_d = plan().dt_d;
+            let blocks = d / dt_d;
             if (blocks - blocks.round()).abs() > 1e-9 || d < 20.0 {
-                bail!(
-                    "`durations` holds {d} s: each must be a multiple of {} s and ≥ 20 s",
-                    DT * DECIMATION as f64
-                );
+                bail!("`durations` holds {d} s: each must be a multiple of {dt_d} s and ≥ 20 s");
             }
         }
         Ok(())
     }
 }
 
-/// The controllers, in table order.
-pub const CONTROLS: [Control; 3] = [Control::Passive, Control::Skyhook, Control::Groundhook];
+/// The laws, in table order: the registry's.
+pub const CONTROLS: &[Control] = &Control::ALL;
 
 /// An estimator of the study's objectives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,54 +160,67 @@ impl Estimator {
     }
 }
 
-/// The metrics of the study (names as in MISSION §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Metric {
-    /// `∫|H1|² dw`, rad/s.
-    RmsH1,
-    /// `max |H2 − 1|`.
-    Roadhold,
-    /// Where `|H1|` peaks, Hz.
-    PeakHz,
-    /// `E[x_s²] / S`, rad/s.
-    MsDisp,
+/// A study metric as one estimator reads it: the registry's objective it reads, and the
+/// objective of the study it estimates (`ms_disp` estimates `rms_h1` for a linear car).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metric {
+    /// The objective read.
+    pub objective: &'static Objective,
+    /// The study's metric it estimates.
+    pub estimates: &'static Objective,
 }
 
 impl Metric {
-    /// The interface name.
+    /// The interface name of the objective read.
     pub fn name(self) -> &'static str {
-        match self {
-            Metric::RmsH1 => "rms_h1",
-            Metric::Roadhold => "roadhold",
-            Metric::PeakHz => "peak_hz",
-            Metric::MsDisp => "ms_disp",
-        }
+        self.objective.name
+    }
+
+    /// Whether it is a peak's frequency (left out where the exact peak is at 0 Hz, and out
+    /// of the cheapest-setting criteria).
+    pub fn is_peak_hz(self) -> bool {
+        matches!(self.objective.estimand, Estimand::PeakHz { .. })
+    }
+
+    /// Whether it estimates the study's comfort objective `rms_h1`.
+    pub fn estimates_rms_h1(self) -> bool {
+        *self.estimates == RMS_H1
     }
 }
 
-/// Every (estimator, metric) pair estimated, in table order.
-pub const SERIES: [(Estimator, Metric); 7] = [
-    (Estimator::Paper, Metric::RmsH1),
-    (Estimator::Welch, Metric::RmsH1),
-    (Estimator::TimeDomain, Metric::MsDisp),
-    (Estimator::Paper, Metric::Roadhold),
-    (Estimator::Welch, Metric::Roadhold),
-    (Estimator::Paper, Metric::PeakHz),
-    (Estimator::Welch, Metric::PeakHz),
-];
+/// The study's metrics (MISSION §8: RMS, roadhold, peak frequency).
+pub const STUDY_METRICS: [&Objective; 3] = [&RMS_H1, &ROADHOLD, &PEAK_HZ];
+
+/// Every (estimator, metric) pair estimated, in table order: for each study metric, the
+/// paper and Welch estimators, and for a band integral the registry's time-domain
+/// objective of the same output (`rms_h1` → `ms_disp`).
+pub fn series() -> &'static [(Estimator, Metric)] {
+    static SERIES: LazyLock<Vec<(Estimator, Metric)>> = LazyLock::new(|| {
+        let mut out = Vec::new();
+        for m in STUDY_METRICS {
+            let read = |objective| Metric { objective, estimates: m };
+            out.push((Estimator::Paper, read(m)));
+            out.push((Estimator::Welch, read(m)));
+            if let Estimand::BandIntegralSq { response, .. } = m.estimand {
+                let twin = OBJECTIVES
+                    .iter()
+                    .find(|o| o.output().is_some() && o.output() == response.output());
+                if let Some(&twin) = twin {
+                    out.push((Estimator::TimeDomain, read(twin)));
+                }
+            }
+        }
+        out
+    });
+    &SERIES
+}
 
 /// The study's nine points `(k_s, c_s)`.
 pub fn points() -> Vec<(f64, f64)> {
-    let v = [1e3, 1e4, 1e5];
-    v.iter().flat_map(|&ks| v.iter().map(move |&cs| (ks, cs))).collect()
+    NINE_POINTS.to_vec()
 }
 
 const DT: f64 = 1e-4;
-const DECIMATION: usize = 200;
-const BAND: f64 = 0.8;
-/// Steps per block of road: a block's lane rows (256 KB) and the streams' samples stay in a
-/// core's L2 cache while three laws × nine chunks read them (8000 spilled it, ~3 % slower).
-const BLOCK: usize = 2000;
 const PAPER_OCTAVES: f64 = 1.0 / 6.0;
 
 /// Every repetition's estimates: `values[rep][index(control, series, duration, runs, point)]`.
@@ -222,7 +241,7 @@ pub struct Study {
 impl Study {
     fn index(&self, c: usize, s: usize, d: usize, n: usize, p: usize) -> usize {
         let (nd, nn) = (self.protocol.durations.len(), self.protocol.max_runs());
-        (((c * SERIES.len() + s) * nd + d) * nn + (n - 1)) * 9 + p
+        (((c * series().len() + s) * nd + d) * nn + (n - 1)) * 9 + p
     }
 
     /// The `R` estimates of one cell at one point: controller `c`, series `s`,
@@ -238,13 +257,18 @@ impl Study {
     }
 }
 
+/// The map's spectral settings at the study's time step: records at 50 Hz, a 20 Hz band.
+fn plan() -> SpectralPlan {
+    SpectralSpec::default().plan(DT).expect("the study's spectral settings")
+}
+
 /// Settings shared by every repetition.
 struct Setup {
     protocol: Protocol,
     plant: Plant,
     bounds: Bounds,
-    sigma: f64,
-    design: DecimatorDesign,
+    road: std::sync::Arc<dyn RoadModel>,
+    plan: SpectralPlan,
     burn_steps: u64,
     /// Recorded steps at the end of each duration.
     steps: Vec<u64>,
@@ -263,44 +287,42 @@ struct Setup {
 pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<Study> {
     protocol.check()?;
     let t0 = std::time::Instant::now();
-    let car = QuarterCarParams::default();
+    let car = Vehicle::default();
     let pts = points();
-    let sigma = SimParams::default().sigma;
+    let road = study_road();
     let longest = protocol.max_duration();
     let mut burn_in = 0.0f64;
-    for control in CONTROLS {
+    for &control in CONTROLS {
         let params = SimParams { control, duration: longest, runs: 2, ..SimParams::default() };
-        burn_in = burn_in.max(engine::prepare(car, &pts, &params)?);
+        burn_in = burn_in.max(prepare(car, &pts, &params)?);
     }
-    let design = DecimatorDesign::new(DECIMATION, BAND)?;
-    let d = DECIMATION as u64;
+    let plan = plan();
+    let d = plan.decimation as u64;
     let burn_steps = ((burn_in / DT).round() as u64).div_ceil(d) * d;
     let steps: Vec<u64> = protocol.durations.iter().map(|&s| (s / DT).round() as u64).collect();
-    let dt_d = DT * DECIMATION as f64;
     let welch = steps
         .iter()
         .map(|&n| {
-            let samples = (n / d) as usize;
-            let segment_len = (1usize << (samples * 2 / 3).ilog2()).min(32768);
-            let corr = decimation_correction(&design, DT, DECIMATION, segment_len);
+            let segment_len = plan.segment_len((n / d) as usize);
+            let corr = decimation_correction(&plan.design, DT, plan.decimation, segment_len);
             (Welch { segment_len, ..Welch::default() }, corr)
         })
         .collect();
     let paper = steps
         .iter()
-        .map(|&n| decimation_correction(&design, DT, DECIMATION, (n / d) as usize))
+        .map(|&n| decimation_correction(&plan.design, DT, plan.decimation, (n / d) as usize))
         .collect();
     let ctx = Setup {
         protocol: protocol.clone(),
-        plant: Plant { ms: car.ms, mu: car.mu, kt: car.kt },
+        plant: car.plant(),
         bounds: Bounds::default(),
-        sigma,
-        design,
+        road: road.clone(),
+        w_max: plan.w_max(),
+        plan: plan.clone(),
         burn_steps,
         steps: steps.clone(),
         welch,
         paper,
-        w_max: BAND * PI / dt_d,
     };
     let total = protocol.reps * protocol.max_runs();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -322,20 +344,15 @@ pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         .into_iter()
         .flatten()
         .collect();
-    let max_hz = BAND * 0.5 / dt_d;
-    let mut exact = vec![0.0; SERIES.len() * steps.len() * 9];
+    let mut exact = vec![0.0; series().len() * steps.len() * 9];
     for (p, &(ks, cs)) in pts.iter().enumerate() {
-        let qc = QuarterCarParams { ks, cs, ..car }.build()?;
-        let r = SchemeReference::new(&qc, Scheme::Euler, DT, max_hz)?;
+        let qc = car.at(ks, cs).build()?;
+        let r = SchemeReference::new(&qc, Scheme::Euler, DT, plan.max_hz())?;
         for (di, &n) in steps.iter().enumerate() {
-            let (ms, _) = stationary::estimator_expectation(&qc, Scheme::Euler, DT, burn_steps, n)?;
-            for (s, (_, metric)) in SERIES.iter().enumerate() {
-                exact[(s * steps.len() + di) * 9 + p] = match metric {
-                    Metric::RmsH1 => r.band_rms_h1,
-                    Metric::Roadhold => r.roadhold.value,
-                    Metric::PeakHz => r.peak_h1.hz,
-                    Metric::MsDisp => ms,
-                };
+            let sums = scheme_expectation(&qc, Scheme::Euler, DT, &*road, burn_steps, n)?;
+            for (s, (_, metric)) in series().iter().enumerate() {
+                exact[(s * steps.len() + di) * 9 + p] =
+                    r.value(metric.objective, &sums).context("an exact answer for every series")?;
             }
         }
     }
@@ -353,7 +370,62 @@ struct Accumulators {
     welch: Vec<Option<RunSpectra>>,
     paper_h1: Vec<PaperEstimate>,
     paper_road: Vec<PaperEstimate>,
-    ms_sum: Vec<f64>,
+    ms_sum: Vec<[f64; ridemap_engine::integrators::N_OUTPUTS]>,
+}
+
+/// The paper estimator's smoothed magnitudes of `|H1|` and `|H2 − 1|`, read by the
+/// registry's spectral objectives. The study used the DC bin as estimated, so a known DC
+/// value is not substituted.
+struct PaperView {
+    h1: Smoothed,
+    road: Smoothed,
+}
+
+impl PaperView {
+    fn of(&self, r: Response) -> &Smoothed {
+        if r.on_wheel() { &self.road } else { &self.h1 }
+    }
+}
+
+impl ResponseEstimate for PaperView {
+    fn band_integral_sq(&self, r: Response, w_max: f64, _dc: Option<f64>) -> f64 {
+        self.of(r).band_integral_sq(w_max)
+    }
+
+    fn peak(&self, r: Response, w_min: f64, w_max: f64) -> (f64, f64) {
+        self.of(r).peak(w_min, w_max)
+    }
+
+    fn dw(&self, r: Response) -> f64 {
+        self.of(r).dw
+    }
+}
+
+/// The road rows of a group of repetitions: lane `l` of every chunk sees repetition
+/// `l`'s road (padding lanes repetition 0's), each road decimated on the way.
+struct GroupFeed<'a> {
+    streams: Vec<Box<dyn SampleStream>>,
+    decs: Vec<Decimator>,
+    zd: &'a mut [Vec<f64>],
+    bufs: &'a mut [Vec<f64>],
+    rows: &'a mut [[f64; LANES]],
+}
+
+impl Feed for GroupFeed<'_> {
+    type Row = [f64; LANES];
+    fn next(&mut self, k: usize) -> &[[f64; LANES]] {
+        let g = self.streams.len();
+        for slot in 0..g {
+            self.streams[slot].fill(&mut self.bufs[slot][..k]);
+            self.decs[slot].process(&self.bufs[slot][..k], &mut self.zd[slot]);
+        }
+        for (t, row) in self.rows[..k].iter_mut().enumerate() {
+            for (l, z) in row.iter_mut().enumerate() {
+                *z = self.bufs[if l < g { l } else { 0 }][t];
+            }
+        }
+        &self.rows[..k]
+    }
 }
 
 impl Setup {
@@ -370,11 +442,11 @@ impl Setup {
         let pr = &self.protocol;
         let (nd, nn, np, g) = (pr.durations.len(), pr.max_runs(), pts.len(), reps.len());
         assert!(g <= LANES, "a group fills one chunk's lanes at most");
-        let mut out = vec![vec![f64::NAN; CONTROLS.len() * SERIES.len() * nd * nn * 9]; g];
-        let road = WhiteRoad::new(self.sigma, DT)?;
-        let s = road.one_sided_psd();
-        let d = DECIMATION as u64;
-        let dt_d = DT * DECIMATION as f64;
+        let ns = series().len();
+        let mut out = vec![vec![f64::NAN; CONTROLS.len() * ns * nd * nn * 9]; g];
+        let s = self.road.reference_psd(DT);
+        let d = self.plan.decimation as u64;
+        let dt_d = self.plan.dt_d;
         let lane_points: Vec<(f64, f64)> =
             pts.iter().flat_map(|&p| std::iter::repeat_n(p, LANES)).collect();
         let lane = |p: usize, slot: usize| p * LANES + slot;
@@ -389,7 +461,7 @@ impl Setup {
                                 welch: vec![None; np],
                                 paper_h1: (0..np).map(|_| paper()).collect(),
                                 paper_road: (0..np).map(|_| paper()).collect(),
-                                ms_sum: vec![0.0; np],
+                                ms_sum: vec![[0.0; ridemap_engine::integrators::N_OUTPUTS]; np],
                             })
                             .collect()
                     })
@@ -404,7 +476,7 @@ impl Setup {
             .iter()
             .map(|_| {
                 let mut b = LaneBatch::new(self.plant, &lane_points, self.bounds, DT);
-                b.record_every(DECIMATION);
+                b.record_every(self.plan.decimation);
                 b.reserve_records(outputs);
                 b
             })
@@ -418,49 +490,40 @@ impl Setup {
         let (mut h1, mut h2) = (Vec::new(), Vec::new());
         let mut road_factor: Vec<Vec<Vec<num_complex::Complex64>>> = vec![vec![Vec::new(); nd]; g];
         for run in 0..nn {
-            let mut streams: Vec<_> =
-                reps.clone().map(|r| road.stream(pr.seed, (r * nn + run) as u64)).collect();
-            let mut decs: Vec<Decimator> = (0..g).map(|_| Decimator::new(&self.design)).collect();
             for b in &mut batches {
                 b.reset();
             }
             for z in &mut zd {
                 z.clear();
             }
-            let mut feed = |n: u64, batches: &mut [LaneBatch], on: bool| {
-                let mut left = n;
-                while left > 0 {
-                    let k = left.min(BLOCK as u64) as usize;
-                    for slot in 0..g {
-                        streams[slot].fill(&mut bufs[slot][..k]);
-                        decs[slot].process(&bufs[slot][..k], &mut zd[slot]);
-                    }
-                    for (t, row) in rows[..k].iter_mut().enumerate() {
-                        for (l, z) in row.iter_mut().enumerate() {
-                            *z = bufs[if l < g { l } else { 0 }][t];
-                        }
-                    }
-                    for (b, &c) in batches.iter_mut().zip(&CONTROLS) {
-                        advance(b, c, &rows[..k], on);
-                    }
-                    left -= k as u64;
-                }
+            let mut feed = GroupFeed {
+                streams: reps
+                    .clone()
+                    .map(|r| self.road.stream(pr.seed, (r * nn + run) as u64, DT))
+                    .collect(),
+                decs: (0..g).map(|_| Decimator::new(&self.plan.design)).collect(),
+                zd: &mut zd,
+                bufs: &mut bufs,
+                rows: &mut rows,
             };
-            feed(self.burn_steps, &mut batches, false);
+            drive(&mut feed, &mut batches, CONTROLS, Scheme::Euler, self.burn_steps, Mode::STEP);
             let mut pos = 0;
             for (di, &end) in self.steps.iter().enumerate() {
-                feed(end - pos, &mut batches, true);
+                drive(&mut feed, &mut batches, CONTROLS, Scheme::Euler, end - pos, Mode::RECORD);
                 pos = end;
                 for (c, b) in batches.iter().enumerate() {
                     for (slot, acc) in acc.iter_mut().enumerate() {
                         for p in 0..np {
-                            acc[c][di].ms_sum[p] += b.sums(lane(p, slot)).0 / (end as f64 * s);
+                            let sums = b.sums(lane(p, slot));
+                            for (a, s_k) in acc[c][di].ms_sum[p].iter_mut().zip(sums) {
+                                *a += s_k / (end as f64 * s);
+                            }
                         }
                     }
                 }
             }
             // One more block, so that the triangular records reach the last duration's end.
-            feed(d, &mut batches, true);
+            drive(&mut feed, &mut batches, CONTROLS, Scheme::Euler, d, Mode::RECORD);
             let skip = (self.burn_steps / d) as usize;
             // The paper estimator's road factor `conj(Z) c / |Z|²` per slot and duration,
             // shared by the three laws and nine points.
@@ -523,38 +586,37 @@ impl Setup {
             for (slot, acc) in acc.iter().enumerate() {
                 for (c, acc) in acc.iter().enumerate() {
                     for (di, a) in acc.iter().enumerate() {
-                        let m = (self.steps[di] / d) as usize;
-                        let dw = 2.0 * PI / (m as f64 * dt_d);
                         for p in 0..np {
-                            let w = a.welch[p]
+                            let welch = a.welch[p]
                                 .as_ref()
                                 .expect("a run was added")
-                                .objectives(&self.welch[di].1, self.w_max)?;
-                            let (road_value, _) = a.paper_road[p].peak(dw, self.w_max);
-                            let h1 = a.paper_h1[p].smoothed();
-                            let (_, w_peak) = h1.peak(0.0, self.w_max);
-                            let values = [
-                                h1.band_integral_sq(self.w_max),
-                                w.rms_h1,
-                                a.ms_sum[p] / n as f64,
-                                road_value,
-                                w.roadhold,
-                                w_peak / (2.0 * PI),
-                                w.peak_hz,
-                            ];
-                            for (si, v) in values.into_iter().enumerate() {
+                                .responses(&self.welch[di].1)?;
+                            let view = PaperView {
+                                h1: a.paper_h1[p].smoothed(),
+                                road: a.paper_road[p].smoothed(),
+                            };
+                            for (si, (est, metric)) in series().iter().enumerate() {
+                                let o = metric.objective;
+                                let v = match est {
+                                    Estimator::Paper => o.spectral_value(&view, self.w_max),
+                                    Estimator::Welch => o.spectral_value(&welch, self.w_max),
+                                    Estimator::TimeDomain => o
+                                        .output()
+                                        .and_then(|q| q.index())
+                                        .map(|k| a.ms_sum[p][k] / n as f64),
+                                }
+                                .context("every series reads its estimator")?;
                                 if !v.is_finite() {
                                     let (ks, cs) = pts[p];
                                     bail!(
                                         "{} {} {} is not finite at (k_s, c_s) = ({ks}, {cs}), repetition {}",
                                         CONTROLS[c].name(),
-                                        SERIES[si].0.name(),
-                                        SERIES[si].1.name(),
+                                        est.name(),
+                                        metric.name(),
                                         reps.start + slot
                                     );
                                 }
-                                out[slot]
-                                    [(((c * SERIES.len() + si) * nd + di) * nn + run) * 9 + p] = v;
+                                out[slot][(((c * ns + si) * nd + di) * nn + run) * 9 + p] = v;
                             }
                         }
                     }
@@ -565,21 +627,6 @@ impl Setup {
             }
         }
         Ok(out)
-    }
-}
-
-fn advance(b: &mut LaneBatch, control: Control, road: &[[f64; LANES]], on: bool) {
-    fn go<L: DamperLaw>(b: &mut LaneBatch, road: &[[f64; LANES]], on: bool) {
-        if on {
-            b.advance_recording_per_lane::<L>(Scheme::Euler, road, true);
-        } else {
-            b.advance_per_lane::<L>(Scheme::Euler, road, false);
-        }
-    }
-    match control {
-        Control::Passive => go::<Passive>(b, road, on),
-        Control::Skyhook => go::<Skyhook>(b, road, on),
-        Control::Groundhook => go::<Groundhook>(b, road, on),
     }
 }
 

@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 
 use super::stats::{self, Cell, Cheapest, Reduction, Z95};
-use super::{CONTROLS, SERIES, Study};
+use super::{CONTROLS, Study, series};
 use crate::normality::LillieforsNull;
 
 /// Seed of the simulated Lilliefors null (apart from the roads' seeds by design: any
@@ -215,7 +215,7 @@ fn tables(
             "| estimator | metric | worst-point CV | worst point | Lilliefors p | bias at that point vs the scheme's exact value | study |"
         );
         let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-        for (e, m) in SERIES {
+        for &(e, m) in series() {
             let c = find(cells, "passive", e.name(), m.name(), hn, hd);
             let study =
                 if m.name() == "rms_h1" || m.name() == "ms_disp" { "8.07 % (RMS)" } else { "—" };
@@ -339,7 +339,7 @@ fn tables(
     for control in CONTROLS {
         let control = control.name();
         let _ = writeln!(s, "\n## {control}\n");
-        for (e, m) in SERIES {
+        for &(e, m) in series() {
             let _ = writeln!(s, "### {control} — {} — `{}`: worst-point CV\n", e.name(), m.name());
             let cell = |n: usize, d: f64| find(cells, control, e.name(), m.name(), n, d);
             grid(&mut s, pr, |n, d| {

@@ -1,7 +1,7 @@
 //! From the repetitions' estimates to the study's tables: worst-point coefficients of
 //! variation, normality, variance reduction and the cheapest settings.
 
-use super::{CONTROLS, Estimator, Metric, SERIES, Study, points};
+use super::{CONTROLS, Estimator, Study, points, series};
 use crate::normality::LillieforsNull;
 
 /// z of a two-sided 95 % normal interval: the interval's relative half-width is
@@ -137,7 +137,7 @@ fn cv(x: &[f64]) -> f64 {
 /// Whether point `p` counts for series `s`: a peak frequency whose exact value is 0 Hz
 /// (a response largest at w = 0) has no meaningful relative spread.
 fn counts(study: &Study, s: usize, d: usize, p: usize) -> bool {
-    SERIES[s].1 != Metric::PeakHz || study.exact(s, d, p) > 0.0
+    !series()[s].1.is_peak_hz() || study.exact(s, d, p) > 0.0
 }
 
 /// Worst point of `f(point)` (a CV) over the counted points: `(value, point)`.
@@ -155,7 +155,7 @@ pub fn cells(study: &Study, null: &LillieforsNull) -> Vec<Cell> {
     let pts = points();
     let mut out = Vec::new();
     for (c, control) in CONTROLS.iter().enumerate() {
-        for (s, (est, metric)) in SERIES.iter().enumerate() {
+        for (s, (est, metric)) in series().iter().enumerate() {
             for n in 1..=pr.max_runs() {
                 for (d, &dur) in pr.durations.iter().enumerate() {
                     let (w, p) = worst(study, s, d, |p| cv(&study.sample(c, s, d, n, p)));
@@ -220,7 +220,7 @@ pub fn reductions(study: &Study) -> Vec<Reduction> {
     let pr = &study.protocol;
     let mut out = Vec::new();
     for (c, control) in CONTROLS.iter().enumerate().skip(1) {
-        for (s, (est, metric)) in SERIES.iter().enumerate() {
+        for (s, (est, metric)) in series().iter().enumerate() {
             for n in 1..=pr.max_runs() {
                 for (d, &dur) in pr.durations.iter().enumerate() {
                     let per_point: Vec<[f64; 3]> = (0..9)
@@ -285,11 +285,11 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
                     // The worst CV over the criterion's metrics, per (runs, duration).
                     let worst_cv = |n: usize, dur: f64| -> f64 {
                         let mut w = 0.0f64;
-                        for (e, m) in SERIES {
+                        for &(e, m) in series() {
                             let wanted = e == est
                                 && match criterion {
-                                    "rms_h1" => matches!(m, Metric::RmsH1 | Metric::MsDisp),
-                                    _ => m != Metric::PeakHz,
+                                    "rms_h1" => m.estimates_rms_h1(),
+                                    _ => !m.is_peak_hz(),
                                 };
                             if !wanted {
                                 continue;

@@ -1,8 +1,19 @@
-//! Settings of `ridemap map`: defaults are the study's configuration (MISSION §7).
+//! Settings of `ridemap map` as a TOML file and flags spell them: defaults are the study's
+//! configuration (MISSION §7). [`MapConfig::to_spec`] turns them into the engine's typed
+//! [`MapSpec`]; past it, no setting is a string.
 
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use ridemap_engine::control::{Bounds, Control};
+use ridemap_engine::integrators::Scheme;
+use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::roads::WhiteRoad;
+use ridemap_engine::spec::STUDY_DURATION;
+use ridemap_engine::{
+    LawRun, MapSpec, Parallelism, SimError, SpectralSpec, VarianceReduction, Vehicle, invalid,
+};
 use serde::{Deserialize, Serialize};
-
-use crate::engine::SimError;
 
 /// Every setting of a response map. A TOML file may set any of them (unknown keys are
 /// errors); command-line flags override the file.
@@ -21,15 +32,20 @@ pub struct MapConfig {
     pub cs_max: f64,
     /// Independent runs (roads) per cell. By default, 7 (the study's).
     pub runs: usize,
-    /// Simulated time per run for passive and Skyhook, s. By default, 600 s.
+    /// Simulated time per run, s, for every law without a duration of its own (in
+    /// `durations`, or the study's: Groundhook 1200 s). By default, 600 s.
     pub duration: f64,
-    /// Simulated time per run for Groundhook, s. By default, 1200 s (the study's).
-    pub groundhook_duration: f64,
+    /// Simulated time per run per law, s: `durations = { groundhook = 1200 }`. A law not
+    /// listed runs its study duration (Groundhook 1200 s), else `duration`.
+    pub durations: BTreeMap<String, f64>,
+    /// Groundhook's simulated time per run, s: the older spelling of
+    /// `durations.groundhook`, still accepted.
+    pub groundhook_duration: Option<f64>,
     /// Time step, s. By default, 1e-4 s.
     pub dt: f64,
     /// Integrator, `euler` or `rk4`. By default, `euler` (the study's).
     pub integrator: String,
-    /// Controllers to map. By default, all three.
+    /// Laws to map, in report order. By default, every law.
     pub controllers: Vec<String>,
     /// Semi-active floor, factor of c_s. By default, 0.5.
     pub floor: f64,
@@ -55,29 +71,34 @@ pub struct MapConfig {
 
 impl Default for MapConfig {
     fn default() -> Self {
+        let spec = MapSpec::default();
         Self {
             points: 41,
             ks_min: 1e2,
             ks_max: 1e5,
             cs_min: 1e2,
             cs_max: 1e5,
-            runs: 7,
-            duration: 600.0,
-            groundhook_duration: 1200.0,
-            dt: 1e-4,
-            integrator: "euler".into(),
-            controllers: vec!["passive".into(), "skyhook".into(), "groundhook".into()],
-            floor: 0.5,
-            ceiling: 1.5,
-            seed: 1,
-            ms: 250.0,
-            mu: 25.0,
-            kt: 1e5,
+            runs: spec.runs,
+            duration: STUDY_DURATION,
+            durations: BTreeMap::new(),
+            groundhook_duration: None,
+            dt: spec.dt,
+            integrator: spec.scheme.name().into(),
+            controllers: Control::ALL.iter().map(|c| c.name().to_string()).collect(),
+            floor: spec.bounds.floor(),
+            ceiling: spec.bounds.ceiling(),
+            seed: spec.seed,
+            ms: spec.vehicle.ms,
+            mu: spec.vehicle.mu,
+            kt: spec.vehicle.kt,
             variance_reduction: "none".into(),
             out: "ridemap-out".into(),
         }
     }
 }
+
+const VARIANCE_REDUCTIONS: [(&str, VarianceReduction); 2] =
+    [("none", VarianceReduction::None), ("control-variate", VarianceReduction::ControlVariate)];
 
 impl MapConfig {
     /// Parses a TOML file's text. A setting out of range is reported with the line it is
@@ -86,18 +107,19 @@ impl MapConfig {
     /// # Errors
     /// [`SimError::InvalidSetting`] (syntax, unknown key, wrong type, or out of range).
     pub fn from_toml(text: &str, file: &str) -> Result<Self, SimError> {
-        let cfg: MapConfig = toml::from_str(text).map_err(|e| SimError::InvalidSetting {
-            field: "config",
-            value: file.to_string(),
-            allowed: format!("a valid ridemap map TOML file: {}", e.to_string().trim_end()),
+        let cfg: MapConfig = toml::from_str(text).map_err(|e| {
+            invalid(
+                "config",
+                file,
+                format!("a valid ridemap map TOML file: {}", e.to_string().trim_end()),
+            )
         })?;
         cfg.validate().map_err(|e| match e {
             SimError::InvalidSetting { field, value, allowed } => {
+                let key = field.rsplit('.').next().unwrap_or(&field).replace('-', "_");
                 let line = text
                     .lines()
-                    .position(|l| {
-                        l.split('=').next().is_some_and(|k| k.trim() == field.replace('-', "_"))
-                    })
+                    .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
                     .map(|i| format!(" ({file}, line {})", i + 1))
                     .unwrap_or_default();
                 SimError::InvalidSetting { field, value, allowed: format!("{allowed}{line}") }
@@ -107,16 +129,32 @@ impl MapConfig {
         Ok(cfg)
     }
 
+    /// Sets every law's duration (the `--duration` flag): `duration` and every per-law
+    /// duration.
+    pub fn set_every_duration(&mut self, seconds: f64) {
+        self.duration = seconds;
+        self.groundhook_duration = None;
+        self.durations = Control::ALL.iter().map(|c| (c.name().to_string(), seconds)).collect();
+    }
+
+    /// The simulated time per run of `law`, s.
+    pub fn duration_of(&self, law: Control) -> f64 {
+        let legacy = (law == Control::Groundhook).then_some(self.groundhook_duration).flatten();
+        self.durations
+            .get(law.name())
+            .copied()
+            .or(legacy)
+            .or(law.study_duration())
+            .unwrap_or(self.duration)
+    }
+
     /// Checks every setting, naming the first bad one with its value and allowed range.
     ///
     /// # Errors
     /// [`SimError::InvalidSetting`].
     pub fn validate(&self) -> Result<(), SimError> {
-        let bad = |field: &'static str, value: String, allowed: &str| {
-            Err(SimError::InvalidSetting { field, value, allowed: allowed.into() })
-        };
         if !(2..=501).contains(&self.points) {
-            return bad("points", self.points.to_string(), "must be in [2, 501] per axis");
+            return Err(invalid("points", self.points, "must be in [2, 501] per axis"));
         }
         for (field, v) in [
             ("ks_min", self.ks_min),
@@ -125,67 +163,115 @@ impl MapConfig {
             ("cs_max", self.cs_max),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return bad(field, v.to_string(), "must be finite and > 0");
+                return Err(invalid(field, v, "must be finite and > 0"));
             }
         }
         if self.ks_max <= self.ks_min {
-            return bad("ks_max", self.ks_max.to_string(), "must be > ks_min");
+            return Err(invalid("ks_max", self.ks_max, "must be > ks_min"));
         }
         if self.cs_max <= self.cs_min {
-            return bad("cs_max", self.cs_max.to_string(), "must be > cs_min");
+            return Err(invalid("cs_max", self.cs_max, "must be > cs_min"));
         }
         if self.runs < 2 {
-            return bad(
+            return Err(invalid(
                 "runs",
-                self.runs.to_string(),
+                self.runs,
                 "must be ≥ 2 (a standard error needs two runs)",
-            );
+            ));
         }
-        for (field, v) in
-            [("duration", self.duration), ("groundhook_duration", self.groundhook_duration)]
-        {
+        let mut durations = vec![("duration".to_string(), self.duration)];
+        if let Some(g) = self.groundhook_duration {
+            durations.push(("groundhook_duration".into(), g));
+        }
+        for (law, &d) in &self.durations {
+            if law.parse::<Control>().is_err() {
+                return Err(invalid(
+                    format!("durations.{law}"),
+                    d,
+                    format!("the key must be a law: {}", Control::names()),
+                ));
+            }
+            durations.push((format!("durations.{law}"), d));
+        }
+        for (field, v) in durations {
             if !(v.is_finite() && v > 0.0) {
-                return bad(field, v.to_string(), "must be finite and > 0 s");
+                return Err(invalid(field, v, "must be finite and > 0 s"));
             }
         }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
-            return bad("dt", self.dt.to_string(), "must be in (0, 0.1] s");
+            return Err(invalid("dt", self.dt, "must be in (0, 0.1] s"));
         }
-        if self.integrator.parse::<ridemap_integrators::Scheme>().is_err() {
-            return bad("integrator", self.integrator.clone(), "must be `euler` or `rk4`");
+        if self.integrator.parse::<Scheme>().is_err() {
+            return Err(invalid("integrator", &self.integrator, "must be `euler` or `rk4`"));
         }
         if self.controllers.is_empty() {
-            return bad(
+            return Err(invalid(
                 "controllers",
-                "[]".into(),
-                "must name at least one of passive, skyhook, groundhook",
-            );
+                "[]",
+                format!("must name at least one of {}", Control::names()),
+            ));
         }
         for c in &self.controllers {
-            if c.parse::<ridemap_control::Control>().is_err() {
-                return bad(
+            if c.parse::<Control>().is_err() {
+                return Err(invalid(
                     "controllers",
-                    c.clone(),
-                    "each must be passive, skyhook or groundhook",
-                );
+                    c,
+                    format!("each must be {}", Control::names()),
+                ));
             }
         }
-        if !matches!(self.variance_reduction.as_str(), "none" | "control-variate") {
-            return bad(
+        if !VARIANCE_REDUCTIONS.iter().any(|(n, _)| *n == self.variance_reduction) {
+            return Err(invalid(
                 "variance_reduction",
-                self.variance_reduction.clone(),
+                &self.variance_reduction,
                 "must be `none` or `control-variate`",
-            );
+            ));
         }
-        ridemap_control::Bounds::new(self.floor, self.ceiling)?;
-        ridemap_model::QuarterCarParams {
-            ms: self.ms,
-            mu: self.mu,
-            kt: self.kt,
-            ..Default::default()
-        }
-        .build()?;
+        Bounds::new(self.floor, self.ceiling)?;
+        Vehicle { ms: self.ms, mu: self.mu, kt: self.kt }.validate()?;
         Ok(())
+    }
+
+    /// The engine's typed specification of these settings, to run on `parallelism`.
+    ///
+    /// # Errors
+    /// As [`MapConfig::validate`], and the engine's own checks.
+    pub fn to_spec(&self, parallelism: Parallelism) -> Result<MapSpec, SimError> {
+        self.validate()?;
+        let axis = |lo: f64, hi: f64, field: &str| {
+            LogAxis::new(lo, hi, self.points).map_err(|e| invalid(field, lo, e.to_string()))
+        };
+        let laws = self
+            .controllers
+            .iter()
+            .map(|c| {
+                let law: Control = c.parse().expect("validated");
+                LawRun { law, duration: self.duration_of(law) }
+            })
+            .collect();
+        let spec = MapSpec {
+            grid: Grid {
+                ks: axis(self.ks_min, self.ks_max, "ks_min")?,
+                cs: axis(self.cs_min, self.cs_max, "cs_min")?,
+            },
+            vehicle: Vehicle { ms: self.ms, mu: self.mu, kt: self.kt },
+            laws,
+            runs: self.runs,
+            scheme: self.integrator.parse().expect("validated"),
+            dt: self.dt,
+            bounds: Bounds::new(self.floor, self.ceiling)?,
+            road: Arc::new(WhiteRoad::new(0.01)?),
+            spectral: SpectralSpec::default(),
+            seed: self.seed,
+            variance_reduction: VARIANCE_REDUCTIONS
+                .iter()
+                .find(|(n, _)| *n == self.variance_reduction)
+                .expect("validated")
+                .1,
+            parallelism,
+        };
+        spec.validate()?;
+        Ok(spec)
     }
 }
 
@@ -196,10 +282,41 @@ mod tests {
     #[test]
     fn defaults_are_the_study() {
         let c = MapConfig::default();
-        assert_eq!((c.points, c.runs, c.duration, c.groundhook_duration), (41, 7, 600.0, 1200.0));
+        assert_eq!((c.points, c.runs, c.duration), (41, 7, 600.0));
+        assert_eq!(c.duration_of(Control::Groundhook), 1200.0);
         assert_eq!((c.dt, c.floor, c.ceiling), (1e-4, 0.5, 1.5));
         c.validate().unwrap();
         assert_eq!(MapConfig::from_toml("", "x.toml").unwrap(), c);
+        let spec = c.to_spec(Parallelism::Global).unwrap();
+        let d: Vec<(Control, f64)> = spec.laws.iter().map(|r| (r.law, r.duration)).collect();
+        let want: Vec<(Control, f64)> =
+            MapSpec::default().laws.iter().map(|r| (r.law, r.duration)).collect();
+        assert_eq!(d, want);
+    }
+
+    /// The old key still works; the per-law table wins over it; `duration` alone leaves
+    /// Groundhook at its study duration, as it always did; `--duration` sets every law.
+    #[test]
+    fn per_law_durations() {
+        let c = MapConfig::from_toml("groundhook_duration = 900\n", "m.toml").unwrap();
+        assert_eq!(c.duration_of(Control::Groundhook), 900.0);
+        let c = MapConfig::from_toml(
+            "duration = 300\ngroundhook_duration = 900\n[durations]\ngroundhook = 700\nskyhook = 450\n",
+            "m.toml",
+        )
+        .unwrap();
+        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [300.0, 450.0, 700.0]);
+        let c = MapConfig::from_toml("duration = 300\n", "m.toml").unwrap();
+        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [300.0, 300.0, 1200.0]);
+        let mut c = c;
+        c.set_every_duration(50.0);
+        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [50.0; 3]);
+        let e =
+            MapConfig::from_toml("[durations]\nskyhok = 10\n", "m.toml").unwrap_err().to_string();
+        assert!(e.contains("`durations.skyhok` = 10") && e.contains("line 2"), "{e}");
+        let e =
+            MapConfig::from_toml("[durations]\nskyhook = -1\n", "m.toml").unwrap_err().to_string();
+        assert!(e.contains("`durations.skyhook` = -1") && e.contains("line 2"), "{e}");
     }
 
     #[test]

@@ -8,7 +8,7 @@ use std::sync::Once;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
-use ridemap_optimize::Grid;
+use ridemap_engine::optimize::Grid;
 
 const FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 const FAMILY: &str = "sans-serif";
@@ -328,7 +328,7 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ridemap_optimize::LogAxis;
+    use ridemap_engine::optimize::LogAxis;
 
     /// Both views of a known bowl are written as non-empty PNG and SVG files, the PNG
     /// with its signature and the SVG mentioning the title.

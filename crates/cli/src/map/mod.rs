@@ -1,16 +1,9 @@
-//! `ridemap map`: response maps over a (k_s, c_s) grid.
-//!
-//! Settings ([`MapConfig`], defaults = the study's), evaluation ([`evaluate`]: exact
-//! passive objectives and time-domain mean squares per controller, common random numbers
-//! across cells and controllers), and output ([`write`], atomic). Spectral objectives,
-//! figures and optimum tables build on this.
+//! `ridemap map`: settings ([`MapConfig`], defaults = the study's, turned into the engine's
+//! `MapSpec`), and output ([`write`], atomic: figures, tables, grids, manifest).
 
 mod config;
 pub mod figures;
-mod run;
-pub mod variance;
 mod write;
 
 pub use config::MapConfig;
-pub use run::{ControllerMap, Exact, MapResult, evaluate};
-pub use write::{MINIMISED, OBJECTIVES, OptimumRow, check_out, optima, write};
+pub use write::{check_out, write};

@@ -1,5 +1,6 @@
 //! Writing a map's files. Everything is written into a fresh sibling directory that is
-//! renamed into place at the end, so a failure leaves no partial output.
+//! renamed into place at the end, so a failure leaves no partial output. Every list of
+//! objectives here is the engine's registry.
 
 use std::fmt::Write as _;
 use std::fs;
@@ -7,57 +8,18 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use npyz::WriterBuilder;
-use ridemap_control::Control;
+use ridemap_engine::control::Control;
+use ridemap_engine::objectives::OBJECTIVES;
+use ridemap_engine::optima::{exact_optima, minimised, optima};
+use ridemap_engine::{MapResult, SimError, invalid};
 use serde_json::json;
 
-use crate::cells::{CellEstimate, Estimate};
-use crate::engine::{SimError, mean_se};
 use crate::format::sig;
+use crate::map::MapConfig;
 use crate::map::figures::{self, Figure};
-use crate::map::{Exact, MapResult};
-
-/// The objectives, in column order, with their units (MISSION §3).
-pub const OBJECTIVES: [(&str, &str); 6] = [
-    ("rms_h1", "rad/s"),
-    ("roadhold", "-"),
-    ("roadhold_hz", "Hz"),
-    ("peak_hz", "Hz"),
-    ("ms_disp", "rad/s"),
-    ("ms_acc", "rad/s⁵"),
-];
-
-/// Objectives whose minimum is an optimum (the frequencies are descriptions, not goals).
-pub const MINIMISED: [&str; 4] = ["rms_h1", "roadhold", "ms_disp", "ms_acc"];
-
-fn estimate(c: &CellEstimate, name: &str) -> Estimate {
-    match name {
-        "rms_h1" => c.rms_h1,
-        "roadhold" => c.roadhold,
-        "roadhold_hz" => c.roadhold_hz,
-        "peak_hz" => c.peak_hz,
-        "ms_disp" => c.ms_disp,
-        "ms_acc" => c.ms_acc,
-        _ => unreachable!("objective names are fixed"),
-    }
-}
-
-fn exact(e: &Exact, name: &str) -> f64 {
-    match name {
-        "rms_h1" | "ms_disp" => e.rms_h1,
-        "roadhold" => e.roadhold,
-        "roadhold_hz" => e.roadhold_hz,
-        "peak_hz" => e.peak_hz,
-        "ms_acc" => e.ms_acc,
-        _ => unreachable!("objective names are fixed"),
-    }
-}
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::InvalidSetting {
-        field: "out",
-        value: path.display().to_string(),
-        allowed: format!("a writable directory ({e})"),
-    }
+    invalid("out", path.display(), format!("a writable directory ({e})"))
 }
 
 /// Refuses an existing output directory unless `force`.
@@ -66,20 +28,26 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
 /// [`SimError::InvalidSetting`] naming `out`.
 pub fn check_out(out: &Path, force: bool) -> Result<(), SimError> {
     if out.exists() && !force {
-        return Err(SimError::InvalidSetting {
-            field: "out",
-            value: out.display().to_string(),
-            allowed: "a directory that does not exist yet (or pass --force to replace it)".into(),
-        });
+        return Err(invalid(
+            "out",
+            out.display(),
+            "a directory that does not exist yet (or pass --force to replace it)",
+        ));
     }
     Ok(())
 }
 
-/// Writes every output file under `out` and returns their paths.
+/// Writes every output file of `result` (made from `config`) under `out` and returns
+/// their paths.
 ///
 /// # Errors
 /// [`SimError::InvalidSetting`] naming `out` when it cannot be written.
-pub fn write(result: &MapResult, out: &Path, force: bool) -> Result<Vec<PathBuf>, SimError> {
+pub fn write(
+    result: &MapResult,
+    config: &MapConfig,
+    out: &Path,
+    force: bool,
+) -> Result<Vec<PathBuf>, SimError> {
     check_out(out, force)?;
     let name =
         out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
@@ -88,7 +56,7 @@ pub fn write(result: &MapResult, out: &Path, force: bool) -> Result<Vec<PathBuf>
         fs::remove_dir_all(&staging).map_err(|e| io_err(&staging, e))?;
     }
     fs::create_dir_all(&staging).map_err(|e| io_err(&staging, e))?;
-    let written = write_all(result, &staging).inspect_err(|_| {
+    let written = write_all(result, config, &staging).inspect_err(|_| {
         let _ = fs::remove_dir_all(&staging);
     })?;
     if out.exists() {
@@ -98,12 +66,12 @@ pub fn write(result: &MapResult, out: &Path, force: bool) -> Result<Vec<PathBuf>
     Ok(written.iter().map(|f| out.join(f)).collect())
 }
 
-fn write_all(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_all(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<Vec<String>, SimError> {
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
     files.extend(write_optimum(result, dir)?);
     files.extend(write_figures(result, dir)?);
-    files.push(write_manifest(result, dir)?);
+    files.push(write_manifest(result, config, dir)?);
     Ok(files)
 }
 
@@ -111,12 +79,12 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     let path = dir.join("map.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
     let mut header = vec!["controller".to_string(), "k_s".into(), "c_s".into()];
-    for (name, _) in OBJECTIVES {
-        header.push(name.into());
-        header.push(format!("{name}_se"));
+    for o in OBJECTIVES {
+        header.push(o.name.into());
+        header.push(format!("{}_se", o.name));
     }
-    for (name, _) in OBJECTIVES {
-        header.push(format!("{name}_exact"));
+    for o in OBJECTIVES {
+        header.push(format!("{}_exact", o.name));
     }
     header.push("coherence".into());
     w.write_record(&header).map_err(|e| io_err(&path, e))?;
@@ -127,17 +95,12 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
                 format!("{:e}", cell.ks),
                 format!("{:e}", cell.cs),
             ];
-            for (name, _) in OBJECTIVES {
-                let e = estimate(cell, name);
+            for (_, e) in cell.objectives.iter() {
                 row.push(format!("{:e}", e.value));
                 row.push(format!("{:e}", e.se));
             }
-            for (name, _) in OBJECTIVES {
-                row.push(if m.control.is_semi_active() {
-                    String::new()
-                } else {
-                    format!("{:e}", exact(ex, name))
-                });
+            for (_, &e) in ex.iter() {
+                row.push(if m.control.is_semi_active() { String::new() } else { format!("{e:e}") });
             }
             row.push(format!("{:e}", cell.coherence));
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
@@ -159,118 +122,46 @@ fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Res
     w.finish().map_err(|e| io_err(path, e))
 }
 
-/// One `(n_ks, n_cs)` float64 grid per controller, objective and its standard error, the
-/// exact passive grids, and the axes: `npy/<controller>_<objective>[_se].npy`,
+/// One `(n_ks, n_cs)` float64 grid per law, objective and its standard error, the exact
+/// passive grids, and the axes: `npy/<controller>_<objective>[_se].npy`,
 /// `npy/passive_<objective>_exact.npy`, `npy/k_s.npy`, `npy/c_s.npy`.
 fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
     let sub = dir.join("npy");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
-    let shape = [result.grid.ks.len() as u64, result.grid.cs.len() as u64];
+    let grid = result.grid();
+    let shape = [grid.ks.len() as u64, grid.cs.len() as u64];
     let mut files = Vec::new();
     let mut put = |name: String, shape: &[u64], values: Vec<f64>| -> Result<(), SimError> {
         npy(&sub.join(&name), shape, values)?;
         files.push(format!("npy/{name}"));
         Ok(())
     };
-    put("k_s.npy".into(), &shape[..1], result.grid.ks.values())?;
-    put("c_s.npy".into(), &shape[1..], result.grid.cs.values())?;
+    put("k_s.npy".into(), &shape[..1], grid.ks.values())?;
+    put("c_s.npy".into(), &shape[1..], grid.cs.values())?;
     for m in &result.maps {
-        for (name, _) in OBJECTIVES {
-            let c = m.control.name();
+        let c = m.control.name();
+        for o in OBJECTIVES {
+            let name = o.name;
             put(
                 format!("{c}_{name}.npy"),
                 &shape,
-                m.cells.iter().map(|x| estimate(x, name).value).collect(),
+                m.cells.iter().map(|x| x.get(o).value).collect(),
             )?;
             put(
                 format!("{c}_{name}_se.npy"),
                 &shape,
-                m.cells.iter().map(|x| estimate(x, name).se).collect(),
+                m.cells.iter().map(|x| x.get(o).se).collect(),
             )?;
         }
     }
-    for (name, _) in OBJECTIVES {
+    for o in OBJECTIVES {
         put(
-            format!("passive_{name}_exact.npy"),
+            format!("passive_{}_exact.npy", o.name),
             &shape,
-            result.exact.iter().map(|e| exact(e, name)).collect(),
+            result.exact.iter().map(|e| e[o]).collect(),
         )?;
     }
     Ok(files)
-}
-
-/// One optimum: where a controller's objective is smallest, and how it compares with the
-/// passive damper at the same (k_s, c_s).
-#[derive(Debug, Clone, PartialEq)]
-pub struct OptimumRow {
-    /// Controller name.
-    pub controller: &'static str,
-    /// Objective name.
-    pub objective: &'static str,
-    /// Position of the minimum, N/m.
-    pub k_s: f64,
-    /// Position of the minimum, N·s/m.
-    pub c_s: f64,
-    /// The minimum and its standard error.
-    pub value: Estimate,
-    /// The passive value at the same point, when passive was simulated (mapped, or run
-    /// as the control variate's companion): from a passive map
-    /// of the same duration over the same roads when there is one (always with the
-    /// control variate), else from the passive map (Groundhook's longer runs against
-    /// the passive 600 s ones by default: then the pairing covers the first 600 s of
-    /// each road only).
-    pub passive: Option<Estimate>,
-    /// `100 · value / passive` and its standard error from the per-run ratios: run `r` of
-    /// both saw the same road, so the ratio is a paired comparison. For a map corrected by
-    /// the control variate, `100 · value / exact passive` (the scheme's exact answer the
-    /// correction used) and the corrected value's standard error.
-    pub percent: Option<Estimate>,
-}
-
-/// The study's two summary tables in one list: every controller × minimised objective.
-pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
-    let passive_maps: Vec<&crate::map::ControllerMap> = result
-        .maps
-        .iter()
-        .filter(|m| m.control == Control::Passive)
-        .chain(&result.companions)
-        .collect();
-    let mut rows = Vec::new();
-    for m in &result.maps {
-        let passive = passive_maps
-            .iter()
-            .find(|p| p.duration == m.duration)
-            .or(passive_maps.first())
-            .copied();
-        for name in MINIMISED {
-            let values: Vec<f64> = m.cells.iter().map(|c| estimate(c, name).value).collect();
-            let Ok(Some(opt)) = result.grid.argmin(&values) else { continue };
-            let value = estimate(&m.cells[opt.index], name);
-            let p = passive.map(|p| estimate(&p.cells[opt.index], name));
-            let k = OBJECTIVES.iter().position(|(o, _)| *o == name).expect("a listed objective");
-            let corrected = m.reference.as_ref().and_then(|r| r[opt.index].by_index(k));
-            let percent = match corrected {
-                Some(e) => {
-                    Some(Estimate { value: 100.0 * value.value / e, se: 100.0 * value.se / e })
-                }
-                None => passive.zip(p).map(|(pm, p)| {
-                    let (a, b) = (&m.cells[opt.index].per_run, &pm.cells[opt.index].per_run);
-                    let (_, se) = mean_se(a.iter().zip(b).map(|(x, y)| x[k] / y[k]));
-                    Estimate { value: 100.0 * value.value / p.value, se: 100.0 * se }
-                }),
-            };
-            rows.push(OptimumRow {
-                controller: m.control.name(),
-                objective: name,
-                k_s: opt.ks,
-                c_s: opt.cs,
-                value,
-                passive: p,
-                percent,
-            });
-        }
-    }
-    rows
 }
 
 fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
@@ -293,8 +184,8 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
     for r in &rows {
         w.write_record([
-            r.controller.to_string(),
-            r.objective.to_string(),
+            r.control.name().to_string(),
+            r.objective.name.to_string(),
             format!("{:e}", r.k_s),
             format!("{:e}", r.c_s),
             format!("{:e}", r.value.value),
@@ -308,7 +199,9 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     }
     w.flush().map_err(|e| io_err(&path, e))?;
 
-    let c = &result.config;
+    let spec = &result.spec;
+    let (ks, cs) = (&spec.grid.ks, &spec.grid.cs);
+    let objectives: Vec<&str> = minimised().map(|o| o.name).collect();
     let mut md = String::new();
     let _ = writeln!(md, "# ridemap response maps — summary\n");
     let _ = writeln!(
@@ -317,18 +210,18 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
          {} runs per cell; bounds {} / {}; seed {}. Values ± one standard error over runs. \
          Mean squares per unit one-sided road PSD in rad/s (`rms_h1`, `ms_disp` in rad/s, \
          `ms_acc` in rad/s⁵); `roadhold` = max |H2 − 1| (dimensionless).\n",
-        c.points,
-        c.points,
-        c.ks_min,
-        c.ks_max,
-        c.cs_min,
-        c.cs_max,
-        c.integrator,
-        c.dt,
-        c.runs,
-        c.floor,
-        c.ceiling,
-        c.seed
+        ks.len(),
+        cs.len(),
+        ks.at(0),
+        ks.at(ks.len() - 1),
+        cs.at(0),
+        cs.at(cs.len() - 1),
+        spec.scheme.name(),
+        spec.dt,
+        spec.runs,
+        spec.bounds.floor(),
+        spec.bounds.ceiling(),
+        spec.seed
     );
     for m in &result.maps {
         let _ = writeln!(
@@ -358,62 +251,53 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         md,
         "\n## Value at each controller's minimum, as % of the passive value at the same (k_s, c_s)\n"
     );
-    let _ = writeln!(md, "| controller | {} |", MINIMISED.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---|".repeat(MINIMISED.len()));
-    let names: Vec<&str> = result.maps.iter().map(|m| m.control.name()).collect();
-    for ctl in &names {
-        let cells: Vec<String> = MINIMISED
+    let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
+    let laws: Vec<Control> = result.maps.iter().map(|m| m.control).collect();
+    let row_of =
+        |law: Control, o: &str| rows.iter().find(|r| r.control == law && r.objective.name == o);
+    for &law in &laws {
+        let cells: Vec<String> = objectives
             .iter()
             .map(|o| {
-                rows.iter()
-                    .find(|r| r.controller == *ctl && r.objective == *o)
+                row_of(law, o)
                     .and_then(|r| r.percent)
                     .map_or("-".to_string(), |p| format!("{:.2} ± {:.2} %", p.value, p.se))
             })
             .collect();
-        let _ = writeln!(md, "| {ctl} | {} |", cells.join(" | "));
+        let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
     }
     let _ = writeln!(md, "\n## Position (k_s N/m, c_s N·s/m) and value of each minimum\n");
-    let _ = writeln!(md, "| controller | {} |", MINIMISED.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---|".repeat(MINIMISED.len()));
-    for ctl in &names {
-        let cells: Vec<String> = MINIMISED
+    let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
+    for &law in &laws {
+        let cells: Vec<String> = objectives
             .iter()
             .map(|o| {
-                rows.iter().find(|r| r.controller == *ctl && r.objective == *o).map_or(
-                    "-".to_string(),
-                    |r| {
-                        format!(
-                            "({}, {}): {} ± {}",
-                            sig(r.k_s, 4),
-                            sig(r.c_s, 4),
-                            sig(r.value.value, 5),
-                            sig(r.value.se, 2)
-                        )
-                    },
-                )
+                row_of(law, o).map_or("-".to_string(), |r| {
+                    format!(
+                        "({}, {}): {} ± {}",
+                        sig(r.k_s, 4),
+                        sig(r.c_s, 4),
+                        sig(r.value.value, 5),
+                        sig(r.value.se, 2)
+                    )
+                })
             })
             .collect();
-        let _ = writeln!(md, "| {ctl} | {} |", cells.join(" | "));
+        let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
     }
-    let exact_rms: Vec<f64> = result.exact.iter().map(|e| e.rms_h1).collect();
-    let exact_road: Vec<f64> = result.exact.iter().map(|e| e.roadhold).collect();
-    if let (Ok(Some(a)), Ok(Some(b))) =
-        (result.grid.argmin(&exact_rms), result.grid.argmin(&exact_road))
-    {
-        let _ = writeln!(
-            md,
-            "| passive, exact | ({}, {}): {} | ({}, {}): {} | ({}, {}): {} | - |",
-            sig(a.ks, 4),
-            sig(a.cs, 4),
-            sig(a.value, 5),
-            sig(b.ks, 4),
-            sig(b.cs, 4),
-            sig(b.value, 5),
-            sig(a.ks, 4),
-            sig(a.cs, 4),
-            sig(a.value, 5)
-        );
+    let exact = exact_optima(result);
+    if !exact.is_empty() {
+        let cells: Vec<String> = objectives
+            .iter()
+            .map(|o| {
+                exact.iter().find(|(e, _)| e.name == *o).map_or("-".to_string(), |(_, a)| {
+                    format!("({}, {}): {}", sig(a.ks, 4), sig(a.cs, 4), sig(a.value, 5))
+                })
+            })
+            .collect();
+        let _ = writeln!(md, "| passive, exact | {} |", cells.join(" | "));
     }
     let path = dir.join("summary.md");
     fs::write(&path, md).map_err(|e| io_err(&path, e))?;
@@ -436,17 +320,19 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         }
         Ok(())
     };
+    let grid = result.grid();
     for m in &result.maps {
-        for (name, unit) in [("rms_h1", "rad/s"), ("roadhold", "-")] {
-            let values: Vec<f64> = m.cells.iter().map(|c| estimate(c, name).value).collect();
+        for o in OBJECTIVES.iter().filter(|o| o.figure) {
+            let (name, unit) = (o.name, o.unit);
+            let values: Vec<f64> = m.cells.iter().map(|c| c.get(o).value).collect();
             let label = format!("{name} ({unit})");
             let title =
-                format!("{} {name}, {} × {} s", m.control.name(), result.config.runs, m.duration);
+                format!("{} {name}, {} × {} s", m.control.name(), result.spec.runs, m.duration);
             both(
                 &Figure {
                     title,
                     label: label.clone(),
-                    grid: &result.grid,
+                    grid,
                     values: &values,
                     mark_min: true,
                     linear: false,
@@ -455,13 +341,13 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                 &format!("{}_{name}", m.control.name()),
             )?;
             if m.control == Control::Passive {
-                let exact_v: Vec<f64> = result.exact.iter().map(|e| exact(e, name)).collect();
+                let exact_v: Vec<f64> = result.exact.iter().map(|e| e[o]).collect();
                 let title = format!("passive {name}, exact (analytic)");
                 both(
                     &Figure {
                         title,
                         label,
-                        grid: &result.grid,
+                        grid,
                         values: &exact_v,
                         mark_min: true,
                         linear: false,
@@ -472,7 +358,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                 let numerical = Figure {
                     title: format!("passive {name}, numerical"),
                     label: format!("{name} ({unit})"),
-                    grid: &result.grid,
+                    grid,
                     values: &values,
                     mark_min: true,
                     linear: false,
@@ -494,7 +380,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     &Figure {
                         title,
                         label,
-                        grid: &result.grid,
+                        grid,
                         values: &rel,
                         mark_min: false,
                         linear: true,
@@ -509,22 +395,23 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     Ok(files)
 }
 
-fn write_manifest(result: &MapResult, dir: &Path) -> Result<String, SimError> {
-    let c = &result.config;
+fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<String, SimError> {
+    let mut units = serde_json::Map::new();
+    units.insert("k_s".into(), json!("N/m"));
+    units.insert("c_s".into(), json!("N·s/m"));
+    for o in OBJECTIVES {
+        units.insert(o.name.into(), json!(format!("{}: {}", o.unit, o.meaning)));
+    }
+    units.insert("*_se".into(), json!("standard error over runs"));
+    units.insert("*_exact".into(), json!("analytic, passive"));
     let manifest = json!({
         "ridemap_version": env!("CARGO_PKG_VERSION"),
-        "config": c,
-        "seed": c.seed,
-        "threads": rayon::current_num_threads(),
+        "config": config,
+        "seed": result.spec.seed,
+        "threads": result.threads,
+        "road": result.spec.road.name(),
         "cells": result.exact.len(),
-        "units": {
-            "k_s": "N/m", "c_s": "N·s/m",
-            "rms_h1": "rad/s: ∫ |Ĥ1|² dw up to max_hz (Welch H = G_zx / G_zz on decimated records)",
-            "roadhold": "dimensionless: max |Ĥ2 − 1|",
-            "ms_disp": "rad/s: E[x_s²] / S, S = one-sided road PSD in m²/(rad/s)",
-            "ms_acc": "rad/s⁵: E[a_s²] / S",
-            "*_hz": "Hz", "*_se": "standard error over runs", "*_exact": "analytic, passive",
-        },
+        "units": units,
         "controllers": result.maps.iter().map(|m| json!({
             "controller": m.control.name(),
             "duration_s": m.duration,

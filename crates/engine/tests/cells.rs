@@ -4,22 +4,24 @@
 //! square), whose difference from the continuous analytic solution is the documented
 //! integrator bias; both are printed.
 
-use ridemap::cells::{CellsInfo, SpectralSettings, estimate_cells};
-use ridemap::engine::SimParams;
-use ridemap::integrators::{Scheme, stationary};
-use ridemap::model::{PeakSearch, QuarterCarParams};
+use ridemap_engine::cells::{CellsInfo, estimate_cells};
+use ridemap_engine::integrators::{Scheme, stationary};
+use ridemap_engine::model::PeakSearch;
+use ridemap_engine::objectives::{RMS_H1, ROADHOLD, ROADHOLD_HZ};
+use ridemap_engine::{Parallelism, SimParams, SpectralSpec, Vehicle};
 
 #[test]
 fn passive_spectral_objectives_match_the_exact_solution() {
-    let car = QuarterCarParams::default();
+    let car = Vehicle::default();
     let pts = [(1e2, 1e2), (1e2, 1e5), (1e3, 1e3), (1e4, 3e3), (1e5, 1e3), (1e5, 1e2), (1e5, 1e5)];
     for scheme in [Scheme::Euler, Scheme::Rk4] {
         let params = SimParams { scheme, runs: 3, duration: 1400.0, ..SimParams::default() };
-        let spec = SpectralSettings::default();
+        let spec = SpectralSpec::default();
         let info = estimate_cells(car, &pts, &params, &spec).unwrap();
         let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
         for c in &info.cells {
-            let exact = QuarterCarParams { ks: c.ks, cs: c.cs, ..car }.build().unwrap();
+            let exact = car.at(c.ks, c.cs).build().unwrap();
+            let (rms_est, road_est) = (c.get(&RMS_H1), c.get(&ROADHOLD));
             let rms = exact.rms_h1().unwrap();
             let road = exact.roadhold(&search);
             let w_max = 2.0 * std::f64::consts::PI * info.max_hz;
@@ -49,12 +51,12 @@ fn passive_spectral_objectives_match_the_exact_solution() {
             eprintln!(
                 "{at}: rms_h1 {:.5} ± {:.1e} vs scheme {rms_scheme:.5} (exact {rms:.5}); \
                  roadhold {:.5} vs scheme {:.5} (exact {:.5}) at {:.3} Hz; coherence {:.5}",
-                c.rms_h1.value,
-                c.rms_h1.se,
-                c.roadhold.value,
+                rms_est.value,
+                rms_est.se,
+                road_est.value,
                 road_scheme.value,
                 road.value,
-                c.roadhold_hz.value,
+                c.get(&ROADHOLD_HZ).value,
                 c.coherence
             );
             // The Hann window's spectral kernel has variance Δf²/3: a resonance of
@@ -65,22 +67,26 @@ fn passive_spectral_objectives_match_the_exact_solution() {
                 road_scheme,
             );
             let beta = 4.0 / 3.0 * (info.resolution_hz / width).powi(2);
-            let err = (c.rms_h1.value - rms_scheme).abs();
+            let err = (rms_est.value - rms_scheme).abs();
             assert!(
-                err < 3.0 * c.rms_h1.se + 2.0 * beta * rms_scheme,
+                err < 3.0 * rms_est.se + 2.0 * beta * rms_scheme,
                 "{at}: rms_h1 off by {err:e} (se {:e}, smoothing β {beta:e})",
-                c.rms_h1.se
+                rms_est.se
             );
             assert!(
-                (c.roadhold.value / road_scheme.value - 1.0).abs() < 0.02 + 2.0 * beta,
+                (road_est.value / road_scheme.value - 1.0).abs() < 0.02 + 2.0 * beta,
                 "{at}: roadhold"
             );
             // A flat peak fixes its value far better than its place: check that the
             // scheme's response at the estimated frequency is within 2 % of its peak.
-            let w_est = 2.0 * std::f64::consts::PI * c.roadhold_hz.value;
+            let w_est = 2.0 * std::f64::consts::PI * c.get(&ROADHOLD_HZ).value;
             let there =
                 (stationary::frequency_response(&exact, scheme, params.dt, w_est)[1] - 1.0).norm();
-            assert!(there / road_scheme.value > 0.98, "{at}: roadhold_hz {}", c.roadhold_hz.value);
+            assert!(
+                there / road_scheme.value > 0.98,
+                "{at}: roadhold_hz {}",
+                c.get(&ROADHOLD_HZ).value
+            );
         }
     }
 }
@@ -89,18 +95,20 @@ fn passive_spectral_objectives_match_the_exact_solution() {
 /// not depend on it, for a semi-active law.
 #[test]
 fn cells_do_not_depend_on_thread_count() {
-    use ridemap::control::Control;
-    let car = QuarterCarParams::default();
+    use ridemap_engine::control::Control;
+    let car = Vehicle::default();
     let pts: Vec<(f64, f64)> =
         (0..40).map(|i| (1e2 * 1.18f64.powi(i), 1e5 / 1.18f64.powi(i))).collect();
-    let params =
-        SimParams { control: Control::Skyhook, runs: 2, duration: 60.0, ..SimParams::default() };
-    let run =
-        |n: usize| {
-            rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap().install(|| {
-                estimate_cells(car, &pts, &params, &SpectralSettings::default()).unwrap()
-            })
+    let run = |n: usize| {
+        let params = SimParams {
+            control: Control::Skyhook,
+            runs: 2,
+            duration: 60.0,
+            parallelism: Parallelism::Threads(n),
+            ..SimParams::default()
         };
+        estimate_cells(car, &pts, &params, &SpectralSpec::default()).unwrap()
+    };
     // Everything but the timings.
     let bits =
         |i: CellsInfo| (i.cells, i.burn_in, i.max_hz, i.resolution_hz, i.burn_steps, i.steps);

@@ -14,51 +14,20 @@
 //! summed in a fixed order and the bits do not depend on the thread count.
 
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
-use ridemap_control::{Control, DamperLaw, Groundhook, Passive, Skyhook};
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Plant};
-use ridemap_model::QuarterCarParams;
-use ridemap_roads::WhiteRoad;
-use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, TransferEstimate, Welch};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode};
+use ridemap_roads::RoadModel;
+use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::engine::{SimError, SimParams, mean_se, prepare};
-
-/// How the transfer functions are estimated.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpectralSettings {
-    /// Decimation factor from the simulation step to the spectral records. By default,
-    /// 200 (dt = 1e-4 s → 50 Hz records).
-    pub decimation: usize,
-    /// Longest Welch segment in decimated samples; the segment used is the largest power
-    /// of two within 2/3 of a run's record (so each run gives at least two
-    /// half-overlapping segments), up to this. Resolution matters more than averaging
-    /// here: for a passive car the coherence is ~1, so even few segments give a precise
-    /// `H`, while a resonance narrower than a few bins is smoothed by the window. By
-    /// default, 32768 (655 s at 50 Hz: 0.0015 Hz bins); a 600 s run uses 16384
-    /// (0.0031 Hz bins, 40 for the 0.1 Hz body mode of k_s = 100 N/m).
-    pub segment_len: usize,
-    /// Highest frequency used, as a fraction of the records' Nyquist frequency. By
-    /// default, 0.8 (20 Hz at 50 Hz records; the decimator's passband).
-    pub band: f64,
-}
-
-impl Default for SpectralSettings {
-    fn default() -> Self {
-        Self { decimation: 200, segment_len: 32768, band: 0.8 }
-    }
-}
-
-/// An estimate with its standard error over runs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Estimate {
-    /// The value (from spectra pooled over all runs for spectral objectives; the mean
-    /// over runs for mean squares).
-    pub value: f64,
-    /// Standard error: sd of the per-run values / √runs.
-    pub se: f64,
-}
+use crate::drive::{SharedRoad, drive, for_each_block};
+use crate::error::{SimError, invalid};
+use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate};
+use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
+use crate::spec::{MIN_SEGMENT, SimParams, SpectralPlan, SpectralSpec, Vehicle};
 
 /// Every objective of one cell.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,24 +36,17 @@ pub struct CellEstimate {
     pub ks: f64,
     /// Nominal damping, N·s/m.
     pub cs: f64,
-    /// `E[x_s²] / S`, rad/s.
-    pub ms_disp: Estimate,
-    /// `E[a_s²] / S`, rad/s⁵.
-    pub ms_acc: Estimate,
-    /// `∫₀^{w_max} |Ĥ1|² dw`, rad/s.
-    pub rms_h1: Estimate,
-    /// `max |Ĥ2 − 1|`.
-    pub roadhold: Estimate,
-    /// Where that peak lies, Hz.
-    pub roadhold_hz: Estimate,
-    /// Where `|Ĥ1|` peaks, Hz.
-    pub peak_hz: Estimate,
+    /// Every registered objective.
+    pub objectives: PerObjective<ObjectiveEstimate>,
     /// Mean coherence z → x_s over the band (1 for a linear system).
     pub coherence: f64,
-    /// Per-run values `[rms_h1, roadhold, roadhold_hz, peak_hz, ms_disp, ms_acc]`, in run
-    /// order: run `r` of every cell and controller saw the same road, so ratios between
-    /// them are paired comparisons.
-    pub per_run: Vec<[f64; 6]>,
+}
+
+impl CellEstimate {
+    /// The estimate of `o`.
+    pub fn get(&self, o: &Objective) -> &ObjectiveEstimate {
+        &self.objectives[o]
+    }
 }
 
 /// The result of [`estimate_cells`].
@@ -126,33 +88,38 @@ impl Timing {
 
 /// Nanoseconds accumulated from worker threads.
 #[derive(Default)]
-struct Clock(std::sync::atomic::AtomicU64);
+struct Clock(AtomicU64);
 
 impl Clock {
     fn time<T>(&self, f: impl FnOnce() -> T) -> T {
-        let t0 = std::time::Instant::now();
+        let t0 = Instant::now();
         let out = f();
-        self.0.fetch_add(t0.elapsed().as_nanos() as u64, std::sync::atomic::Ordering::Relaxed);
+        self.add(t0);
         out
     }
 
+    fn add(&self, since: Instant) {
+        self.0.fetch_add(since.elapsed().as_nanos() as u64, Ordering::Relaxed);
+    }
+
     fn seconds(&self) -> f64 {
-        self.0.load(std::sync::atomic::Ordering::Relaxed) as f64 * 1e-9
+        self.0.load(Ordering::Relaxed) as f64 * 1e-9
     }
 }
 
-/// Every objective at every point, `params.runs` roads each.
+/// Every objective at every point, `params.runs` roads each, on `params.parallelism`'s
+/// threads.
 ///
 /// # Errors
 /// Invalid settings, an unstable point (checked before any work), a record too short for
 /// one Welch segment, or a blow-up (naming the point).
 pub fn estimate_cells(
-    car: QuarterCarParams,
+    vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
-    spec: &SpectralSettings,
+    spec: &SpectralSpec,
 ) -> Result<CellsInfo, SimError> {
-    estimate_cells_with_progress(car, points, params, spec, &|_| {})
+    estimate_cells_with_progress(vehicle, points, params, spec, &|_| {})
 }
 
 /// As [`estimate_cells`], calling `progress(lane_steps)` from the worker threads as each
@@ -161,49 +128,61 @@ pub fn estimate_cells(
 /// # Errors
 /// As [`estimate_cells`].
 pub fn estimate_cells_with_progress(
-    car: QuarterCarParams,
+    vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
-    spec: &SpectralSettings,
+    spec: &SpectralSpec,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<CellsInfo, SimError> {
-    let burn_in = prepare(car, points, params)?;
-    let design = DecimatorDesign::new(spec.decimation, spec.band)?;
-    let d = spec.decimation as u64;
+    params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress))?
+}
+
+/// [`estimate_cells_with_progress`] on the current thread pool.
+pub(crate) fn cells_here(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    spec: &SpectralSpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CellsInfo, SimError> {
+    let burn_in = prepare(vehicle, points, params)?;
+    let plan = spec.plan(params.dt)?;
+    let d = plan.decimation as u64;
     // Whole decimation blocks, so the road's decimator and the records stay aligned.
     let burn_steps = ((burn_in / params.dt).round() as u64).div_ceil(d) * d;
     let steps = ((params.duration / params.dt).round() as u64) / d * d;
     // The triangular average needs two blocks for its first output.
     let samples = (steps / d) as usize - 1;
-    const MIN_SEGMENT: usize = 256;
-    let segment_len = (1usize << (samples * 2 / 3).max(1).ilog2()).min(spec.segment_len);
+    let segment_len = plan.segment_len(samples);
     if segment_len < MIN_SEGMENT {
-        return Err(SimError::InvalidSetting {
-            field: "duration",
-            value: params.duration.to_string(),
-            allowed: format!(
+        return Err(invalid(
+            "duration",
+            params.duration,
+            format!(
                 "must be ≥ {} s so that each run holds spectral segments of {MIN_SEGMENT} samples",
-                2.0 * MIN_SEGMENT as f64 * spec.decimation as f64 * params.dt
+                2.0 * MIN_SEGMENT as f64 * plan.dt_d
             ),
-        });
+        ));
     }
     let threads = rayon::current_num_threads().max(1);
     let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
     let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
-    let correction = decimation_correction(&design, params.dt, spec.decimation, segment_len);
-    let road = WhiteRoad::new(params.sigma, params.dt)?;
+    let correction = decimation_correction(&plan.design, params.dt, plan.decimation, segment_len);
     let (simulate, decimate, spectral) = (Clock::default(), Clock::default(), Clock::default());
     let roads: Vec<Vec<f64>> = (0..params.runs)
         .into_par_iter()
         .map(|r| {
-            decimate
-                .time(|| decimated_road(&road, params.seed, r, &design, burn_steps, steps, samples))
+            decimate.time(|| {
+                let road =
+                    RoadRun { road: &*params.road, seed: params.seed, run: r, dt: params.dt };
+                decimated_road(road, &plan.design, burn_steps, steps, samples)
+            })
         })
         .collect();
     let job = BatchJob {
-        car,
+        vehicle,
         params,
-        spec,
+        plan: &plan,
         burn_steps,
         steps,
         samples,
@@ -220,12 +199,11 @@ pub fn estimate_cells_with_progress(
     for r in results {
         cells.extend(r?);
     }
-    let dt_d = params.dt * spec.decimation as f64;
     Ok(CellsInfo {
         cells,
         burn_in: burn_steps as f64 * params.dt,
-        max_hz: spec.band * 0.5 / dt_d,
-        resolution_hz: 1.0 / (segment_len as f64 * dt_d),
+        max_hz: plan.max_hz(),
+        resolution_hz: 1.0 / (segment_len as f64 * plan.dt_d),
         burn_steps,
         steps,
         timing: Timing {
@@ -264,47 +242,34 @@ pub fn decimation_correction(
         .collect()
 }
 
-struct BatchJob<'a> {
-    car: QuarterCarParams,
-    params: &'a SimParams,
-    spec: &'a SpectralSettings,
-    burn_steps: u64,
-    steps: u64,
-    samples: usize,
-    segment_len: usize,
-    correction: &'a [Complex64],
-    /// Each run's road through the anti-alias decimator, over the recorded window: the
-    /// same for every batch, so decimated once per run.
-    roads: &'a [Vec<f64>],
-    progress: &'a (dyn Fn(u64) + Sync),
-    simulate: &'a Clock,
-    spectral: &'a Clock,
+/// One run's road: which model, seed, run and step.
+#[derive(Debug, Clone, Copy)]
+pub struct RoadRun<'a> {
+    /// The road model.
+    pub road: &'a dyn RoadModel,
+    /// Seed of the streams.
+    pub seed: u64,
+    /// The run.
+    pub run: usize,
+    /// Time step, s.
+    pub dt: f64,
 }
 
-/// Run `r`'s road decimated by `design`, the `samples` outputs aligned with the kernel's
+/// A run's road decimated by `design`, the `samples` outputs aligned with the kernel's
 /// records (which start after `burn_steps`, a multiple of the factor): `steps` is the
 /// number of recorded steps, the road is drawn for `burn_steps + steps`.
 pub fn decimated_road(
-    road: &WhiteRoad,
-    seed: u64,
-    r: usize,
+    road: RoadRun<'_>,
     design: &DecimatorDesign,
     burn_steps: u64,
     steps: u64,
     samples: usize,
 ) -> Vec<f64> {
-    let mut stream = road.stream(seed, r as u64);
+    let mut feed = SharedRoad::new(road.road, road.seed, road.run, road.dt);
     let mut dec = Decimator::new(design);
     let total = burn_steps + steps;
     let mut zd = Vec::with_capacity(total as usize / design.factor() + 1);
-    let mut buf = vec![0.0; BLOCK];
-    let mut left = total;
-    while left > 0 {
-        let n = left.min(BLOCK as u64) as usize;
-        stream.fill(&mut buf[..n]);
-        dec.process(&buf[..n], &mut zd);
-        left -= n as u64;
-    }
+    for_each_block(&mut feed, total, |z| dec.process(z, &mut zd));
     let skip = (burn_steps / design.factor() as u64) as usize;
     zd[skip..skip + samples].to_vec()
 }
@@ -377,16 +342,12 @@ impl RunSpectra {
         Ok(())
     }
 
-    /// The spectral objectives, with `correction` from [`decimation_correction`] on these
-    /// spectra's bins and the band up to `w_max` rad/s. Not checked for finiteness.
+    /// The transfer estimates `H1`, `H2`, with `correction` from [`decimation_correction`]
+    /// on these spectra's bins.
     ///
     /// # Errors
     /// When the spectra's bins are inconsistent.
-    pub fn objectives(
-        &self,
-        correction: &[Complex64],
-        w_max: f64,
-    ) -> Result<SpectralObjectives, SimError> {
+    pub fn responses(&self, correction: &[Complex64]) -> Result<Responses, SimError> {
         let mut h1 = TransferEstimate::from_spectra(&self.zz, &self.zs, &self.ss)?;
         let mut h2 = TransferEstimate::from_spectra(&self.zz, &self.zu, &self.uu)?;
         for t in [&mut h1, &mut h2] {
@@ -394,70 +355,95 @@ impl RunSpectra {
                 *h *= c;
             }
         }
-        // Static gain: at w = 0 the body follows the road whatever the damper does.
-        let rms_h1 = h1.band_integral_sq(w_max, Some(1.0));
-        // |·| as √(norm²): hypot's care for overflow costs more than the rest of the search.
-        let (roadhold, w_road) = h2.peak(h2.dw, w_max, |h| (h - 1.0).norm_sqr().sqrt());
-        let (_, w_peak) = h1.peak(0.0, w_max, |h| h.norm_sqr().sqrt());
+        Ok(Responses { h1, h2 })
+    }
+}
+
+/// Estimated transfer functions from the road to the body (`H1`) and the wheel (`H2`),
+/// read by the spectral objectives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Responses {
+    /// `x_s / z` with its coherence.
+    pub h1: Transfer,
+    /// `x_u / z` with its coherence.
+    pub h2: Transfer,
+}
+
+impl Responses {
+    fn base(&self, r: Response) -> &Transfer {
+        if r.on_wheel() { &self.h2 } else { &self.h1 }
+    }
+
+    /// Mean coherence z → x_s over the band up to `w_max` (bins above DC).
+    pub fn coherence(&self, w_max: f64) -> f64 {
+        let h1 = &self.h1;
         let band: Vec<f64> = (1..h1.coherence.len())
             .filter(|&k| h1.w(k) <= w_max)
             .map(|k| h1.coherence[k])
             .collect();
-        let coherence = band.iter().sum::<f64>() / band.len().max(1) as f64;
-        Ok(SpectralObjectives {
-            rms_h1,
-            roadhold,
-            roadhold_hz: w_road / (2.0 * PI),
-            peak_hz: w_peak / (2.0 * PI),
-            coherence,
-        })
+        band.iter().sum::<f64>() / band.len().max(1) as f64
     }
 }
 
-/// The spectral objectives of one transfer pair.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpectralObjectives {
-    /// `∫₀^{w_max} |Ĥ1|² dw`, rad/s.
-    pub rms_h1: f64,
-    /// `max |Ĥ2 − 1|`.
-    pub roadhold: f64,
-    /// Where that peak lies, Hz.
-    pub roadhold_hz: f64,
-    /// Where `|Ĥ1|` peaks, Hz.
-    pub peak_hz: f64,
-    /// Mean coherence z → x_s over the band.
-    pub coherence: f64,
+impl ResponseEstimate for Responses {
+    fn band_integral_sq(&self, r: Response, w_max: f64, dc: Option<f64>) -> f64 {
+        self.base(r).band_integral_of(w_max, dc, |h| r.map(h).norm_sqr())
+    }
+
+    fn peak(&self, r: Response, w_min: f64, w_max: f64) -> (f64, f64) {
+        // |·| as √(norm²): hypot's care for overflow costs more than the rest of the search.
+        self.base(r).peak(w_min, w_max, |h| r.map(h).norm_sqr().sqrt())
+    }
+
+    fn dw(&self, r: Response) -> f64 {
+        self.base(r).dw
+    }
 }
 
-const BLOCK: usize = 8000;
+struct BatchJob<'a> {
+    vehicle: Vehicle,
+    params: &'a SimParams,
+    plan: &'a SpectralPlan,
+    burn_steps: u64,
+    steps: u64,
+    samples: usize,
+    segment_len: usize,
+    correction: &'a [Complex64],
+    /// Each run's road through the anti-alias decimator, over the recorded window: the
+    /// same for every batch, so decimated once per run.
+    roads: &'a [Vec<f64>],
+    progress: &'a (dyn Fn(u64) + Sync),
+    simulate: &'a Clock,
+    spectral: &'a Clock,
+}
 
 impl BatchJob<'_> {
     fn run(&self, pts: &[(f64, f64)]) -> Result<Vec<CellEstimate>, SimError> {
         let p = self.params;
-        let plant = Plant { ms: self.car.ms, mu: self.car.mu, kt: self.car.kt };
-        let road = WhiteRoad::new(p.sigma, p.dt)?;
         let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
-        let dt_d = p.dt * self.spec.decimation as f64;
+        let dt_d = self.plan.dt_d;
+        let w_max = self.plan.w_max();
         let mut pooled: Vec<Option<RunSpectra>> = (0..pts.len()).map(|_| None).collect();
-        let mut per_run: Vec<Vec<([f64; 2], SpectralObjectives)>> =
-            vec![Vec::with_capacity(p.runs); pts.len()];
-        let norm = 1.0 / (self.steps as f64 * road.one_sided_psd());
+        let mut per_run: Vec<PerObjective<Vec<f64>>> =
+            (0..pts.len()).map(|_| PerObjective::from_fn(|_| Vec::with_capacity(p.runs))).collect();
+        let norm = 1.0 / (self.steps as f64 * p.road.reference_psd(p.dt));
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
-        let mut batch = LaneBatch::new(plant, pts, p.bounds, p.dt);
-        batch.record_every(self.spec.decimation);
-        batch.reserve_records((self.steps / self.spec.decimation as u64) as usize + 1);
+        let mut batch = [LaneBatch::new(self.vehicle.plant(), pts, p.bounds, p.dt)];
+        batch[0].record_every(self.plan.decimation);
+        batch[0].reserve_records((self.steps / self.plan.decimation as u64) as usize + 1);
+        let laws = [p.control];
         let mut records = Vec::new();
         for r in 0..p.runs {
-            batch.reset();
-            let mut stream = road.stream(p.seed, r as u64);
-            self.simulate.time(|| match p.control {
-                Control::Passive => self.advance::<Passive>(&mut batch, &mut stream),
-                Control::Skyhook => self.advance::<Skyhook>(&mut batch, &mut stream),
-                Control::Groundhook => self.advance::<Groundhook>(&mut batch, &mut stream),
+            batch[0].reset();
+            let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
+            self.simulate.time(|| {
+                drive(&mut feed, &mut batch, &laws, p.scheme, self.burn_steps, Mode::STEP);
+                drive(&mut feed, &mut batch, &laws, p.scheme, self.steps, Mode::RECORD);
             });
             (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
-            let t_spectral = std::time::Instant::now();
+            let t_spectral = Instant::now();
+            let batch = &mut batch[0];
             let z = &self.roads[r][..];
             batch.take_records_into(&mut records);
             if let Some(l) = batch.first_non_finite() {
@@ -468,79 +454,51 @@ impl BatchJob<'_> {
                 records.iter().map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples])).collect();
             let spectra = RunSpectra::many(&welch, z, &lanes, dt_d)?;
             for ((l, &(ks, cs)), run_pool) in pts.iter().enumerate().zip(spectra) {
-                let obj = self.objectives(&run_pool, ks, cs)?;
-                let (sx, sa) = batch.sums(l);
-                per_run[l].push(([sx * norm, sa * norm], obj));
+                let responses = run_pool.responses(self.correction)?;
+                let sums = batch.sums(l);
+                for (o, values) in per_run[l].iter_mut() {
+                    let v = match o.output() {
+                        Some(q) => sums[q.index().expect("an accumulated output")] * norm,
+                        None => spectral_value(o, &responses, w_max, ks, cs)?,
+                    };
+                    values.push(v);
+                }
                 match &mut pooled[l] {
                     None => pooled[l] = Some(run_pool),
                     Some(acc) => acc.accumulate(&run_pool)?,
                 }
             }
-            self.spectral.0.fetch_add(
-                t_spectral.elapsed().as_nanos() as u64,
-                std::sync::atomic::Ordering::Relaxed,
-            );
+            self.spectral.add(t_spectral);
         }
-        let t_spectral = std::time::Instant::now();
+        let t_spectral = Instant::now();
         let mut out = Vec::with_capacity(pts.len());
-        for (l, &(ks, cs)) in pts.iter().enumerate() {
-            let all = self.objectives(pooled[l].as_ref().expect("runs ≥ 2"), ks, cs)?;
-            let runs = &per_run[l];
-            let td = |k: usize| {
-                let (m, se) = mean_se(runs.iter().map(|r| r.0[k]));
-                Estimate { value: m, se }
-            };
-            let sp = |value: f64, f: fn(&SpectralObjectives) -> f64| Estimate {
-                value,
-                se: mean_se(runs.iter().map(|r| f(&r.1))).1,
-            };
-            out.push(CellEstimate {
-                ks,
-                cs,
-                ms_disp: td(0),
-                ms_acc: td(1),
-                rms_h1: sp(all.rms_h1, |o| o.rms_h1),
-                roadhold: sp(all.roadhold, |o| o.roadhold),
-                roadhold_hz: sp(all.roadhold_hz, |o| o.roadhold_hz),
-                peak_hz: sp(all.peak_hz, |o| o.peak_hz),
-                coherence: all.coherence,
-                per_run: runs
-                    .iter()
-                    .map(|(td, o)| [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz, td[0], td[1]])
-                    .collect(),
-            });
+        for ((l, &(ks, cs)), runs) in pts.iter().enumerate().zip(per_run) {
+            let all = pooled[l].as_ref().expect("runs ≥ 2").responses(self.correction)?;
+            let mut runs = runs.into_iter();
+            let objectives = PerObjective::try_from_fn(|o| {
+                let per_run = runs.next().expect("one series per objective").1;
+                Ok::<_, SimError>(if o.is_spectral() {
+                    let value = spectral_value(o, &all, w_max, ks, cs)?;
+                    ObjectiveEstimate { value, se: mean_se(per_run.iter().copied()).1, per_run }
+                } else {
+                    ObjectiveEstimate::mean_of(per_run)
+                })
+            })?;
+            out.push(CellEstimate { ks, cs, objectives, coherence: all.coherence(w_max) });
         }
-        self.spectral.0.fetch_add(
-            t_spectral.elapsed().as_nanos() as u64,
-            std::sync::atomic::Ordering::Relaxed,
-        );
+        self.spectral.add(t_spectral);
         Ok(out)
     }
+}
 
-    fn advance<L: DamperLaw>(&self, batch: &mut LaneBatch, stream: &mut ridemap_roads::RoadStream) {
-        let mut buf = vec![0.0; BLOCK];
-        for (total, on) in [(self.burn_steps, false), (self.steps, true)] {
-            let mut left = total;
-            while left > 0 {
-                let n = left.min(BLOCK as u64) as usize;
-                stream.fill(&mut buf[..n]);
-                if on {
-                    batch.advance_recording::<L>(self.params.scheme, &buf[..n], true);
-                } else {
-                    batch.advance::<L>(self.params.scheme, &buf[..n], false);
-                }
-                left -= n as u64;
-            }
-        }
-    }
-
-    fn objectives(&self, s: &RunSpectra, ks: f64, cs: f64) -> Result<SpectralObjectives, SimError> {
-        let w_max = self.spec.band * PI / (self.params.dt * self.spec.decimation as f64);
-        let o = s.objectives(self.correction, w_max)?;
-        if [o.rms_h1, o.roadhold, o.roadhold_hz, o.peak_hz].iter().all(|v| v.is_finite()) {
-            Ok(o)
-        } else {
-            Err(IntegratorError::BlowUp { ks, cs }.into())
-        }
-    }
+/// A spectral objective's value, a blow-up (naming the point) when it is not finite.
+fn spectral_value(
+    o: &Objective,
+    responses: &Responses,
+    w_max: f64,
+    ks: f64,
+    cs: f64,
+) -> Result<f64, SimError> {
+    let v = o.spectral_value(responses, w_max).expect("a spectral objective");
+    if v.is_finite() { Ok(v) } else { Err(IntegratorError::BlowUp { ks, cs }.into()) }
 }

@@ -1,0 +1,14 @@
+//! The damper laws, one file each.
+
+mod groundhook;
+mod passive;
+mod skyhook;
+
+pub use groundhook::Groundhook;
+pub use passive::Passive;
+pub use skyhook::Skyhook;
+
+#[cfg(test)]
+pub(crate) fn study_coefficients() -> crate::Coefficients {
+    crate::Coefficients::new(1000.0, crate::Bounds::default())
+}

@@ -1,0 +1,117 @@
+//! The one feed-and-advance driver: road rows in blocks, the law dispatched to its
+//! kernel, for every simulation here (`simulate`, the map cells, `bench`, the convergence
+//! study).
+//!
+//! A [`Feed`] hands out road rows a block at a time — one sample per step shared by every
+//! lane ([`SharedRoad`], [`Replay`]), or one per lane column (the convergence study's
+//! feed). [`drive`] advances batches over a number of steps in blocks of [`BLOCK`],
+//! [`advance`] is the single place where a law value becomes the kernel's type. Block
+//! boundaries change no bit: the kernel and the recorder are streaming.
+
+use ridemap_control::{Control, DamperLaw, WithLaw};
+use ridemap_integrators::{LaneBatch, Mode, RoadRow, Scheme};
+use ridemap_roads::{RoadModel, SampleStream};
+
+/// Steps per block of road: a block (16 KB of shared samples, 256 KB of per-lane rows)
+/// stays in a core's cache while every batch that shares it reads it (the convergence
+/// study measured 8000 about 3 % slower).
+pub const BLOCK: usize = 2000;
+
+/// A source of road rows.
+pub trait Feed {
+    /// One step's road for every lane.
+    type Row: RoadRow;
+    /// The next `n ≤ BLOCK` rows.
+    fn next(&mut self, n: usize) -> &[Self::Row];
+}
+
+/// One road for every lane: a road model's stream through a buffer of one block.
+pub struct SharedRoad {
+    stream: Box<dyn SampleStream>,
+    buf: Vec<f64>,
+}
+
+impl std::fmt::Debug for SharedRoad {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SharedRoad").finish_non_exhaustive()
+    }
+}
+
+impl SharedRoad {
+    /// Run `run`'s road of `road` for `seed`, sampled every `dt`.
+    pub fn new(road: &dyn RoadModel, seed: u64, run: usize, dt: f64) -> Self {
+        Self { stream: road.stream(seed, run as u64, dt), buf: vec![0.0; BLOCK] }
+    }
+}
+
+impl Feed for SharedRoad {
+    type Row = f64;
+    fn next(&mut self, n: usize) -> &[f64] {
+        self.stream.fill(&mut self.buf[..n]);
+        &self.buf[..n]
+    }
+}
+
+/// A fixed block of samples handed out again and again, for timing the kernel without
+/// the road's generation.
+#[derive(Debug, Clone, Copy)]
+pub struct Replay<'a>(pub &'a [f64]);
+
+impl Feed for Replay<'_> {
+    type Row = f64;
+    fn next(&mut self, n: usize) -> &[f64] {
+        &self.0[..n]
+    }
+}
+
+/// Calls `f` with the rows of `steps` steps of `feed`, a block at a time.
+pub fn for_each_block<F: Feed>(feed: &mut F, steps: u64, mut f: impl FnMut(&[F::Row])) {
+    let mut left = steps;
+    while left > 0 {
+        let n = left.min(BLOCK as u64) as usize;
+        f(feed.next(n));
+        left -= n as u64;
+    }
+}
+
+/// Advances each batch with its law over the next `steps` steps of `feed` (every batch
+/// sees the same rows), in `mode`.
+pub fn drive<F: Feed>(
+    feed: &mut F,
+    batches: &mut [LaneBatch],
+    laws: &[Control],
+    scheme: Scheme,
+    steps: u64,
+    mode: Mode,
+) {
+    assert_eq!(batches.len(), laws.len(), "one law per batch");
+    for_each_block(feed, steps, |rows| {
+        for (b, &law) in batches.iter_mut().zip(laws) {
+            advance(b, law, scheme, rows, mode);
+        }
+    });
+}
+
+/// One advance of `batch` with `law`'s kernel: the one dispatch from a law value to its
+/// monomorphised kernel.
+pub fn advance<R: RoadRow>(
+    batch: &mut LaneBatch,
+    law: Control,
+    scheme: Scheme,
+    rows: &[R],
+    mode: Mode,
+) {
+    struct Advance<'a, R> {
+        batch: &'a mut LaneBatch,
+        scheme: Scheme,
+        rows: &'a [R],
+        mode: Mode,
+    }
+    impl<R: RoadRow> WithLaw for Advance<'_, R> {
+        type Output = ();
+        fn run<L: DamperLaw>(self) {
+            self.batch.advance::<L, R>(self.scheme, self.rows, self.mode);
+        }
+    }
+    law.dispatch(Advance { batch, scheme, rows, mode });
+}

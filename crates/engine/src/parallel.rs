@@ -1,0 +1,55 @@
+//! How work is spread over threads, passed to every entry point explicitly.
+
+use crate::error::{SimError, invalid};
+
+/// How work is spread over threads. Results are the same bits either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Parallelism {
+    /// On one thread.
+    Sequential,
+    /// On rayon's global pool (one thread per core unless `RAYON_NUM_THREADS` says).
+    #[default]
+    Global,
+    /// On a pool of this many threads of its own.
+    Threads(usize),
+}
+
+impl Parallelism {
+    /// Checks the thread count.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `threads` for zero threads.
+    pub fn validate(self) -> Result<(), SimError> {
+        match self {
+            Parallelism::Threads(0) => Err(invalid("threads", 0, "must be ≥ 1")),
+            _ => Ok(()),
+        }
+    }
+
+    /// Runs `f` on these threads: rayon's parallel iterators inside `f` use them.
+    ///
+    /// # Errors
+    /// An invalid thread count, or a pool that cannot be built.
+    pub fn install<R: Send>(self, f: impl FnOnce() -> R + Send) -> Result<R, SimError> {
+        self.validate()?;
+        let n = match self {
+            Parallelism::Global => return Ok(f()),
+            Parallelism::Sequential => 1,
+            Parallelism::Threads(n) => n,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| invalid("threads", n, format!("a pool could not be started: {e}")))?;
+        Ok(pool.install(f))
+    }
+
+    /// The number of threads work is spread over.
+    pub fn threads(self) -> usize {
+        match self {
+            Parallelism::Sequential => 1,
+            Parallelism::Global => rayon::current_num_threads(),
+            Parallelism::Threads(n) => n,
+        }
+    }
+}

@@ -1,0 +1,434 @@
+//! Typed specifications: what to simulate, validated before any work. The CLI turns its
+//! flags and TOML files into these; past it, no setting is a string.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use ridemap_control::{Bounds, Control};
+use ridemap_integrators::{Plant, Scheme};
+use ridemap_model::QuarterCarParams;
+use ridemap_optimize::{Grid, LogAxis};
+use ridemap_roads::{RoadModel, WhiteRoad};
+use ridemap_spectral::DecimatorDesign;
+
+use crate::error::{SimError, invalid};
+use crate::parallel::Parallelism;
+
+/// The parts of the car a map does not sweep: masses and tyre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vehicle {
+    /// Sprung mass M_s, kg. By default, 250 kg (the study's).
+    pub ms: f64,
+    /// Unsprung mass M_u, kg. By default, 25 kg.
+    pub mu: f64,
+    /// Tyre stiffness k_u, N/m. By default, 1e5 N/m.
+    pub kt: f64,
+}
+
+impl Default for Vehicle {
+    fn default() -> Self {
+        let p = QuarterCarParams::default();
+        Self { ms: p.ms, mu: p.mu, kt: p.kt }
+    }
+}
+
+impl Vehicle {
+    /// The car at one grid point, before validation.
+    pub fn at(&self, ks: f64, cs: f64) -> QuarterCarParams {
+        QuarterCarParams { ms: self.ms, mu: self.mu, kt: self.kt, ks, cs }
+    }
+
+    /// What the kernel's lanes share.
+    pub fn plant(&self) -> Plant {
+        Plant { ms: self.ms, mu: self.mu, kt: self.kt }
+    }
+
+    /// Checks the masses and the tyre.
+    ///
+    /// # Errors
+    /// [`SimError::Model`] naming the field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.at(1.0, 1.0).build()?;
+        Ok(())
+    }
+}
+
+/// How long to let the start from rest die out before accumulating.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BurnIn {
+    /// Until the passive state covariance of every point is within 1e-3 of stationary,
+    /// at most 10 % of the duration.
+    Auto,
+    /// A fixed time, s.
+    Seconds(f64),
+}
+
+/// Settings of a time-domain simulation of some points.
+#[derive(Debug, Clone)]
+pub struct SimParams {
+    /// Damper law. By default, passive.
+    pub control: Control,
+    /// Semi-active floor and ceiling. By default, 0.5 and 1.5.
+    pub bounds: Bounds,
+    /// Integrator. By default, forward Euler (the study's).
+    pub scheme: Scheme,
+    /// Time step, s. By default, 1e-4 s (the study's).
+    pub dt: f64,
+    /// Simulated time per run after the burn-in, s. By default, 600 s.
+    pub duration: f64,
+    /// Burn-in before accumulating. By default, [`BurnIn::Auto`].
+    pub burn_in: BurnIn,
+    /// Independent runs (roads). By default, 7 (the study's).
+    pub runs: usize,
+    /// Seed of the road streams. By default, 1.
+    pub seed: u64,
+    /// The road. By default, the study's white road of 0.01 m per sample (results are
+    /// normalised by its PSD, so the amplitude only matters for a law that is not
+    /// scale-invariant: none here).
+    pub road: Arc<dyn RoadModel>,
+    /// Threads. By default, rayon's global pool.
+    pub parallelism: Parallelism,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            control: Control::Passive,
+            bounds: Bounds::default(),
+            scheme: Scheme::Euler,
+            dt: 1e-4,
+            duration: 600.0,
+            burn_in: BurnIn::Auto,
+            runs: 7,
+            seed: 1,
+            road: study_road(),
+            parallelism: Parallelism::Global,
+        }
+    }
+}
+
+/// The study's road: white, 0.01 m per sample.
+pub fn study_road() -> Arc<dyn RoadModel> {
+    Arc::new(WhiteRoad::new(0.01).expect("a positive sigma"))
+}
+
+impl SimParams {
+    /// Checks every setting, naming the first bad one.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] or the road's own error.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
+            return Err(invalid("dt", self.dt, "must be in (0, 0.1] s"));
+        }
+        if !(self.duration.is_finite() && self.duration >= 100.0 * self.dt) {
+            return Err(invalid("duration", self.duration, "must be finite and ≥ 100 dt"));
+        }
+        if let BurnIn::Seconds(b) = self.burn_in
+            && !(b.is_finite() && b >= 0.0)
+        {
+            return Err(invalid("burn-in", b, "must be finite and ≥ 0 s (or `auto`)"));
+        }
+        if self.runs < 2 {
+            return Err(invalid(
+                "runs",
+                self.runs,
+                "must be ≥ 2 (a standard error needs two runs)",
+            ));
+        }
+        let steps = (self.duration / self.dt).round();
+        if steps > 1e12 {
+            return Err(invalid("duration", self.duration, "must be at most 1e12 time steps"));
+        }
+        self.parallelism.validate()?;
+        self.road.check(self.dt)?;
+        Ok(())
+    }
+}
+
+/// How transfer functions are estimated, in physical units: the records are decimated
+/// to about `record_hz` (the simulation step divided by a whole factor) and the spectral
+/// objectives use `[0, band_hz]`, whatever the time step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpectralSpec {
+    /// Rate of the decimated records, Hz: the decimation factor is the largest whole
+    /// number that keeps the rate at least this. By default, 50 Hz (dt = 1e-4 s → 200).
+    pub record_hz: f64,
+    /// Highest frequency of the spectral objectives, Hz: the decimator's passband. By
+    /// default, 20 Hz (80 % of the records' Nyquist frequency at 50 Hz).
+    pub band_hz: f64,
+    /// Longest Welch segment in decimated samples; the segment used is the largest power
+    /// of two within 2/3 of a run's record (so each run gives at least two
+    /// half-overlapping segments), up to this. Resolution matters more than averaging
+    /// here: for a passive car the coherence is ~1, so even few segments give a precise
+    /// `H`, while a resonance narrower than a few bins is smoothed by the window. By
+    /// default, 32768 (655 s at 50 Hz: 0.0015 Hz bins); a 600 s run uses 16384 (0.0031 Hz
+    /// bins, 40 for the 0.1 Hz body mode of k_s = 100 N/m).
+    pub max_segment: usize,
+}
+
+impl Default for SpectralSpec {
+    fn default() -> Self {
+        Self { record_hz: 50.0, band_hz: 20.0, max_segment: 32768 }
+    }
+}
+
+/// Fewest decimated samples in a Welch segment.
+pub const MIN_SEGMENT: usize = 256;
+
+/// A [`SpectralSpec`] resolved at one time step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpectralPlan {
+    /// Decimation factor from the simulation step to the records.
+    pub decimation: usize,
+    /// The band as a fraction of the records' Nyquist frequency.
+    pub passband: f64,
+    /// Record interval, s.
+    pub dt_d: f64,
+    /// Longest Welch segment, samples.
+    pub max_segment: usize,
+    /// The road's anti-alias decimator.
+    pub design: DecimatorDesign,
+}
+
+impl SpectralSpec {
+    /// The decimation and band at time step `dt`.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] when the records cannot reach the band at this `dt`.
+    pub fn plan(&self, dt: f64) -> Result<SpectralPlan, SimError> {
+        if !(self.band_hz.is_finite() && self.band_hz > 0.0 && self.band_hz < 0.5 * self.record_hz)
+        {
+            return Err(invalid(
+                "band_hz",
+                self.band_hz,
+                format!(
+                    "must be in (0, {}) Hz, below the records' Nyquist frequency",
+                    0.5 * self.record_hz
+                ),
+            ));
+        }
+        let exact = 1.0 / (dt * self.record_hz);
+        let d = if (exact - exact.round()).abs() <= 1e-9 * exact {
+            exact.round()
+        } else {
+            exact.floor()
+        };
+        if !(1.0..=1e4).contains(&d) {
+            return Err(invalid(
+                "dt",
+                dt,
+                format!(
+                    "must be at most {} s, so that records at {} Hz can hold the {} Hz spectral band",
+                    1.0 / self.record_hz,
+                    self.record_hz,
+                    self.band_hz
+                ),
+            ));
+        }
+        let decimation = d as usize;
+        let dt_d = dt * decimation as f64;
+        let passband = self.band_hz / (0.5 / dt_d);
+        let design = DecimatorDesign::new(decimation, passband)?;
+        Ok(SpectralPlan { decimation, passband, dt_d, max_segment: self.max_segment, design })
+    }
+}
+
+impl SpectralPlan {
+    /// Highest frequency of the spectral objectives, rad/s.
+    pub fn w_max(&self) -> f64 {
+        self.passband * PI / self.dt_d
+    }
+
+    /// Highest frequency of the spectral objectives, Hz.
+    pub fn max_hz(&self) -> f64 {
+        self.passband * 0.5 / self.dt_d
+    }
+
+    /// The Welch segment for records of `samples` samples: the largest power of two within
+    /// 2/3 of them, at most [`SpectralPlan::max_segment`].
+    pub fn segment_len(&self, samples: usize) -> usize {
+        (1usize << (samples * 2 / 3).max(1).ilog2()).min(self.max_segment)
+    }
+}
+
+/// Variance reduction of the semi-active maps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VarianceReduction {
+    /// None.
+    #[default]
+    None,
+    /// Each semi-active time-domain mean square corrected by the passive car on the same
+    /// roads, `semi − β (passive − exact passive)`, β fitted per cell over its runs
+    /// ([`crate::variance`]).
+    ControlVariate,
+}
+
+/// One law of a map and how long each of its runs is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawRun {
+    /// The law.
+    pub law: Control,
+    /// Simulated time per run after the burn-in, s.
+    pub duration: f64,
+}
+
+/// Every setting of a response map, typed. [`MapSpec::default`] is the study's
+/// configuration (MISSION §7).
+#[derive(Debug, Clone)]
+pub struct MapSpec {
+    /// The `(k_s, c_s)` grid. By default, 41 × 41 log-spaced over `[1e2, 1e5]²`.
+    pub grid: Grid,
+    /// Masses and tyre. By default, the study's.
+    pub vehicle: Vehicle,
+    /// The laws mapped, in report order, each with its run duration. By default, every
+    /// registered law, 600 s per run unless the law's study duration says otherwise
+    /// (Groundhook 1200 s).
+    pub laws: Vec<LawRun>,
+    /// Independent runs (roads) per cell, shared by every law. By default, 7.
+    pub runs: usize,
+    /// Integrator. By default, forward Euler.
+    pub scheme: Scheme,
+    /// Time step, s. By default, 1e-4 s.
+    pub dt: f64,
+    /// Semi-active floor and ceiling. By default, 0.5 and 1.5.
+    pub bounds: Bounds,
+    /// The road. By default, the study's white road.
+    pub road: Arc<dyn RoadModel>,
+    /// Spectral estimation. By default, 50 Hz records, a 20 Hz band.
+    pub spectral: SpectralSpec,
+    /// Seed of the road streams. By default, 1.
+    pub seed: u64,
+    /// Variance reduction of the semi-active maps. By default, none.
+    pub variance_reduction: VarianceReduction,
+    /// Threads. By default, rayon's global pool.
+    pub parallelism: Parallelism,
+}
+
+/// The map's default duration per run, s (the study's, for laws without a duration of
+/// their own).
+pub const STUDY_DURATION: f64 = 600.0;
+
+impl Default for MapSpec {
+    fn default() -> Self {
+        let axis = LogAxis::new(1e2, 1e5, 41).expect("the study's axis");
+        Self {
+            grid: Grid { ks: axis, cs: axis },
+            vehicle: Vehicle::default(),
+            laws: Control::ALL
+                .iter()
+                .map(|&law| LawRun {
+                    law,
+                    duration: law.study_duration().unwrap_or(STUDY_DURATION),
+                })
+                .collect(),
+            runs: 7,
+            scheme: Scheme::Euler,
+            dt: 1e-4,
+            bounds: Bounds::default(),
+            road: study_road(),
+            spectral: SpectralSpec::default(),
+            seed: 1,
+            variance_reduction: VarianceReduction::None,
+            parallelism: Parallelism::Global,
+        }
+    }
+}
+
+impl MapSpec {
+    /// Checks every setting, naming the first bad one with its value and allowed range.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] or a component's own error.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if self.laws.is_empty() {
+            return Err(invalid(
+                "controllers",
+                "[]",
+                format!("must name at least one of {}", Control::names()),
+            ));
+        }
+        for (i, run) in self.laws.iter().enumerate() {
+            if self.laws[..i].iter().any(|r| r.law == run.law) {
+                return Err(invalid("controllers", run.law, "must name each law at most once"));
+            }
+            if !(run.duration.is_finite() && run.duration > 0.0) {
+                return Err(invalid(
+                    format!("duration of {}", run.law),
+                    run.duration,
+                    "must be finite and > 0 s",
+                ));
+            }
+        }
+        self.sim_params(self.laws[0]).validate()?;
+        for run in &self.laws[1..] {
+            self.sim_params(*run).validate()?;
+        }
+        self.vehicle.validate()?;
+        self.spectral.plan(self.dt)?;
+        Ok(())
+    }
+
+    /// The time-domain settings of one law's runs.
+    pub fn sim_params(&self, run: LawRun) -> SimParams {
+        SimParams {
+            control: run.law,
+            bounds: self.bounds,
+            scheme: self.scheme,
+            dt: self.dt,
+            duration: run.duration,
+            burn_in: BurnIn::Auto,
+            runs: self.runs,
+            seed: self.seed,
+            road: self.road.clone(),
+            parallelism: self.parallelism,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// At the study's settings the plan is the old fixed one, bit for bit: factor 200,
+    /// passband 0.8, band 20 Hz; at other steps the band stays 20 Hz.
+    #[test]
+    fn the_band_is_set_in_hertz() {
+        let s = SpectralSpec::default();
+        let p = s.plan(1e-4).unwrap();
+        assert_eq!((p.decimation, p.passband), (200, 0.8));
+        assert_eq!(p.w_max(), 0.8 * PI / (1e-4 * 200.0));
+        assert_eq!(p.max_hz(), 20.0);
+        for (dt, d) in [(2e-4, 100), (1e-3, 20), (5e-5, 400), (3e-4, 66)] {
+            let p = s.plan(dt).unwrap();
+            assert_eq!(p.decimation, d, "dt = {dt}");
+            assert!((p.max_hz() - 20.0).abs() < 1e-12, "dt = {dt}: {} Hz", p.max_hz());
+            assert!(p.passband <= 0.8 + 1e-15);
+        }
+        let e = s.plan(0.05).unwrap_err().to_string();
+        assert!(e.contains("`dt` = 0.05") && e.contains("20 Hz"), "{e}");
+        assert_eq!(p.segment_len(30_000), 16384);
+        assert_eq!(p.segment_len(1_000_000), 32768);
+    }
+
+    #[test]
+    fn defaults_are_the_study_and_bad_laws_are_named() {
+        let m = MapSpec::default();
+        m.validate().unwrap();
+        let d: Vec<(Control, f64)> = m.laws.iter().map(|r| (r.law, r.duration)).collect();
+        assert_eq!(
+            d,
+            [(Control::Passive, 600.0), (Control::Skyhook, 600.0), (Control::Groundhook, 1200.0)]
+        );
+        let twice = MapSpec {
+            laws: vec![LawRun { law: Control::Passive, duration: 60.0 }; 2],
+            ..MapSpec::default()
+        };
+        assert!(twice.validate().unwrap_err().to_string().contains("at most once"));
+        let bad = MapSpec {
+            laws: vec![LawRun { law: Control::Groundhook, duration: -1.0 }],
+            ..MapSpec::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("`duration of groundhook` = -1"));
+    }
+}

@@ -1,0 +1,94 @@
+//! The on-the-fly recorder: triangular-window averages of `x_s` and `x_u`, one every `D`
+//! steps.
+//!
+//! Output `m` weighs the states at the start of steps `mD … (m+2)D − 1` by
+//! `1, 2, …, D, D, …, 2, 1` (over `D (D+1)`), i.e. a boxcar of `D` convolved with one of
+//! `D + 1`, response `B_D(f) B_{D+1}(f)` with `B_N(f) = sin(π f N dt) / (N sin(π f dt))`,
+//! centred on step `(m+1) D − ½`. Twice a boxcar's attenuation of what aliases into the
+//! band, for two multiply-adds and two adds per step and lane: how records are decimated
+//! for spectral estimation.
+
+use crate::batch::{LANES, V};
+use crate::isa::Madd;
+
+/// A chunk's recorder: the running sums of the current block and the records so far.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ChunkRecord {
+    pub(crate) sums: BlockSums,
+    blocks: usize,
+    prev_rise_xs: V,
+    prev_rise_xu: V,
+    pub(crate) xs: Vec<V>,
+    pub(crate) xu: Vec<V>,
+}
+
+impl ChunkRecord {
+    /// Empties the records and the sums, keeping the records' memory.
+    pub(crate) fn reset(&mut self) {
+        self.xs.clear();
+        self.xu.clear();
+        let (xs, xu) = (std::mem::take(&mut self.xs), std::mem::take(&mut self.xu));
+        *self = ChunkRecord { xs, xu, ..ChunkRecord::default() };
+    }
+}
+
+/// The running sums of the current block, copied into the kernel's locals for a block of
+/// steps so that they can live in registers.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct BlockSums {
+    count: usize,
+    sum_xs: V,
+    sum_xu: V,
+    /// The block's rising-weight sums `Σ (k+1) x_k`, one multiply-add per step: with the
+    /// plain sums' adds that balances the FMA and add units.
+    rise_xs: V,
+    rise_xu: V,
+}
+
+/// Adds the step's starting state to the block's plain and rising-weight sums; at a block's
+/// end emits `(rise_prev + (D+1) sum − rise) / (D (D+1))`, the triangular average over this
+/// block and the one before.
+#[inline(always)]
+pub(crate) fn record<M: Madd, const REC: bool>(
+    sums: &mut BlockSums,
+    rec: &mut ChunkRecord,
+    every: usize,
+    xs: &V,
+    xu: &V,
+) {
+    if REC {
+        let k = (sums.count + 1) as f64;
+        for l in 0..LANES {
+            sums.sum_xs[l] += xs[l];
+            sums.sum_xu[l] += xu[l];
+            sums.rise_xs[l] = M::madd(k, xs[l], sums.rise_xs[l]);
+            sums.rise_xu[l] = M::madd(k, xu[l], sums.rise_xu[l]);
+        }
+        sums.count += 1;
+        if sums.count == every {
+            // By value, so that the sums' address never escapes the hot loop and they can
+            // stay in registers between block ends.
+            emit(*sums, rec, every);
+            *sums = BlockSums::default();
+        }
+    }
+}
+
+/// Ends a block: pushes the triangular average over it and the block before. The
+/// block's falling-weight sum `Σ (D − k) x_k` is `(D+1) S − R`; the output is
+/// `R_prev + (D+1) S − R` over `D (D+1)`.
+#[inline(never)]
+fn emit(sums: BlockSums, rec: &mut ChunkRecord, every: usize) {
+    let d = every as f64;
+    let norm = 1.0 / (d * (d + 1.0));
+    if rec.blocks > 0 {
+        let tri = |prev: &V, sum: &V, rise: &V| -> V {
+            std::array::from_fn(|l| (prev[l] + ((d + 1.0) * sum[l] - rise[l])) * norm)
+        };
+        rec.xs.push(tri(&rec.prev_rise_xs, &sums.sum_xs, &sums.rise_xs));
+        rec.xu.push(tri(&rec.prev_rise_xu, &sums.sum_xu, &sums.rise_xu));
+    }
+    rec.prev_rise_xs = sums.rise_xs;
+    rec.prev_rise_xu = sums.rise_xu;
+    rec.blocks += 1;
+}
