@@ -34,14 +34,7 @@ fn augment(a: &Mat<f64>, b: &[f64; 4], f: &ShapingFilter) -> (Mat<f64>, Vec<f64>
 /// `noise · c M cᵀ` for the output `y = c x + d z` on the augmented state, plus the
 /// feed-through `noise (d D)²` where `d ≠ 0` (for a discrete filter: the step's own noise,
 /// independent of the state at its start).
-fn mean_square(
-    out: &QuadraticOutput,
-    c4: [f64; 4],
-    d: f64,
-    f: &ShapingFilter,
-    m: &Mat<f64>,
-) -> f64 {
-    debug_assert!(out.weights[5] == d);
+fn mean_square(c4: [f64; 4], d: f64, f: &ShapingFilter, m: &Mat<f64>) -> f64 {
     let c: Vec<f64> = c4.iter().copied().chain(f.c.iter().map(|&cr| d * cr)).collect();
     let quadratic = f.noise * linalg::quadratic_form(&c, m);
     if d == 0.0 { quadratic } else { quadratic + f.noise * (d * f.d).powi(2) }
@@ -105,7 +98,7 @@ impl<'a> PassiveSolution<'a> {
         let filter = self.road.continuous();
         let p = self.covariance(&self.driven, &filter)?;
         let (c, d) = out.physical(&self.car.state_space());
-        Ok(mean_square(out, c, d, &filter, p))
+        Ok(mean_square(c, d, &filter, p))
     }
 
     /// `∫₀^∞ |R|² dw` (rad/s), `None` where it diverges.
@@ -117,7 +110,7 @@ impl<'a> PassiveSolution<'a> {
         let filter = unit_white();
         let p = self.covariance(&self.white, &filter)?;
         let (c, d) = out.physical(&self.car.state_space());
-        Ok(Some(mean_square(&out, c, d, &filter, p)))
+        Ok(Some(mean_square(c, d, &filter, p)))
     }
 
     /// The peak of `|R|`.
@@ -177,7 +170,7 @@ pub fn scheme_expectation(
     let ss = car.state_space();
     Ok(std::array::from_fn(|k| {
         let (c, d) = OUTPUTS[k].physical(&ss);
-        mean_square(&OUTPUTS[k], c, d, &filter, &m)
+        mean_square(c, d, &filter, &m)
     }))
 }
 

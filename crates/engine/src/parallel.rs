@@ -43,13 +43,4 @@ impl Parallelism {
             .map_err(|e| invalid("threads", n, format!("a pool could not be started: {e}")))?;
         Ok(pool.install(f))
     }
-
-    /// The number of threads work is spread over.
-    pub fn threads(self) -> usize {
-        match self {
-            Parallelism::Sequential => 1,
-            Parallelism::Global => rayon::current_num_threads(),
-            Parallelism::Threads(n) => n,
-        }
-    }
 }

@@ -360,9 +360,8 @@ impl MapSpec {
                 ));
             }
         }
-        self.sim_params(self.laws[0]).validate()?;
-        for run in &self.laws[1..] {
-            self.sim_params(*run).validate()?;
+        for &run in &self.laws {
+            self.sim_params(run).validate()?;
         }
         self.vehicle.validate()?;
         self.spectral.plan(self.dt)?;

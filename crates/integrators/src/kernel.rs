@@ -18,7 +18,7 @@ use crate::rk4::Rk4;
 /// one passive Euler step, with its two time-domain sums, is six multiplies or
 /// multiply-adds and six adds per lane. The scaling is exact algebra, not an
 /// approximation; only the rounding differs from the textbook form.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Chunk {
     /// `dt² k_s / M_s`.
     pub(crate) ke: V,
@@ -35,23 +35,6 @@ pub(crate) struct Chunk {
     pub(crate) wu: V,
     /// `Σ y²` of every [`OUTPUTS`] form, in scaled units.
     pub(crate) sums: [V; N_OUTPUTS],
-}
-
-impl Default for Chunk {
-    fn default() -> Self {
-        let z = [0.0; LANES];
-        Self {
-            ke: z,
-            nominal: z,
-            low: z,
-            high: z,
-            xs: z,
-            xu: z,
-            ws: z,
-            wu: z,
-            sums: [z; N_OUTPUTS],
-        }
-    }
 }
 
 /// Plant constants of the scaled step: `M_s / M_u` and `dt² k_t / M_u`.
@@ -118,6 +101,11 @@ pub(crate) trait LaneStep: Copy {
     fn step(self, ch: &Chunk, l: usize, z: f64, state: [f64; 4]) -> ([f64; 4], f64);
 }
 
+/// Output slots the kernel evaluates: the literal list in [`lanes`] must hold this many.
+const SLOTS: usize = 8;
+
+const _: () = assert!(N_OUTPUTS <= SLOTS, "add slots to `lanes` and raise SLOTS");
+
 /// A chunk's state and sums as the kernel's locals.
 type Locals = ([V; 4], [V; N_OUTPUTS]);
 
@@ -146,8 +134,8 @@ fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
         let ([x, u, v, w], g) = step.step(ch, l, zl, [xs[l], xu[l], ws[l], wu[l]]);
         if ACC {
             let vars = [xs[l], xu[l], ws[l], wu[l], g, zl];
-            // One slot per possible output, each a compile-time constant: the unused ones
-            // fold away, the used ones compile to their weights' arithmetic.
+            // One slot per possible output (`SLOTS` of them), each a compile-time constant:
+            // the unused ones fold away, the used ones compile to their weights' arithmetic.
             macro_rules! slots {
                 ($($k:literal)*) => {$(
                     if let Some(sum) = sums.get_mut($k) {

@@ -81,11 +81,6 @@ impl QuadraticOutput {
     }
 }
 
-/// The most outputs the kernel evaluates (its unrolled list of output slots).
-pub(crate) const MAX_OUTPUTS: usize = 8;
-
-const _: () = assert!(N_OUTPUTS <= MAX_OUTPUTS, "raise MAX_OUTPUTS and the kernel's slot list");
-
 /// The weights of output `k`, zero beyond the last: a `const fn`, so that the kernel's slots
 /// read them as compile-time constants.
 pub(crate) const fn weights_of(k: usize) -> [f64; 6] {

@@ -3,12 +3,11 @@
 //! [`MapSpec`]; past it, no setting is a string.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::optimize::{Grid, LogAxis};
-use ridemap_engine::roads::WhiteRoad;
+use ridemap_engine::roads::{RoadSettings, by_name};
 use ridemap_engine::spec::STUDY_DURATION;
 use ridemap_engine::{
     LawRun, MapSpec, Parallelism, SimError, SpectralSpec, VarianceReduction, Vehicle, invalid,
@@ -260,7 +259,7 @@ impl MapConfig {
             scheme: self.integrator.parse().expect("validated"),
             dt: self.dt,
             bounds: Bounds::new(self.floor, self.ceiling)?,
-            road: Arc::new(WhiteRoad::new(0.01)?),
+            road: by_name("white", &RoadSettings::default())?,
             spectral: SpectralSpec::default(),
             seed: self.seed,
             variance_reduction: VARIANCE_REDUCTIONS
