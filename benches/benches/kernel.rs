@@ -3,8 +3,9 @@
 //! Throughput is reported in lane-steps (elements) per second.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ridemap_engine::control::{Bounds, DamperLaw, Groundhook, Passive, Skyhook};
-use ridemap_engine::integrators::{LaneBatch, Mode, Plant, Scheme};
+use ridemap_engine::Vehicle;
+use ridemap_engine::control::{Bounds, Control, DamperLaw, WithLaw};
+use ridemap_engine::integrators::{LaneBatch, Mode, Scheme};
 use ridemap_engine::model::QuarterCar;
 use ridemap_engine::roads::{RoadModel, WhiteRoad};
 use std::hint::black_box;
@@ -17,10 +18,10 @@ fn points() -> Vec<(f64, f64)> {
 }
 
 fn bench_law<L: DamperLaw>(c: &mut Criterion) {
-    let plant = Plant { ms: 250.0, mu: 25.0, kt: 1e5 };
+    let plant = Vehicle::default().plant();
     let mut road = vec![0.0; STEPS];
     WhiteRoad::new(0.01).unwrap().stream(1, 0, 1e-4).fill(&mut road);
-    let mut group = c.benchmark_group(format!("kernel/{}", L::NAME));
+    let mut group = c.benchmark_group(format!("kernel/{}", L::INFO.name));
     group.throughput(Throughput::Elements((POINTS * STEPS) as u64));
     for scheme in [Scheme::Euler, Scheme::Rk4] {
         let mut batch = LaneBatch::new(plant, &points(), Bounds::default(), 1e-4);
@@ -42,10 +43,18 @@ fn bench_law<L: DamperLaw>(c: &mut Criterion) {
     group.finish();
 }
 
+/// Every registered law.
 fn kernels(c: &mut Criterion) {
-    bench_law::<Passive>(c);
-    bench_law::<Skyhook>(c);
-    bench_law::<Groundhook>(c);
+    struct Bench<'a>(&'a mut Criterion);
+    impl WithLaw for Bench<'_> {
+        type Output = ();
+        fn run<L: DamperLaw>(self) {
+            bench_law::<L>(self.0);
+        }
+    }
+    for law in Control::ALL {
+        law.dispatch(Bench(c));
+    }
 }
 
 fn lyapunov(c: &mut Criterion) {

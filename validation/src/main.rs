@@ -142,7 +142,7 @@ fn run() -> Result<bool> {
         let t0 = Instant::now();
         let info = simulate(car, &grid, &params)?;
         let secs = t0.elapsed().as_secs_f64();
-        let burn_steps = (info.burn_in / params.dt).round() as u64;
+        let burn_steps = info.burn_steps;
         println!(
             "{scheme}: {:.1} s wall, burn-in {} s, {} accumulated steps per run",
             secs, info.burn_in, info.steps
@@ -156,9 +156,12 @@ fn run() -> Result<bool> {
                 est.get(&MS_DISP).expect("a time-domain objective"),
                 est.get(&MS_ACC).expect("a time-domain objective"),
             );
+            let at = |o: &ridemap_engine::objectives::Objective| {
+                expected[o.output().and_then(|q| q.index()).expect("an accumulated output")]
+            };
             for (quantity, ex, sch, e, se) in [
-                ("ms_disp", exact.0, expected[0], disp.value, disp.se),
-                ("ms_acc", exact.1, expected[1], acc.value, acc.se),
+                ("ms_disp", exact.0, at(&MS_DISP), disp.value, disp.se),
+                ("ms_acc", exact.1, at(&MS_ACC), acc.value, acc.se),
             ] {
                 let z = (e - ex) / se;
                 let z_scheme = (e - sch) / se;

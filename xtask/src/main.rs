@@ -6,7 +6,7 @@ use std::process::{Command, ExitCode};
 
 const USAGE: &str = "usage: cargo xtask <task> [args]
 
-tasks:
+tasks (the studies take --threads N, default every core, and --out DIR, default validation):
   validate-analytic [--quick]   simulation against the exact analytic solution;
                                 writes validation/analytic.csv (analytic-quick.csv with --quick)
   validate-map [--quick]        every passive cell of the default map (9 × 9 with --quick)
@@ -31,17 +31,26 @@ fn main() -> ExitCode {
         "validate-analytic" => validation("analytic", &rest),
         "validate-map" => validation("map-accuracy", &rest),
         "rk4-dt" => validation("rk4-dt", &rest),
-        "convergence" if rest.iter().any(|a| a == "--quick") => cargo(&[
-            "test",
-            "--release",
-            "--quiet",
-            "-p",
-            "ridemap-validation",
-            "--test",
-            "convergence",
-            "--",
-            "--nocapture",
-        ]),
+        "convergence" if rest.iter().any(|a| a == "--quick") => {
+            // The snapshot test runs on rayon's global pool: `--threads N` sets its size.
+            let threads = rest.iter().position(|a| a == "--threads").and_then(|i| rest.get(i + 1));
+            let env: Vec<(&str, &str)> =
+                threads.map(|n| ("RAYON_NUM_THREADS", n.as_str())).into_iter().collect();
+            cargo_env(
+                &env,
+                &[
+                    "test",
+                    "--release",
+                    "--quiet",
+                    "-p",
+                    "ridemap-validation",
+                    "--test",
+                    "convergence",
+                    "--",
+                    "--nocapture",
+                ],
+            )
+        }
         "convergence" => validation("convergence", &rest),
         "bench-report" => cargo(&[
             "run",
@@ -78,8 +87,17 @@ fn validation(study: &str, rest: &[String]) -> ExitCode {
 
 /// Runs cargo with `args` from the project root, passing its exit code on.
 fn cargo(args: &[&str]) -> ExitCode {
+    cargo_env(&[], args)
+}
+
+/// [`cargo`] with environment variables set for it.
+fn cargo_env(env: &[(&str, &str)], args: &[&str]) -> ExitCode {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo).current_dir(project_root()).args(args).status();
+    let status = Command::new(cargo)
+        .current_dir(project_root())
+        .envs(env.iter().copied())
+        .args(args)
+        .status();
     match status {
         Ok(s) if s.success() => ExitCode::SUCCESS,
         Ok(s) => ExitCode::from(s.code().unwrap_or(1).clamp(1, 255) as u8),

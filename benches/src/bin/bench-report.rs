@@ -11,17 +11,21 @@ use ridemap_engine::bench::run;
 use ridemap_engine::control::Control;
 use ridemap_engine::integrators::Scheme;
 
-/// Operations per lane-step on the fused path, counted from the kernel's code
-/// (`benches/README.md`): `(FMA-unit ops, add-unit ops)`; multiplies and multiply-adds
-/// on the FMA units, adds, subtracts, min/max on the add units.
-fn ops(control: Control, scheme: Scheme, record: bool) -> (f64, f64) {
+/// Operations per lane-step on the fused path, counted from the kernel's generated code
+/// (`benches/README.md`) with the kernel's two outputs (`x_s²`, `a_s²`):
+/// `(FMA-unit ops, add-unit ops)`; multiplies and multiply-adds on the FMA units, adds,
+/// subtracts, min/max on the add units. `None` for a law nobody has counted yet: its bound
+/// is not printed rather than guessed.
+fn ops(control: Control, scheme: Scheme, record: bool) -> Option<(f64, f64)> {
     let (f, a) = match (scheme, control) {
         (Scheme::Euler, Control::Passive) => (6.0, 6.0),
-        (Scheme::Euler, _) => (8.0, 10.0),
+        (Scheme::Euler, Control::Skyhook | Control::Groundhook) => (8.0, 10.0),
         (Scheme::Rk4, Control::Passive) => (30.0, 32.0),
-        (Scheme::Rk4, _) => (38.0, 48.0),
+        (Scheme::Rk4, Control::Skyhook | Control::Groundhook) => (38.0, 48.0),
+        #[allow(unreachable_patterns)]
+        _ => return None,
     };
-    if record { (f + 2.0, a + 2.0) } else { (f, a) }
+    Some(if record { (f + 2.0, a + 2.0) } else { (f, a) })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -110,8 +114,8 @@ fn main() {
                         })
                         .collect(),
                 );
-                let (f, a) = ops(control, scheme, record);
-                let bound = 1.0 / (f / fma).max(a / add);
+                let counts = ops(control, scheme, record);
+                let bound = counts.map(|(f, a)| 1.0 / (f / fma).max(a / add));
                 let np = match (&baseline, scheme, record) {
                     (Ok(()), Scheme::Euler, false) => numpy(&script, control),
                     (Err(e), Scheme::Euler, false) => Err(e.clone()),
@@ -122,15 +126,16 @@ fn main() {
                     Err(e) if e.is_empty() => ("—".into(), "—".into()),
                     Err(_) => ("n/a".into(), "—".into()),
                 };
+                let na = || "n/a".to_string();
                 println!(
-                    "{:<10} {:<6} {:<9} {:>14.3e} {:>9} {:>12.3e} {:>8.0}% {:>14} {:>9}",
+                    "{:<10} {:<6} {:<9} {:>14.3e} {:>9} {:>12} {:>9} {:>14} {:>9}",
                     control.name(),
                     scheme.name(),
                     if record { "recording" } else { "plain" },
                     rate,
-                    format!("{f:.0}+{a:.0}"),
-                    bound,
-                    100.0 * rate / bound,
+                    counts.map_or_else(na, |(f, a)| format!("{f:.0}+{a:.0}")),
+                    bound.map_or_else(na, |b| format!("{b:.3e}")),
+                    bound.map_or_else(na, |b| format!("{:.0}%", 100.0 * rate / b)),
                     np_s,
                     ratio
                 );

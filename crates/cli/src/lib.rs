@@ -2,7 +2,8 @@
 //! engine's typed [`ridemap_engine::MapSpec`] ([`map::MapConfig`]), the writers of a map's
 //! files (CSV, NPY, Markdown, JSON), its figures, and number formatting.
 //!
-//! This crate is the only one that knows clap, TOML, CSV/NPY, plotters and indicatif; the
+//! Of the crates a user calls, this is the only one that knows clap, TOML, CSV/NPY,
+//! plotters and indicatif (the validation harness writes its own CSV reports); the
 //! computing is `ridemap-engine`'s.
 
 pub mod format;

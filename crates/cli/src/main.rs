@@ -41,13 +41,13 @@ enum Command {
     Simulate(SimulateArgs),
     /// Response maps over a (k_s, c_s) grid. With no arguments, the study's configuration:
     /// 41 × 41 log grid over [1e2, 1e5]², Euler at dt = 1e-4 s, 7 runs × 600 s (Groundhook
-    /// 1200 s), bounds 0.5 / 1.5, all three controllers.
-    #[command(after_long_help = MAP_SETTINGS)]
+    /// 1200 s), bounds 0.5 / 1.5, every law.
+    #[command(after_long_help = map_settings())]
     Map(MapArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
-        /// Damper law: passive, skyhook or groundhook.
-        #[arg(long, default_value = "passive")]
+        /// Damper law.
+        #[arg(long, default_value = "passive", help = law_help())]
         control: Control,
         /// Grid points (lanes).
         #[arg(long, default_value_t = 4096)]
@@ -102,8 +102,8 @@ impl CarArgs {
 struct SimulateArgs {
     #[command(flatten)]
     car: CarArgs,
-    /// Damper law: passive, skyhook or groundhook.
-    #[arg(long, default_value = "passive")]
+    /// Damper law.
+    #[arg(long, default_value = "passive", help = law_help())]
     control: Control,
     /// Independent runs (roads), at least 2.
     #[arg(long, default_value_t = 7)]
@@ -135,26 +135,48 @@ struct SimulateArgs {
     json: bool,
 }
 
-const MAP_SETTINGS: &str = "Settings of a --config TOML file (flags override them), with defaults:
+/// The `--control` help: every law of the registry.
+fn law_help() -> String {
+    format!("Damper law: {}", Control::names())
+}
+
+/// The settings of a `--config` TOML file, and the laws, for `map --help`.
+fn map_settings() -> String {
+    let laws: String =
+        Control::ALL.iter().map(|l| format!("\n  {:<27} {}", l.name(), l.description())).collect();
+    let corrected: Vec<&str> = ridemap_engine::objectives::OBJECTIVES
+        .iter()
+        .filter(|o| o.control_variate())
+        .map(|o| o.name)
+        .collect();
+    format!(
+        "Settings of a --config TOML file (flags override them), with defaults:
   points = 41                 grid points per axis, 2..=501
   ks_min = 1e2, ks_max = 1e5  suspension stiffness range, N/m (log-spaced)
   cs_min = 1e2, cs_max = 1e5  damping range, N·s/m (log-spaced)
-  runs = 7                    independent roads per cell, ≥ 2
+  runs = 7                    independent roads per cell, ≥ 2 (≥ 3 with the control variate)
   duration = 600              s per run, for every law without a duration of its own
   [durations]                 s per run per law, e.g. groundhook = 1200 (the study's
                               Groundhook duration, used unless set); the older key
                               groundhook_duration = 1200 is still accepted
-  dt = 1e-4                   time step, s, in (0, 0.1]; the spectral band stays 20 Hz
+  dt = 1e-4                   time step, s, in (0, 0.02] (records of ≥ 50 Hz hold the
+                              20 Hz spectral band at any dt)
   integrator = \"euler\"        euler or rk4
-  controllers = [\"passive\", \"skyhook\", \"groundhook\"]
+  controllers = [{}]
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
   seed = 1                    road streams
   ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
-  variance_reduction = \"none\" none or control-variate: semi-active ms_disp, ms_acc
+  variance_reduction = \"none\" none or control-variate: semi-active {}
                               corrected by the passive car on the same roads
   out = \"ridemap-out\"         output directory
 An unknown key or an out-of-range value is an error naming the key, the value, the
-allowed range and its line in the file.";
+allowed range and its line in the file.
+
+Laws:{laws}",
+        Control::ALL.iter().map(|l| format!("\"{l}\"")).collect::<Vec<_>>().join(", "),
+        corrected.join(", ")
+    )
+}
 
 #[derive(Debug, Args)]
 struct MapArgs {
@@ -176,7 +198,7 @@ struct MapArgs {
     /// Groundhook's simulated time per run, s (the same as --law-duration groundhook=S).
     #[arg(long, allow_negative_numbers = true)]
     groundhook_duration: Option<f64>,
-    /// Comma-separated controllers (default passive,skyhook,groundhook).
+    /// Comma-separated laws (default: every law, see `map --help`).
     #[arg(long, value_delimiter = ',')]
     controllers: Option<Vec<String>>,
     /// Seed of the road streams (default 1).
@@ -233,13 +255,21 @@ fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<(), SimError> {
         cfg.set_every_duration(v);
     }
     if let Some(v) = args.groundhook_duration {
-        cfg.durations.insert(Control::Groundhook.name().into(), v);
+        // The older flag sets the older key (so its errors name it), over the file's table.
+        cfg.durations.remove(Control::Groundhook.name());
+        cfg.groundhook_duration = Some(v);
     }
     for pair in &args.law_duration {
-        let bad = || invalid("law-duration", pair, "must be LAW=SECONDS, e.g. groundhook=1200");
-        let (law, seconds) = pair.split_once('=').ok_or_else(bad)?;
-        let seconds: f64 = seconds.trim().parse().map_err(|_| bad())?;
-        cfg.durations.insert(law.trim().to_string(), seconds);
+        let bad = |why: String| invalid("law-duration", pair, why);
+        let (law, seconds) = pair
+            .split_once('=')
+            .ok_or_else(|| bad("must be LAW=SECONDS, e.g. groundhook=1200".into()))?;
+        let law: Control = law.trim().parse().map_err(bad)?;
+        let seconds: f64 = match seconds.trim().parse() {
+            Ok(v) if f64::is_finite(v) && v > 0.0 => v,
+            _ => return Err(bad("the seconds must be a finite number > 0".into())),
+        };
+        cfg.durations.insert(law.name().to_string(), seconds);
     }
     if let Some(v) = &args.controllers {
         cfg.controllers = v.clone();
@@ -412,9 +442,11 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimErro
     let exact = |o| -> Result<Option<f64>, SimError> {
         if args.control.is_semi_active() { Ok(None) } else { solution.value(o).map(Some) }
     };
+    let estimates: Vec<_> =
+        p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
     if args.json {
         let mut v = serde_json::Map::new();
-        for (o, e) in &p.estimates {
+        for &(o, e) in &estimates {
             v.insert(o.name.into(), json!(e.value));
             v.insert(format!("{}_se", o.name), json!(e.se));
             if let Some(x) = exact(o)? {
@@ -440,7 +472,7 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimErro
         "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n"
     );
     let mut rows = Vec::new();
-    for (o, e) in &p.estimates {
+    for &(o, e) in &estimates {
         rows.push(vec![
             o.name.to_string(),
             sig(e.value, 6),

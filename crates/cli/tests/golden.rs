@@ -63,8 +63,23 @@ fn map_values_equal_the_outputs_before_the_engine_moved() {
         return;
     }
     let golden = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let rk4 = golden.join("rk4map/map.toml");
     for (name, args) in [
-        ("map9", vec!["--points", "9", "--runs", "3", "--duration", "60", "--seed", "1"]),
+        (
+            "map9",
+            vec![
+                "--points",
+                "9",
+                "--runs",
+                "3",
+                "--duration",
+                "60",
+                "--seed",
+                "1",
+                "--controllers",
+                "passive,skyhook,groundhook",
+            ],
+        ),
         (
             "cv5",
             vec![
@@ -80,8 +95,11 @@ fn map_values_equal_the_outputs_before_the_engine_moved() {
                 "control-variate",
                 "--seed",
                 "3",
+                "--controllers",
+                "passive,skyhook,groundhook",
             ],
         ),
+        ("rk4map", vec!["--config", rk4.to_str().unwrap()]),
     ] {
         let dir = scratch(name);
         map_into(&dir, &args);

@@ -13,12 +13,13 @@
 //!   c_nom`, the map's damping value.
 //!
 //! # The registry
-//! A law is a zero-sized type implementing [`DamperLaw`] (its name, description, whether
-//! it is semi-active, its study duration and its force), one file under `laws/`, plus one
-//! line in the [`registry!`] invocation below, which generates the value enum [`Control`]
-//! with [`Control::ALL`], parsing, names, and the one dispatch from a value to the law's
-//! type, [`Control::dispatch`]: kernels are monomorphised over the law, so the hot loop
-//! has no branch on it.
+//! A law is a zero-sized type implementing [`DamperLaw`] (its [`LawInfo`] — name,
+//! description, whether it is semi-active, its study duration — and its force), one file
+//! under `laws/` with a `mod`/`pub use` line in `laws/mod.rs`, plus one line in the
+//! `registry!` invocation below, which generates the value enum [`Control`] with
+//! [`Control::ALL`], parsing, names, and the one dispatch from a value to the law's type,
+//! [`Control::dispatch`]: kernels are monomorphised over the law, so the hot loop has no
+//! branch on it.
 //!
 //! The crate knows nothing about integrators or roads.
 
@@ -29,7 +30,7 @@ mod registry;
 
 use registry::registry;
 
-pub use laws::{Groundhook, Passive, Skyhook};
+pub use laws::*;
 
 /// Why damper bounds are invalid.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -110,26 +111,39 @@ impl Coefficients {
     }
 }
 
-/// A damper law as a type, for monomorphised kernels. Implement it in a file of its own
-/// under `laws/` and add the type to the [`registry!`] in `lib.rs`.
-pub trait DamperLaw: Copy + Send + Sync + 'static {
+/// What the registry knows of a law besides its force.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawInfo {
     /// The name on the command line and in output files.
-    const NAME: &'static str;
+    pub name: &'static str,
     /// One line saying what the law does, for help texts.
-    const DESCRIPTION: &'static str;
+    pub description: &'static str,
     /// Whether the law varies the damping coefficient (and so visits floor and ceiling).
-    const SEMI_ACTIVE: bool;
+    pub semi_active: bool,
     /// Simulated time per run the study used for this law when it differs from the
     /// map's duration (the study ran Groundhook 1200 s against 600 s for the others), s.
-    const STUDY_DURATION: Option<f64> = None;
+    pub study_duration: Option<f64>,
+}
+
+/// A damper law as a type, for monomorphised kernels. Implement it in a file of its own
+/// under `laws/` and add the type to the registry in `lib.rs`.
+pub trait DamperLaw: Copy + Send + Sync + 'static {
+    /// Name, description, semi-active or not, study duration.
+    const INFO: LawInfo;
 
     /// Damper force on the wheel (N), see the crate docs.
+    ///
+    /// The kernel calls it in scaled units — coefficients as `dt c / M_s`, velocities as
+    /// `dt v` — so the force must be **homogeneous of degree one in each**:
+    /// `force(α c, β v) = α β force(c, v)` for `α, β > 0`. Products of a coefficient and a
+    /// velocity, and clamps between such products, are; a deadband, a velocity threshold,
+    /// `c v |v|` or a constant offset are not (tested for every registered law).
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64;
 
     /// The damping coefficients the law can select: `[c_nom]` for a passive damper, the
     /// floor and ceiling coefficients for a semi-active one (where stability is checked).
     fn extreme_coefficients(c_nom: f64, bounds: Bounds) -> Vec<f64> {
-        if Self::SEMI_ACTIVE {
+        if Self::INFO.semi_active {
             vec![bounds.floor * c_nom, bounds.ceiling * c_nom]
         } else {
             vec![c_nom]
@@ -159,11 +173,8 @@ pub fn clamp_between(desired: f64, a: f64, b: f64) -> f64 {
 }
 
 registry! {
-    /// Linear damper at `c_nom`.
     Passive => laws::Passive,
-    /// Skyhook: a damper from body to sky.
     Skyhook => laws::Skyhook,
-    /// Groundhook: a damper from wheel to ground.
     Groundhook => laws::Groundhook,
 }
 
@@ -175,12 +186,15 @@ mod tests {
     fn registry_names_parse_and_dispatch() {
         for law in Control::ALL {
             assert_eq!(law.name().parse::<Control>().unwrap(), law);
+            assert!(Control::names().contains(law.name()));
         }
         let c = Coefficients::new(1000.0, Bounds::default());
         assert_eq!(Control::Skyhook.force(&c, 1.0, 0.5), 750.0);
         let e = "sky".parse::<Control>().unwrap_err();
-        assert_eq!(e, "unknown controller `sky`: expected passive, skyhook or groundhook");
-        assert_eq!(Control::names(), "passive, skyhook or groundhook");
+        assert_eq!(e, format!("unknown controller `sky`: expected {}", Control::names()));
+        assert!(
+            Control::names().starts_with("passive, skyhook") && Control::names().contains(" or ")
+        );
         assert_eq!(
             Control::Skyhook.extreme_coefficients(1000.0, Bounds::default()),
             vec![500.0, 1500.0]
@@ -189,6 +203,32 @@ mod tests {
         assert!(!Control::Passive.is_semi_active() && Control::Groundhook.is_semi_active());
         assert_eq!(Control::Groundhook.study_duration(), Some(1200.0));
         assert_eq!(Control::Skyhook.study_duration(), None);
+    }
+
+    /// Every registered law's force is homogeneous of degree one in the coefficients and
+    /// in the velocities, as the kernel's scaled units need: exactly, for power-of-two
+    /// scalings (which are exact in floating point).
+    #[test]
+    fn every_law_is_homogeneous_in_coefficients_and_velocities() {
+        let vals = [-2.0, -1.0, -0.3, 0.0, 0.2, 0.9, 1.7];
+        for law in Control::ALL {
+            for (a, b) in [(0.25, 8.0), (1024.0, 1.0 / 64.0), (2.0f64.powi(-30), 2.0f64.powi(-12))]
+            {
+                let c = Coefficients::new(1000.0, Bounds::default());
+                let scaled =
+                    Coefficients { nominal: a * c.nominal, low: a * c.low, high: a * c.high };
+                for &vs in &vals {
+                    for &vu in &vals {
+                        let want = a * b * law.force(&c, vs, vu);
+                        assert_eq!(
+                            law.force(&scaled, b * vs, b * vu),
+                            want,
+                            "{law} at ({vs}, {vu})"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     #[test]

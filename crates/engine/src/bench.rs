@@ -31,7 +31,8 @@ pub struct BenchInfo {
 /// Most steps of the untimed warm-up (a quarter of the timed steps, at most this).
 const WARM_UP: u64 = 250_000;
 
-/// Advances `points` lanes (log-spaced over the default grid's diagonal) by `steps`
+/// Advances `points` lanes (log-spaced along the default grid's anti-diagonal, from
+/// `(1e2, 1e5)` to `(1e5, 1e2)`) by `steps`
 /// steps of `dt = 1e-4` s over one block of white road replayed (so its generation is not
 /// timed), split over the threads by chunks of lanes. With `record = Some(D)` the kernel
 /// also records triangular averages every `D` steps, as a map's cells do (the records are
@@ -51,13 +52,13 @@ pub fn run(
     parallelism: Parallelism,
 ) -> Result<BenchInfo, SimError> {
     if points == 0 {
-        return Err(invalid("points", 0, "≥ 1"));
+        return Err(invalid("points", 0, "must be ≥ 1"));
     }
     if steps == 0 {
-        return Err(invalid("steps", 0, "≥ 1"));
+        return Err(invalid("steps", 0, "must be ≥ 1"));
     }
     if record == Some(0) {
-        return Err(invalid("record", 0, "≥ 1 steps per record"));
+        return Err(invalid("record", 0, "must be ≥ 1 step per record"));
     }
     let dt = 1e-4;
     let pts: Vec<(f64, f64)> = (0..points)

@@ -13,6 +13,7 @@
 //! Tasks are batches of lanes; a task runs all its roads in order, so pooled spectra are
 //! summed in a fixed order and the bits do not depend on the thread count.
 
+use std::cell::OnceCell;
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -20,14 +21,13 @@ use std::time::Instant;
 use num_complex::Complex64;
 use rayon::prelude::*;
 use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode};
-use ridemap_roads::RoadModel;
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
 use crate::drive::{SharedRoad, drive, for_each_block};
-use crate::error::{SimError, invalid};
+use crate::error::SimError;
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate};
 use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
-use crate::spec::{MIN_SEGMENT, SimParams, SpectralPlan, SpectralSpec, Vehicle};
+use crate::spec::{SimParams, SpectralPlan, SpectralSpec, Vehicle};
 
 /// Every objective of one cell.
 #[derive(Debug, Clone, PartialEq)]
@@ -134,6 +134,7 @@ pub fn estimate_cells_with_progress(
     spec: &SpectralSpec,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<CellsInfo, SimError> {
+    params.validate()?;
     params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress))?
 }
 
@@ -147,35 +148,19 @@ pub(crate) fn cells_here(
 ) -> Result<CellsInfo, SimError> {
     let burn_in = prepare(vehicle, points, params)?;
     let plan = spec.plan(params.dt)?;
-    let d = plan.decimation as u64;
-    // Whole decimation blocks, so the road's decimator and the records stay aligned.
-    let burn_steps = ((burn_in / params.dt).round() as u64).div_ceil(d) * d;
-    let steps = ((params.duration / params.dt).round() as u64) / d * d;
-    // The triangular average needs two blocks for its first output.
-    let samples = (steps / d) as usize - 1;
-    let segment_len = plan.segment_len(samples);
-    if segment_len < MIN_SEGMENT {
-        return Err(invalid(
-            "duration",
-            params.duration,
-            format!(
-                "must be ≥ {} s so that each run holds spectral segments of {MIN_SEGMENT} samples",
-                2.0 * MIN_SEGMENT as f64 * plan.dt_d
-            ),
-        ));
-    }
+    let burn_steps = plan.burn_steps(burn_in, params.dt);
+    let (steps, samples, segment_len) = plan.records(params.duration, params.dt, "duration")?;
     let threads = rayon::current_num_threads().max(1);
     let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
     let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
-    let correction = decimation_correction(&plan.design, params.dt, plan.decimation, segment_len);
+    let correction = decimation_correction(&plan.design, params.dt, segment_len);
     let (simulate, decimate, spectral) = (Clock::default(), Clock::default(), Clock::default());
     let roads: Vec<Vec<f64>> = (0..params.runs)
         .into_par_iter()
         .map(|r| {
             decimate.time(|| {
-                let road =
-                    RoadRun { road: &*params.road, seed: params.seed, run: r, dt: params.dt };
-                decimated_road(road, &plan.design, burn_steps, steps, samples)
+                let feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
+                decimated_road(feed, &plan.design, burn_steps, steps, samples)
             })
         })
         .collect();
@@ -217,14 +202,13 @@ pub(crate) fn cells_here(
 /// The factors `F(f) / B(f) · e^{−jwτ}` that turn a raw transfer estimate between the
 /// decimated road and the kernel's triangular-average records into the car's response
 /// (see the module docs), on the bins `k / (L dt_d)`, `k = 0..=L/2`: Welch segments of
-/// `L` samples, or whole records of `L` samples.
+/// `L` samples, or whole records of `L` samples, decimated by `design` from steps of `dt`.
 pub fn decimation_correction(
     design: &DecimatorDesign,
     dt: f64,
-    decimation: usize,
     segment_len: usize,
 ) -> Vec<Complex64> {
-    let d = decimation as f64;
+    let d = design.factor() as f64;
     // x output m is centred on step (m+1)D − ½ of the recording, states taken before
     // their step's road sample acts; z output m is the road at step mD delayed by the
     // decimator, and a held sample acts half a step late: τ = (D − 1 + delay) dt.
@@ -242,30 +226,16 @@ pub fn decimation_correction(
         .collect()
 }
 
-/// One run's road: which model, seed, run and step.
-#[derive(Debug, Clone, Copy)]
-pub struct RoadRun<'a> {
-    /// The road model.
-    pub road: &'a dyn RoadModel,
-    /// Seed of the streams.
-    pub seed: u64,
-    /// The run.
-    pub run: usize,
-    /// Time step, s.
-    pub dt: f64,
-}
-
 /// A run's road decimated by `design`, the `samples` outputs aligned with the kernel's
 /// records (which start after `burn_steps`, a multiple of the factor): `steps` is the
 /// number of recorded steps, the road is drawn for `burn_steps + steps`.
-pub fn decimated_road(
-    road: RoadRun<'_>,
+fn decimated_road(
+    mut feed: SharedRoad,
     design: &DecimatorDesign,
     burn_steps: u64,
     steps: u64,
     samples: usize,
 ) -> Vec<f64> {
-    let mut feed = SharedRoad::new(road.road, road.seed, road.run, road.dt);
     let mut dec = Decimator::new(design);
     let total = burn_steps + steps;
     let mut zd = Vec::with_capacity(total as usize / design.factor() + 1);
@@ -355,18 +325,24 @@ impl RunSpectra {
                 *h *= c;
             }
         }
-        Ok(Responses { h1, h2 })
+        Ok(Responses { h1, h2, peaks: Default::default() })
     }
 }
 
+/// A peak search's range `(w_min, w_max)` and its result `(value, w)`.
+type PeakFound = ((f64, f64), (f64, f64));
+
 /// Estimated transfer functions from the road to the body (`H1`) and the wheel (`H2`),
-/// read by the spectral objectives.
-#[derive(Debug, Clone, PartialEq)]
+/// read by the spectral objectives. A response's peak is searched once for the objectives
+/// that share it (its value and its frequency).
+#[derive(Debug, Clone)]
 pub struct Responses {
     /// `x_s / z` with its coherence.
     pub h1: Transfer,
     /// `x_u / z` with its coherence.
     pub h2: Transfer,
+    /// Per response: the search range asked and the peak found.
+    peaks: [OnceCell<PeakFound>; 2],
 }
 
 impl Responses {
@@ -392,7 +368,10 @@ impl ResponseEstimate for Responses {
 
     fn peak(&self, r: Response, w_min: f64, w_max: f64) -> (f64, f64) {
         // |·| as √(norm²): hypot's care for overflow costs more than the rest of the search.
-        self.base(r).peak(w_min, w_max, |h| r.map(h).norm_sqr().sqrt())
+        let search = || self.base(r).peak(w_min, w_max, |h| r.map(h).norm_sqr().sqrt());
+        let (range, found) =
+            *self.peaks[r.on_wheel() as usize].get_or_init(|| ((w_min, w_max), search()));
+        if range == (w_min, w_max) { found } else { search() }
     }
 
     fn dw(&self, r: Response) -> f64 {

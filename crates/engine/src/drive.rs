@@ -13,8 +13,9 @@ use ridemap_integrators::{LaneBatch, Mode, RoadRow, Scheme};
 use ridemap_roads::{RoadModel, SampleStream};
 
 /// Steps per block of road: a block (16 KB of shared samples, 256 KB of per-lane rows)
-/// stays in a core's cache while every batch that shares it reads it (the convergence
-/// study measured 8000 about 3 % slower).
+/// stays in a core's cache while the batches [`drive`] advances over it read it (the
+/// convergence study's three laws measured 8000 about 3 % slower; the map and `bench`
+/// measured the same speed as with their former 8192).
 pub const BLOCK: usize = 2000;
 
 /// A source of road rows.
@@ -53,7 +54,7 @@ impl Feed for SharedRoad {
 }
 
 /// A fixed block of samples handed out again and again, for timing the kernel without
-/// the road's generation.
+/// the road's generation. It must hold [`BLOCK`] samples at least.
 #[derive(Debug, Clone, Copy)]
 pub struct Replay<'a>(pub &'a [f64]);
 

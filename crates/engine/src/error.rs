@@ -13,7 +13,8 @@ pub enum SimError {
     /// A setting is out of range.
     #[error("`{field}` = {value} is out of range: {allowed}")]
     InvalidSetting {
-        /// The setting's name as the command line spells it.
+        /// The setting's name: as the command line or the TOML file spells it, or a phrase
+        /// naming it (`duration of groundhook`).
         field: String,
         /// The rejected value, as given.
         value: String,
@@ -35,13 +36,17 @@ pub enum SimError {
     /// A spectral setting is invalid.
     #[error(transparent)]
     Spectral(#[from] SpectralError),
+    /// The threads asked for could not be started (a failure of the system, not of the
+    /// input).
+    #[error("{0}")]
+    Threads(String),
 }
 
 impl SimError {
     /// Whether the error is the user's input (exit code 2) rather than a failure during
     /// the run.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, SimError::Integrator(IntegratorError::BlowUp { .. }))
+        !matches!(self, SimError::Integrator(IntegratorError::BlowUp { .. }) | SimError::Threads(_))
     }
 }
 

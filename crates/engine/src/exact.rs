@@ -31,13 +31,11 @@ fn augment(a: &Mat<f64>, b: &[f64; 4], f: &ShapingFilter) -> (Mat<f64>, Vec<f64>
     (aug, input)
 }
 
-/// `noise · c M cᵀ` for the output `y = c x + d z` on the augmented state, plus the
-/// feed-through `noise (d D)²` where `d ≠ 0` (for a discrete filter: the step's own noise,
-/// independent of the state at its start).
-fn mean_square(c4: [f64; 4], d: f64, f: &ShapingFilter, m: &Mat<f64>) -> f64 {
+/// `noise · c M cᵀ` for the output `y = c x + d z` on the augmented state (`c` extended by
+/// `d C_r` on the filter's states).
+fn quadratic(c4: [f64; 4], d: f64, f: &ShapingFilter, m: &Mat<f64>) -> f64 {
     let c: Vec<f64> = c4.iter().copied().chain(f.c.iter().map(|&cr| d * cr)).collect();
-    let quadratic = f.noise * linalg::quadratic_form(&c, m);
-    if d == 0.0 { quadratic } else { quadratic + f.noise * (d * f.d).powi(2) }
+    f.noise * linalg::quadratic_form(&c, m)
 }
 
 /// The exact passive answers at one point, computed on demand and kept: one Lyapunov
@@ -71,11 +69,6 @@ impl<'a> PassiveSolution<'a> {
         }
     }
 
-    /// The car.
-    pub fn car(&self) -> &QuarterCar {
-        &self.car
-    }
-
     fn covariance<'s>(
         &'s self,
         cell: &'s OnceCell<Mat<f64>>,
@@ -90,15 +83,13 @@ impl<'a> PassiveSolution<'a> {
         Ok(cell.get_or_init(|| p))
     }
 
-    /// The mean square of `out` per unit reference PSD on the road.
+    /// The mean square of `out` per unit reference PSD on the road; `None` where it is
+    /// infinite (an output that the road's white noise reaches directly, `d D ≠ 0`).
     ///
     /// # Errors
     /// When the Lyapunov equation cannot be solved.
-    pub fn mean_square(&self, out: &QuadraticOutput) -> Result<f64, ModelError> {
-        let filter = self.road.continuous();
-        let p = self.covariance(&self.driven, &filter)?;
-        let (c, d) = out.physical(&self.car.state_space());
-        Ok(mean_square(c, d, &filter, p))
+    pub fn mean_square(&self, out: &QuadraticOutput) -> Result<Option<f64>, ModelError> {
+        self.continuous_mean_square(out, &self.driven, &self.road.continuous())
     }
 
     /// `∫₀^∞ |R|² dw` (rad/s), `None` where it diverges.
@@ -107,10 +98,21 @@ impl<'a> PassiveSolution<'a> {
     /// When the Lyapunov equation cannot be solved.
     pub fn band_integral_sq(&self, r: Response) -> Result<Option<f64>, ModelError> {
         let Some(out) = r.output() else { return Ok(None) };
-        let filter = unit_white();
-        let p = self.covariance(&self.white, &filter)?;
+        self.continuous_mean_square(&out, &self.white, &unit_white())
+    }
+
+    fn continuous_mean_square(
+        &self,
+        out: &QuadraticOutput,
+        cell: &OnceCell<Mat<f64>>,
+        filter: &ShapingFilter,
+    ) -> Result<Option<f64>, ModelError> {
         let (c, d) = out.physical(&self.car.state_space());
-        Ok(Some(mean_square(c, d, &filter, p)))
+        if d * filter.d != 0.0 {
+            return Ok(None);
+        }
+        let p = self.covariance(cell, filter)?;
+        Ok(Some(quadratic(c, d, filter, p)))
     }
 
     /// The peak of `|R|`.
@@ -127,15 +129,14 @@ impl<'a> PassiveSolution<'a> {
     /// # Errors
     /// When a Lyapunov equation cannot be solved, or the value is infinite.
     pub fn value(&self, o: &Objective) -> Result<f64, SimError> {
+        let infinite = || invalid("objective", o.name, "has no finite exact value");
         Ok(match o.estimand {
             Estimand::BandIntegralSq { response, .. } => {
-                self.band_integral_sq(response)?.ok_or_else(|| {
-                    invalid("objective", o.name, "has no finite exact value on this road")
-                })?
+                self.band_integral_sq(response)?.ok_or_else(infinite)?
             }
             Estimand::PeakValue { response, .. } => self.peak(response).value,
             Estimand::PeakHz { response, .. } => self.peak(response).hz,
-            Estimand::MeanSquare(out) => self.mean_square(&out)?,
+            Estimand::MeanSquare(out) => self.mean_square(&out)?.ok_or_else(infinite)?,
         })
     }
 
@@ -168,9 +169,12 @@ pub fn scheme_expectation(
     let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
     let m = stationary::window_mean_covariance(&phi, &q, burn_steps, steps)?;
     let ss = car.state_space();
+    // The feed-through `d D ε_n` is the step's own noise, independent of the state at its
+    // start: it adds `noise (d D)²`.
     Ok(std::array::from_fn(|k| {
         let (c, d) = OUTPUTS[k].physical(&ss);
-        mean_square(c, d, &filter, &m)
+        let q = quadratic(c, d, &filter, &m);
+        if d == 0.0 { q } else { q + filter.noise * (d * filter.d).powi(2) }
     }))
 }
 
@@ -248,8 +252,10 @@ mod tests {
         let road = Coloured(3.0);
         let search = PeakSearch::default();
         let car = QuarterCar::new(2e4, 1500.0).unwrap();
-        let got =
-            PassiveSolution::new(car, &road, &search).mean_square(&BODY_DISPLACEMENT_OUT).unwrap();
+        let got = PassiveSolution::new(car, &road, &search)
+            .mean_square(&BODY_DISPLACEMENT_OUT)
+            .unwrap()
+            .unwrap();
         let (u0, u1, n) = ((1e-5f64).ln(), (1e5f64).ln(), 200_000);
         let h = (u1 - u0) / n as f64;
         let f = |u: f64| {
@@ -264,6 +270,17 @@ mod tests {
     }
 
     const BODY_DISPLACEMENT_OUT: QuadraticOutput = ridemap_integrators::outputs::BODY_DISPLACEMENT;
+
+    /// Tyre deflection `x_u − z` on the white road has infinite variance (|H2 − 1| → 1 as
+    /// w → ∞): no finite exact value, never a number.
+    #[test]
+    fn a_road_fed_output_has_no_finite_value_on_a_white_road() {
+        let (road, search) = (WhiteRoad::new(0.01).unwrap(), PeakSearch::default());
+        let tyre = QuadraticOutput::new("x_u - z", [0.0, 1.0, 0.0, 0.0, 0.0, -1.0]);
+        let sol = PassiveSolution::new(QuarterCar::new(1e4, 1e3).unwrap(), &road, &search);
+        assert_eq!(sol.mean_square(&tyre).unwrap(), None);
+        assert_eq!(sol.band_integral_sq(Response::H2MinusOne).unwrap(), None);
+    }
 
     /// The scheme's expectation through the white road's discrete filter equals the
     /// direct window mean of the scheme's own recursion.

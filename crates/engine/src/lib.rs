@@ -18,13 +18,14 @@
 //! # Conventions
 //! - Time-domain mean squares are reported **per unit one-sided road PSD in rad/s**
 //!   (`E[x²] / S`, `S` the road's reference PSD), so they do not depend on the road
-//!   amplitude and the passive values equal the analytic integrals (`ms_disp` ≈ `rms_h1`).
+//!   amplitude; on the white road the passive values equal the analytic integrals
+//!   (`ms_disp` ≈ `rms_h1`).
 //! - Standard errors are over independent runs: `sd(run estimates) / √runs`.
 //! - Same seed, same bits: run `r` always draws road `(seed, r)`, a lane's arithmetic
 //!   does not depend on its batch or thread, and sums are reduced in a fixed order.
 //!
 //! The engine knows no command line, file format, plotting or terminal: its dependencies
-//! are the physics crates and rayon.
+//! are the physics crates, faer, num-complex, rayon and thiserror.
 
 pub mod bench;
 pub mod cells;

@@ -102,6 +102,8 @@ pub struct Objective {
     pub unit: &'static str,
     /// What it is, in a phrase with its normalisation.
     pub meaning: &'static str,
+    /// How a map estimates it.
+    pub estimate: &'static str,
     /// Whether its minimum is an optimum (frequencies describe, they are not goals).
     pub minimised: bool,
     /// Whether maps draw it as figures.
@@ -114,7 +116,8 @@ pub struct Objective {
 pub const RMS_H1: Objective = Objective {
     name: "rms_h1",
     unit: "rad/s",
-    meaning: "∫₀^∞ |H1|² dw (estimated: ∫ |Ĥ1|² dw up to the spectral band's top, Welch H = G_zx / G_zz on decimated records)",
+    meaning: "∫₀^∞ |H1(w)|² dw = E[x_s²] / S on a white road",
+    estimate: "∫ |Ĥ1|² dw up to the spectral band's top, Welch Ĥ1 = G_zx / G_zz on decimated records, |Ĥ1(0)| = 1",
     minimised: true,
     figure: true,
     estimand: Estimand::BandIntegralSq { response: Response::H1, dc: Some(1.0) },
@@ -125,6 +128,7 @@ pub const ROADHOLD: Objective = Objective {
     name: "roadhold",
     unit: "-",
     meaning: "max_w |H2 − 1|, tyre deflection over road height (dimensionless)",
+    estimate: "the largest |Ĥ2 − 1| over the band's bins above DC, refined by a parabola",
     minimised: true,
     figure: true,
     estimand: Estimand::PeakValue { response: Response::H2MinusOne, skip_dc: true },
@@ -135,6 +139,7 @@ pub const ROADHOLD_HZ: Objective = Objective {
     name: "roadhold_hz",
     unit: "Hz",
     meaning: "where |H2 − 1| peaks",
+    estimate: "where the roadhold peak lies",
     minimised: false,
     figure: false,
     estimand: Estimand::PeakHz { response: Response::H2MinusOne, skip_dc: true },
@@ -145,6 +150,7 @@ pub const PEAK_HZ: Objective = Objective {
     name: "peak_hz",
     unit: "Hz",
     meaning: "where |H1| peaks",
+    estimate: "the largest |Ĥ1| over the band's bins, refined by a parabola",
     minimised: false,
     figure: false,
     estimand: Estimand::PeakHz { response: Response::H1, skip_dc: false },
@@ -154,7 +160,8 @@ pub const PEAK_HZ: Objective = Objective {
 pub const MS_DISP: Objective = Objective {
     name: "ms_disp",
     unit: "rad/s",
-    meaning: "E[x_s²] / S, S = the road's one-sided PSD in m²/(rad/s)",
+    meaning: "E[x_s²] / S, S = the road's reference one-sided PSD in m²/(rad/s)",
+    estimate: "the mean of x_s² over each run's steps after the burn-in, over S",
     minimised: true,
     figure: false,
     estimand: Estimand::MeanSquare(BODY_DISPLACEMENT),
@@ -165,6 +172,7 @@ pub const MS_ACC: Objective = Objective {
     name: "ms_acc",
     unit: "rad/s⁵",
     meaning: "E[a_s²] / S, sprung acceleration (what a passenger feels)",
+    estimate: "the mean of a_s² over each run's steps after the burn-in, over S",
     minimised: true,
     figure: false,
     estimand: Estimand::MeanSquare(BODY_ACCELERATION),

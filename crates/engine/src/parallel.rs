@@ -5,12 +5,11 @@ use crate::error::{SimError, invalid};
 /// How work is spread over threads. Results are the same bits either way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Parallelism {
-    /// On one thread.
-    Sequential,
-    /// On rayon's global pool (one thread per core unless `RAYON_NUM_THREADS` says).
+    /// On the pool the caller runs in: rayon's global pool (one thread per core unless
+    /// `RAYON_NUM_THREADS` says) unless the caller installed another.
     #[default]
     Global,
-    /// On a pool of this many threads of its own.
+    /// On a pool of this many threads of its own (1: one worker thread).
     Threads(usize),
 }
 
@@ -34,13 +33,11 @@ impl Parallelism {
         self.validate()?;
         let n = match self {
             Parallelism::Global => return Ok(f()),
-            Parallelism::Sequential => 1,
             Parallelism::Threads(n) => n,
         };
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| invalid("threads", n, format!("a pool could not be started: {e}")))?;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| {
+            SimError::Threads(format!("a pool of {n} threads could not start: {e}"))
+        })?;
         Ok(pool.install(f))
     }
 }

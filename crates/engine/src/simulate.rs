@@ -7,7 +7,7 @@ use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, stability};
 
 use crate::drive::{SharedRoad, drive};
 use crate::error::SimError;
-use crate::objectives::{OBJECTIVES, Objective};
+use crate::objectives::{Objective, PerObjective};
 use crate::spec::{BurnIn, SimParams, Vehicle};
 
 /// A value and its standard error.
@@ -25,7 +25,8 @@ pub struct ObjectiveEstimate {
     /// The value (from spectra pooled over all runs for spectral objectives; the mean
     /// over runs for mean squares).
     pub value: f64,
-    /// Standard error: sd of the per-run values / √runs.
+    /// Standard error: sd of the per-run values / √runs (after the control variate, that of
+    /// the corrected values, for the degrees of freedom the fit leaves).
     pub se: f64,
     /// Each run's value, in run order: run `r` of every cell and law saw the same road,
     /// so ratios between them are paired comparisons.
@@ -52,14 +53,14 @@ pub struct PointEstimate {
     pub ks: f64,
     /// Nominal damping, N·s/m.
     pub cs: f64,
-    /// Every time-domain objective of the registry, in its order.
-    pub estimates: Vec<(&'static Objective, ObjectiveEstimate)>,
+    /// Every time-domain objective of the registry (`None` for the spectral ones).
+    pub estimates: PerObjective<Option<ObjectiveEstimate>>,
 }
 
 impl PointEstimate {
     /// The estimate of `o`, if it is a time-domain objective.
     pub fn get(&self, o: &Objective) -> Option<&ObjectiveEstimate> {
-        self.estimates.iter().find(|(p, _)| p.name == o.name).map(|(_, e)| e)
+        self.estimates[o].as_ref()
     }
 }
 
@@ -70,6 +71,8 @@ pub struct SimInfo {
     pub points: Vec<PointEstimate>,
     /// Burn-in used, s.
     pub burn_in: f64,
+    /// Burn-in steps per run.
+    pub burn_steps: u64,
     /// Accumulated steps per run.
     pub steps: u64,
 }
@@ -132,8 +135,6 @@ pub fn simulate(
     let done: Vec<LaneBatch> =
         params.parallelism.install(|| tasks.par_iter().map(run_task).collect())?;
     let norm = 1.0 / (steps as f64 * params.road.reference_psd(params.dt));
-    let time_domain: Vec<&'static Objective> =
-        OBJECTIVES.iter().copied().filter(|o| !o.is_spectral()).collect();
     let mut out = Vec::with_capacity(points.len());
     for (b, pts) in batches.iter().enumerate() {
         for (l, &(ks, cs)) in pts.iter().enumerate() {
@@ -141,21 +142,19 @@ pub fn simulate(
             if runs.iter().any(|batch| batch.state(l).iter().any(|v| !v.is_finite())) {
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
-            let estimates = time_domain
-                .iter()
-                .map(|&o| {
-                    let k = o.output().and_then(|q| q.index()).expect("an accumulated output");
-                    let per_run = runs.iter().map(|batch| batch.sums(l)[k] * norm).collect();
-                    (o, ObjectiveEstimate::mean_of(per_run))
-                })
-                .collect();
+            let estimates = PerObjective::from_fn(|o| {
+                let k = o.output()?.index().expect("an accumulated output");
+                let per_run = runs.iter().map(|batch| batch.sums(l)[k] * norm).collect();
+                Some(ObjectiveEstimate::mean_of(per_run))
+            });
             out.push(PointEstimate { ks, cs, estimates });
         }
     }
-    Ok(SimInfo { points: out, burn_in: burn_steps as f64 * params.dt, steps })
+    Ok(SimInfo { points: out, burn_in: burn_steps as f64 * params.dt, burn_steps, steps })
 }
 
-/// Mean and standard error of the mean (sample standard deviation / √n).
+/// Mean and standard error of the mean (sample standard deviation / √n); NaN standard
+/// error for fewer than two values.
 pub fn mean_se(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     let n = values.clone().count() as f64;
     let mean = values.clone().sum::<f64>() / n;

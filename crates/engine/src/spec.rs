@@ -9,7 +9,7 @@ use ridemap_integrators::{Plant, Scheme};
 use ridemap_model::QuarterCarParams;
 use ridemap_optimize::{Grid, LogAxis};
 use ridemap_roads::{RoadModel, WhiteRoad};
-use ridemap_spectral::DecimatorDesign;
+use ridemap_spectral::{DecimatorDesign, MAX_FACTOR};
 
 use crate::error::{SimError, invalid};
 use crate::parallel::Parallelism;
@@ -56,8 +56,9 @@ impl Vehicle {
 /// How long to let the start from rest die out before accumulating.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BurnIn {
-    /// Until the passive state covariance of every point is within 1e-3 of stationary,
-    /// at most 10 % of the duration.
+    /// Until the passive state covariance of every point is within 1e-3 of stationary
+    /// under a white road (the car's own modes; a road model with states of its own is not
+    /// waited for), at most 10 % of the duration.
     Auto,
     /// A fixed time, s.
     Seconds(f64),
@@ -97,7 +98,7 @@ impl Default for SimParams {
             bounds: Bounds::default(),
             scheme: Scheme::Euler,
             dt: 1e-4,
-            duration: 600.0,
+            duration: STUDY_DURATION,
             burn_in: BurnIn::Auto,
             runs: 7,
             seed: 1,
@@ -195,17 +196,25 @@ impl SpectralSpec {
     /// The decimation and band at time step `dt`.
     ///
     /// # Errors
-    /// [`SimError::InvalidSetting`] when the records cannot reach the band at this `dt`.
+    /// [`SimError::InvalidSetting`] naming `record_hz`, `band_hz`, `max_segment` or `dt`
+    /// when the records cannot hold the band at this `dt`.
     pub fn plan(&self, dt: f64) -> Result<SpectralPlan, SimError> {
-        if !(self.band_hz.is_finite() && self.band_hz > 0.0 && self.band_hz < 0.5 * self.record_hz)
-        {
+        if !(self.record_hz.is_finite() && self.record_hz > 0.0) {
+            return Err(invalid("record_hz", self.record_hz, "must be finite and > 0 Hz"));
+        }
+        let nyquist = 0.5 * self.record_hz;
+        if !(self.band_hz.is_finite() && self.band_hz > 0.0 && self.band_hz < nyquist) {
             return Err(invalid(
                 "band_hz",
                 self.band_hz,
-                format!(
-                    "must be in (0, {}) Hz, below the records' Nyquist frequency",
-                    0.5 * self.record_hz
-                ),
+                format!("must be in (0, {nyquist}) Hz, below the records' Nyquist frequency"),
+            ));
+        }
+        if self.max_segment < MIN_SEGMENT {
+            return Err(invalid(
+                "max_segment",
+                self.max_segment,
+                format!("must be ≥ {MIN_SEGMENT} samples"),
             ));
         }
         let exact = 1.0 / (dt * self.record_hz);
@@ -214,7 +223,7 @@ impl SpectralSpec {
         } else {
             exact.floor()
         };
-        if !(1.0..=1e4).contains(&d) {
+        if d.is_nan() || d < 1.0 {
             return Err(invalid(
                 "dt",
                 dt,
@@ -226,10 +235,27 @@ impl SpectralSpec {
                 ),
             ));
         }
+        if d > MAX_FACTOR as f64 {
+            return Err(invalid(
+                "dt",
+                dt,
+                format!(
+                    "must be at least {:e} s: records at {} Hz would need a decimation factor above {MAX_FACTOR}",
+                    1.0 / (MAX_FACTOR as f64 * self.record_hz),
+                    self.record_hz
+                ),
+            ));
+        }
         let decimation = d as usize;
         let dt_d = dt * decimation as f64;
         let passband = self.band_hz / (0.5 / dt_d);
-        let design = DecimatorDesign::new(decimation, passband)?;
+        let design = DecimatorDesign::new(decimation, passband).map_err(|_| {
+            invalid(
+                "band_hz",
+                self.band_hz,
+                "must leave the decimator a transition band below the records' Nyquist frequency",
+            )
+        })?;
         Ok(SpectralPlan { decimation, passband, dt_d, max_segment: self.max_segment, design })
     }
 }
@@ -249,6 +275,45 @@ impl SpectralPlan {
     /// 2/3 of them, at most [`SpectralPlan::max_segment`].
     pub fn segment_len(&self, samples: usize) -> usize {
         (1usize << (samples * 2 / 3).max(1).ilog2()).min(self.max_segment)
+    }
+
+    /// A burn-in of `seconds` in steps of `dt`, rounded up to whole decimation blocks so
+    /// that the road's decimator and the records stay aligned.
+    pub fn burn_steps(&self, seconds: f64, dt: f64) -> u64 {
+        let d = self.decimation as u64;
+        ((seconds / dt).round() as u64).div_ceil(d) * d
+    }
+
+    /// The records of a run of `duration` s at `dt`: `(recorded steps, record samples,
+    /// Welch segment)`, the steps in whole decimation blocks, the samples one fewer than
+    /// the blocks (the triangular average needs two blocks for its first output).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `field` when a run is too short for a Welch
+    /// segment of [`MIN_SEGMENT`] samples.
+    pub fn records(
+        &self,
+        duration: f64,
+        dt: f64,
+        field: &str,
+    ) -> Result<(u64, usize, usize), SimError> {
+        let d = self.decimation as u64;
+        let steps = ((duration / dt).round() as u64) / d * d;
+        // The shortest run whose 2/3 holds a segment: 3/2 · MIN_SEGMENT samples, one more
+        // block.
+        let min_blocks = (MIN_SEGMENT * 3).div_ceil(2) + 1;
+        if steps / d < min_blocks as u64 {
+            return Err(invalid(
+                field,
+                duration,
+                format!(
+                    "must be ≥ {} s so that each run holds spectral segments of {MIN_SEGMENT} samples",
+                    min_blocks as f64 * self.dt_d
+                ),
+            ));
+        }
+        let samples = (steps / d) as usize - 1;
+        Ok((steps, samples, self.segment_len(samples)))
     }
 }
 
@@ -348,23 +413,32 @@ impl MapSpec {
                 format!("must name at least one of {}", Control::names()),
             ));
         }
+        if self.variance_reduction == VarianceReduction::ControlVariate && self.runs < 3 {
+            return Err(invalid(
+                "runs",
+                self.runs,
+                "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
+            ));
+        }
+        let plan = self.spectral.plan(self.dt)?;
         for (i, run) in self.laws.iter().enumerate() {
             if self.laws[..i].iter().any(|r| r.law == run.law) {
                 return Err(invalid("controllers", run.law, "must name each law at most once"));
             }
+            let field = format!("duration of {}", run.law);
             if !(run.duration.is_finite() && run.duration > 0.0) {
-                return Err(invalid(
-                    format!("duration of {}", run.law),
-                    run.duration,
-                    "must be finite and > 0 s",
-                ));
+                return Err(invalid(field, run.duration, "must be finite and > 0 s"));
             }
-        }
-        for &run in &self.laws {
-            self.sim_params(run).validate()?;
+            // The time-domain checks, and the spectral records' length, named for the law.
+            self.sim_params(*run).validate().map_err(|e| match e {
+                SimError::InvalidSetting { field: f, value, allowed } if f == "duration" => {
+                    SimError::InvalidSetting { field: field.clone(), value, allowed }
+                }
+                other => other,
+            })?;
+            plan.records(run.duration, self.dt, &field)?;
         }
         self.vehicle.validate()?;
-        self.spectral.plan(self.dt)?;
         Ok(())
     }
 
@@ -406,8 +480,20 @@ mod tests {
         }
         let e = s.plan(0.05).unwrap_err().to_string();
         assert!(e.contains("`dt` = 0.05") && e.contains("20 Hz"), "{e}");
+        let e = s.plan(1e-7).unwrap_err().to_string();
+        assert!(e.contains("`dt` = 0.0000001") && e.contains("at least"), "{e}");
+        let e = SpectralSpec { band_hz: 25.0, ..s }.plan(1e-4).unwrap_err().to_string();
+        assert!(e.contains("`band_hz` = 25 ") && e.contains("Nyquist"), "{e}");
         assert_eq!(p.segment_len(30_000), 16384);
         assert_eq!(p.segment_len(1_000_000), 32768);
+        // The map's 600 s runs: 29 999 samples, segments of 16 384; the shortest run holds
+        // 385 blocks (384 samples, 2/3 of which is 256).
+        let p = s.plan(1e-4).unwrap();
+        assert_eq!(p.records(600.0, 1e-4, "duration").unwrap(), (6_000_000, 29_999, 16384));
+        assert_eq!(p.records(7.7, 1e-4, "duration").unwrap().2, 256);
+        let e = p.records(7.68, 1e-4, "duration").unwrap_err().to_string();
+        assert!(e.contains("must be ≥ 7.7 s"), "{e}");
+        assert_eq!((p.burn_steps(6.0, 1e-4), p.burn_steps(6.01, 1e-4)), (60_000, 60_200));
     }
 
     #[test]
@@ -429,5 +515,17 @@ mod tests {
             ..MapSpec::default()
         };
         assert!(bad.validate().unwrap_err().to_string().contains("`duration of groundhook` = -1"));
+        let short = MapSpec {
+            laws: vec![LawRun { law: Control::Skyhook, duration: 0.015 }],
+            ..MapSpec::default()
+        };
+        let e = short.validate().unwrap_err().to_string();
+        assert!(e.contains("`duration of skyhook` = 0.015") && e.contains("≥ 7.7 s"), "{e}");
+        let cv = MapSpec {
+            runs: 2,
+            variance_reduction: VarianceReduction::ControlVariate,
+            ..MapSpec::default()
+        };
+        assert!(cv.validate().unwrap_err().to_string().contains("`runs` = 2"));
     }
 }

@@ -4,14 +4,14 @@
 use ridemap_engine::control::Control;
 use ridemap_engine::exact::scheme_expectation;
 use ridemap_engine::integrators::{IntegratorError, Scheme};
-use ridemap_engine::objectives::{MS_ACC, MS_DISP};
+use ridemap_engine::objectives::{MS_ACC, MS_DISP, Objective};
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, simulate};
 
 fn pts() -> Vec<(f64, f64)> {
     vec![(1e3, 1e3), (1e4, 3e3), (3e4, 300.0), (1e5, 1e4), (200.0, 5e3)]
 }
 
-/// Same seed, same bits, for 1, 2 and 8 threads and sequentially, for every law.
+/// Same seed, same bits, for 1, 2 and 8 threads and the global pool, for every law.
 #[test]
 fn results_do_not_depend_on_thread_count() {
     for control in Control::ALL {
@@ -20,9 +20,9 @@ fn results_do_not_depend_on_thread_count() {
             simulate(Vehicle::default(), &pts(), &SimParams { parallelism, ..base.clone() })
                 .unwrap()
         };
-        let seq = run(Parallelism::Sequential);
-        for n in [1, 2, 8] {
-            assert_eq!(run(Parallelism::Threads(n)), seq, "{control:?} with {n} threads");
+        let one = run(Parallelism::Threads(1));
+        for p in [Parallelism::Threads(2), Parallelism::Threads(8), Parallelism::Global] {
+            assert_eq!(run(p), one, "{control:?} with {p:?}");
         }
     }
 }
@@ -36,12 +36,19 @@ fn passive_estimates_match_the_exact_expectation() {
     for scheme in [Scheme::Euler, Scheme::Rk4] {
         let params = SimParams { scheme, runs: 16, duration: 40.0, ..SimParams::default() };
         let info = simulate(car, &pts(), &params).unwrap();
-        let burn = (info.burn_in / params.dt).round() as u64;
         for est in &info.points {
             let qc = car.at(est.ks, est.cs).build().unwrap();
-            let [d, a] =
-                scheme_expectation(&qc, scheme, params.dt, &*params.road, burn, info.steps)
-                    .unwrap();
+            let sums = scheme_expectation(
+                &qc,
+                scheme,
+                params.dt,
+                &*params.road,
+                info.burn_steps,
+                info.steps,
+            )
+            .unwrap();
+            let at = |o: &Objective| sums[o.output().unwrap().index().unwrap()];
+            let (d, a) = (at(&MS_DISP), at(&MS_ACC));
             let (disp, acc) = (est.get(&MS_DISP).unwrap(), est.get(&MS_ACC).unwrap());
             let zd = (disp.value - d) / disp.se;
             let za = (acc.value - a) / acc.se;

@@ -188,7 +188,7 @@ impl LaneBatch {
     /// squared (`Σ x_s²`, `Σ a_s²`, …).
     pub fn sums(&self, i: usize) -> [f64; N_OUTPUTS] {
         let (c, l) = (&self.chunks[i / LANES], i % LANES);
-        std::array::from_fn(|k| c.sums[k][l] / self.dt.powi(2 * OUTPUTS[k].order))
+        std::array::from_fn(|k| c.sums[k][l] / self.dt.powi(2 * OUTPUTS[k].order()))
     }
 
     /// The first lane whose state is not finite, if any.

@@ -9,15 +9,8 @@ use crate::kernel::{Chunk, LaneStep, Scaled, suspension};
 
 /// Forward Euler as a [`LaneStep`]: `x' = x + w`, `w_s' = w_s − g`,
 /// `w_u' = w_u + (M_s/M_u) g + (dt² k_t/M_u)(z − x_u)` with `g = dt² F / M_s`.
+#[derive(Clone, Copy)]
 pub(crate) struct Euler<L, M>(pub(crate) Scaled, pub(crate) PhantomData<(L, M)>);
-
-// Manual impls: derives would require `L: Copy, M: Copy` of the markers.
-impl<L, M> Clone for Euler<L, M> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-impl<L, M> Copy for Euler<L, M> {}
 
 impl<L: DamperLaw, M: Madd> LaneStep for Euler<L, M> {
     const PAIRS: bool = true;

@@ -18,11 +18,12 @@ pub enum Isa {
 }
 
 /// A multiply-add, fused or not.
-pub(crate) trait Madd {
+pub(crate) trait Madd: Copy {
     fn madd(a: f64, b: f64, c: f64) -> f64;
 }
 
 /// One rounding (FMA): only where the instruction exists, or it would be a library call.
+#[derive(Clone, Copy)]
 pub(crate) struct Fused;
 impl Madd for Fused {
     #[inline(always)]
@@ -32,6 +33,7 @@ impl Madd for Fused {
 }
 
 /// Two roundings.
+#[derive(Clone, Copy)]
 pub(crate) struct Separate;
 impl Madd for Separate {
     #[inline(always)]

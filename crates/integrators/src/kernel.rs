@@ -101,11 +101,6 @@ pub(crate) trait LaneStep: Copy {
     fn step(self, ch: &Chunk, l: usize, z: f64, state: [f64; 4]) -> ([f64; 4], f64);
 }
 
-/// Output slots the kernel evaluates: the literal list in [`lanes`] must hold this many.
-const SLOTS: usize = 8;
-
-const _: () = assert!(N_OUTPUTS <= SLOTS, "add slots to `lanes` and raise SLOTS");
-
 /// A chunk's state and sums as the kernel's locals.
 type Locals = ([V; 4], [V; N_OUTPUTS]);
 
@@ -134,16 +129,18 @@ fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
         let ([x, u, v, w], g) = step.step(ch, l, zl, [xs[l], xu[l], ws[l], wu[l]]);
         if ACC {
             let vars = [xs[l], xu[l], ws[l], wu[l], g, zl];
-            // One slot per possible output (`SLOTS` of them), each a compile-time constant:
-            // the unused ones fold away, the used ones compile to their weights' arithmetic.
+            // One slot per possible output, each a compile-time constant: the unused ones
+            // fold away, the used ones compile to their weights' arithmetic. The list must
+            // cover every output (checked at compile time).
             macro_rules! slots {
-                ($($k:literal)*) => {$(
-                    if let Some(sum) = sums.get_mut($k) {
+                ($($k:literal)*) => {
+                    const _: () = assert!(N_OUTPUTS <= [$($k),*].len(), "add output slots");
+                    $(if let Some(sum) = sums.get_mut($k) {
                         const W: [f64; 6] = weights_of($k);
                         let y = eval::<M>(W, vars);
                         sum[l] = M::madd(y, y, sum[l]);
-                    }
-                )*};
+                    })*
+                };
             }
             slots!(0 1 2 3 4 5 6 7);
         }

@@ -8,7 +8,8 @@
 //!   schemes: RK4 evaluates all four stages with the same `z_n`.
 //! - The damper law is evaluated at every stage from that stage's velocities.
 //! - The kernel accumulates the squares of the linear forms [`OUTPUTS`] (data, not code:
-//!   `x_s` and the body acceleration `a_s` today) of the state at the *start* of each step.
+//!   `x_s` and the body acceleration `a_s` today) of the step variables (state, force, road
+//!   sample) at the *start* of each step.
 //! - For the passive damper the scheme is the linear map `x_{n+1} = Φ x_n + Γ z_n`;
 //!   [`Scheme::step_matrices`] returns it, [`stability`] checks its spectral radius and
 //!   [`stationary`] gives the exact covariances *of the scheme* under a white input, which

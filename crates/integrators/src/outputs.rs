@@ -13,31 +13,23 @@ pub const VARIABLES: [&str; 6] = ["x_s", "x_u", "dt·v_s", "dt·v_u", "dt²·F/M
 /// ([`VARIABLES`]: `x_s`, `x_u`, `w_s = dt v_s`, `w_u = dt v_u`, `g = dt² F / M_s = −dt² a_s`
 /// with `F` the suspension force on the wheel, and the road sample `z`) whose square the
 /// kernel sums over the accumulated steps. A form mixes variables of one power of `dt`
-/// only (`order`: 0 for `x_s`, `x_u`, `z`; 1 for `w`; 2 for `g`), so the sum in physical
-/// units is the scaled sum over `dt^(2·order)`.
+/// only (its order: 0 for `x_s`, `x_u`, `z`; 1 for `w`; 2 for `g`), so the sum in physical
+/// units is the scaled sum over `dt^(2·order)`. Built by [`QuadraticOutput::new`], which
+/// refuses a mixed form at compile time.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadraticOutput {
-    /// A short name, such as `x_s`.
-    pub name: &'static str,
-    /// The output's physical unit.
-    pub unit: &'static str,
-    /// The weights on [`VARIABLES`].
-    pub weights: [f64; 6],
-    /// The power of `dt` the form carries.
-    pub order: i32,
+    name: &'static str,
+    weights: [f64; 6],
+    order: i32,
 }
 
 /// Body displacement `x_s`, m.
 pub const BODY_DISPLACEMENT: QuadraticOutput =
-    QuadraticOutput { name: "x_s", unit: "m", weights: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0], order: 0 };
+    QuadraticOutput::new("x_s", [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
 
 /// Body acceleration `a_s = −g / dt²`, m/s².
-pub const BODY_ACCELERATION: QuadraticOutput = QuadraticOutput {
-    name: "a_s",
-    unit: "m/s²",
-    weights: [0.0, 0.0, 0.0, 0.0, -1.0, 0.0],
-    order: 2,
-};
+pub const BODY_ACCELERATION: QuadraticOutput =
+    QuadraticOutput::new("a_s", [0.0, 0.0, 0.0, 0.0, -1.0, 0.0]);
 
 /// Every output the kernel accumulates, in the order of [`crate::LaneBatch::sums`].
 pub const OUTPUTS: [QuadraticOutput; 2] = [BODY_DISPLACEMENT, BODY_ACCELERATION];
@@ -45,35 +37,50 @@ pub const OUTPUTS: [QuadraticOutput; 2] = [BODY_DISPLACEMENT, BODY_ACCELERATION]
 /// How many outputs the kernel accumulates.
 pub const N_OUTPUTS: usize = OUTPUTS.len();
 
-const fn homogeneous(o: &QuadraticOutput) -> bool {
-    let order_of = [0, 0, 1, 1, 2, 0];
-    let mut i = 0;
-    while i < 6 {
-        if o.weights[i] != 0.0 && order_of[i] != o.order {
-            return false;
-        }
-        i += 1;
-    }
-    true
-}
-
-const _: () = {
-    let mut k = 0;
-    while k < N_OUTPUTS {
-        assert!(homogeneous(&OUTPUTS[k]), "an output mixes powers of dt");
-        k += 1;
-    }
-};
-
 impl QuadraticOutput {
+    /// The form `Σ wᵢ varᵢ` called `name`, its order derived from the weights.
+    ///
+    /// # Panics
+    /// When the weights mix powers of `dt` (a compile-time error in a `const`).
+    pub const fn new(name: &'static str, weights: [f64; 6]) -> Self {
+        let order_of = [0, 0, 1, 1, 2, 0];
+        let mut order = -1;
+        let mut i = 0;
+        while i < 6 {
+            if weights[i] != 0.0 {
+                assert!(order < 0 || order == order_of[i], "an output mixes powers of dt");
+                order = order_of[i];
+            }
+            i += 1;
+        }
+        Self { name, weights, order: if order < 0 { 0 } else { order } }
+    }
+
+    /// A short name, such as `x_s`.
+    pub fn name(&self) -> &'static str {
+        self.name
+    }
+
+    /// The weights on [`VARIABLES`].
+    pub fn weights(&self) -> [f64; 6] {
+        self.weights
+    }
+
+    /// The power of `dt` the form carries.
+    pub fn order(&self) -> i32 {
+        self.order
+    }
+
     /// The index of the output in [`OUTPUTS`], if it is accumulated.
     pub fn index(&self) -> Option<usize> {
         OUTPUTS.iter().position(|o| o == self)
     }
 
-    /// The same output in physical units on the continuous state `[x_s, x_u, v_s, v_u]`
-    /// of `ss`: `y = c · x + d z`. The force variable enters through
-    /// `g / dt² = −a_s = −c_acc · x`, so its weight `w_g` adds `−w_g c_acc` to `c`.
+    /// The same output in physical units on the state `[x_s, x_u, v_s, v_u]` of the
+    /// **passive** car `ss` describes: `y = c · x + d z`, with the weights on `w` as the
+    /// velocity weights and the force variable entering through `g / dt² = −a_s =
+    /// −c_acc · x` (its weight `w_g` adds `−w_g c_acc` to `c`). The same row serves the
+    /// discretised scheme's state, whose `g` is the force at the start of the step.
     pub fn physical(&self, ss: &StateSpace) -> ([f64; 4], f64) {
         let w = self.weights;
         let c = std::array::from_fn(|i| w[i] + -w[4] * ss.c_acc[i]);
@@ -88,8 +95,9 @@ pub(crate) const fn weights_of(k: usize) -> [f64; 6] {
 }
 
 /// `Σ wᵢ vᵢ`, written out term by term so that with constant weights every branch folds:
-/// a zero weight costs nothing, `±1` an add or subtract (or nothing for the first term), any
-/// other weight a multiply-add.
+/// a zero weight costs nothing, `±1` an add or subtract (a first term of `+1` nothing, of
+/// `−1` a negation, which the square that follows absorbs), any other weight a multiply or
+/// multiply-add.
 #[inline(always)]
 pub(crate) fn eval<M: crate::isa::Madd>(w: [f64; 6], v: [f64; 6]) -> f64 {
     #[inline(always)]
@@ -132,18 +140,12 @@ mod tests {
     #[test]
     fn forms_evaluate_their_weights() {
         let v = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let travel = QuadraticOutput {
-            name: "travel",
-            unit: "m",
-            weights: [1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
-            order: 0,
-        };
+        let travel = QuadraticOutput::new("travel", [1.0, -1.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(eval::<crate::isa::Separate>(travel.weights, v), -1.0);
         assert_eq!(eval::<crate::isa::Separate>(BODY_ACCELERATION.weights, v), -5.0);
-        let scaled =
-            QuadraticOutput { weights: [0.0, 0.0, 2.0, 0.5, 0.0, 0.0], order: 1, ..travel };
+        let scaled = QuadraticOutput::new("dv", [0.0, 0.0, 2.0, 0.5, 0.0, 0.0]);
         assert_eq!(eval::<crate::isa::Separate>(scaled.weights, v), 8.0);
         assert_eq!(weights_of(N_OUTPUTS), [0.0; 6]);
-        assert!(homogeneous(&scaled) && !homogeneous(&QuadraticOutput { order: 0, ..scaled }));
+        assert_eq!((travel.order(), scaled.order(), BODY_ACCELERATION.order()), (0, 1, 2));
     }
 }

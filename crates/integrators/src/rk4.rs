@@ -9,14 +9,8 @@ use crate::kernel::{Chunk, LaneStep, Scaled, suspension};
 
 /// Classical RK4 as a [`LaneStep`]: with `w = dt v` the stages' increments are `Δx = w` and
 /// `Δw = dt² a`, so the step is the textbook one with unit step.
+#[derive(Clone, Copy)]
 pub(crate) struct Rk4<L, M>(pub(crate) Scaled, pub(crate) PhantomData<(L, M)>);
-
-impl<L, M> Clone for Rk4<L, M> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-impl<L, M> Copy for Rk4<L, M> {}
 
 impl<L: DamperLaw, M: Madd> LaneStep for Rk4<L, M> {
     const PAIRS: bool = false;
@@ -40,10 +34,15 @@ fn stage<L: DamperLaw, M: Madd>(
     (-g, M::madd(p.r, g, p.t2 * (z - xu)), g)
 }
 
-/// `y0 + ½ Δ`.
+/// `y0 + ½ Δ`, written out (no closure: see [`rk4_step`]).
 #[inline(always)]
 fn half<M: Madd>(y0: [f64; 4], d: [f64; 4]) -> [f64; 4] {
-    std::array::from_fn(|i| M::madd(0.5, d[i], y0[i]))
+    [
+        M::madd(0.5, d[0], y0[0]),
+        M::madd(0.5, d[1], y0[1]),
+        M::madd(0.5, d[2], y0[2]),
+        M::madd(0.5, d[3], y0[3]),
+    ]
 }
 
 /// One RK4 step in scaled units. Named functions, not closures, throughout: a closure

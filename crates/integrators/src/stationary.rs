@@ -33,13 +33,16 @@ pub fn mean_squares(car: &QuarterCar, scheme: Scheme, dt: f64) -> Result<(f64, f
 /// exact expectation of a time-domain mean square `(1/N) Σ (c x_n)²` is `c M cᵀ`.
 ///
 /// # Errors
-/// When a Stein equation cannot be solved (an unstable `Φ`).
+/// When a Stein equation cannot be solved (an unstable `Φ`), or for an empty window.
 pub fn window_mean_covariance(
     phi: &Mat<f64>,
     q: &Mat<f64>,
     burn_steps: u64,
     steps: u64,
 ) -> Result<Mat<f64>, ModelError> {
+    if steps == 0 {
+        return Err(ModelError::InvalidParameter { field: "steps", value: 0.0, unit: "steps" });
+    }
     let p_inf = linalg::discrete(phi, q)?;
     let phi_n0 = power(phi, burn_steps);
     let y = &phi_n0 * &p_inf * phi_n0.transpose();

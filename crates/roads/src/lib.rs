@@ -17,8 +17,10 @@
 //!   already normalised.
 //!
 //! # Adding a road model
-//! One file with a type implementing [`RoadModel`] (and its stream), one entry in
-//! [`by_name`]. The white road ([`WhiteRoad`], MISSION §4) is the first.
+//! One file with a type implementing [`RoadModel`] (and its stream), its `mod`/`pub use`
+//! here, and one entry in the registry `ROADS` (read by [`by_name`] and [`names`]); a model
+//! with parameters of its own adds them to [`RoadSettings`]. The white road ([`WhiteRoad`],
+//! MISSION §4) is the first.
 //!
 //! The crate knows nothing about suspensions.
 
@@ -52,11 +54,8 @@ pub enum RoadError {
 }
 
 fn allowed() -> String {
-    format!("expected one of {}", NAMES.join(", "))
+    format!("expected one of {}", names().join(", "))
 }
-
-/// The road models by name, in the order `--help` lists them.
-pub const NAMES: [&str; 1] = ["white"];
 
 /// The settings a road model may read, with the study's defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,15 +70,27 @@ impl Default for RoadSettings {
     }
 }
 
-/// The road model called `name` (one of [`NAMES`]) with `settings`.
+/// A road model's constructor from the settings.
+type Build = fn(&RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError>;
+
+/// The road models by name, in the order `--help` lists them: the registry.
+const ROADS: [(&str, Build); 1] = [("white", |s| Ok(Arc::new(WhiteRoad::new(s.sigma)?)))];
+
+/// Every road model's name, as [`by_name`] takes it.
+pub fn names() -> Vec<&'static str> {
+    ROADS.iter().map(|(n, _)| *n).collect()
+}
+
+/// The road model called `name` (one of [`names`]) with `settings`.
 ///
 /// # Errors
 /// [`RoadError::Unknown`] for another name, or the model's own parameter errors.
 pub fn by_name(name: &str, settings: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
-    match name {
-        "white" => Ok(Arc::new(WhiteRoad::new(settings.sigma)?)),
-        _ => Err(RoadError::Unknown(name.to_string())),
-    }
+    let (_, build) = ROADS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .ok_or_else(|| RoadError::Unknown(name.to_string()))?;
+    build(settings)
 }
 
 /// A model of the road: what the tyre rolls over, one sample per time step.
@@ -93,10 +104,13 @@ pub trait RoadModel: Debug + Send + Sync {
     /// [`RoadError::InvalidParameter`] naming `dt` or one of the model's parameters.
     fn check(&self, dt: f64) -> Result<(), RoadError>;
 
-    /// The samples of run `run` for seed `seed`, one every `dt` seconds (m).
+    /// The samples of run `run` for seed `seed`, one every `dt` seconds (m), starting with
+    /// the discrete filter at rest (`ξ = 0`), as [`RoadModel::discrete`] assumes: the exact
+    /// expectations of a run's estimators include the road's own start-up.
     fn stream(&self, seed: u64, run: u64, dt: f64) -> Box<dyn SampleStream>;
 
-    /// One-sided PSD of the held samples at angular frequency `w` (rad/s), m² per rad/s.
+    /// One-sided PSD of the sample sequence at angular frequency `w` (rad/s), m² per rad/s,
+    /// over `0 ≤ w < π/dt`.
     fn one_sided_psd(&self, w: f64, dt: f64) -> f64;
 
     /// The PSD level that objectives "per unit road PSD" are divided by, m² per rad/s.
@@ -105,8 +119,8 @@ pub trait RoadModel: Debug + Send + Sync {
     /// The road as a continuous-time filter of white noise, per unit reference PSD.
     fn continuous(&self) -> ShapingFilter;
 
-    /// The samples as a discrete-time filter of unit white noise, per unit reference PSD,
-    /// at `dt`.
+    /// The samples as a discrete-time filter of white noise whose variance is the filter's
+    /// `noise` (per unit reference PSD), at `dt`, started at rest.
     fn discrete(&self, dt: f64) -> ShapingFilter;
 }
 
@@ -117,9 +131,12 @@ pub trait SampleStream: Send {
 }
 
 /// A road as the output `z = C ξ + D ε` of a linear filter `ξ' = A ξ + B ε` (continuous
-/// time) or `ξ_{n+1} = A ξ_n + B ε_n` (discrete time) driven by white noise `ε` of
-/// intensity `noise` (continuous: `E[ε(t) ε(t+τ)] = noise · δ(τ)`; discrete: the variance
-/// of `ε_n`), per unit of the model's reference PSD. A white road has no states and `D = 1`.
+/// time) or `ξ_{n+1} = A ξ_n + B ε_n` (discrete time) driven by one scalar white noise `ε`
+/// of intensity `noise` (continuous: `E[ε(t) ε(t+τ)] = noise · δ(τ)`; discrete: the
+/// variance of `ε_n`), per unit of the model's reference PSD. A white road has no states and
+/// `D = 1`. With one noise the discrete form's covariance input `B Bᵀ` has rank one: exact
+/// for a first-order filter (the ISO 8608 cut-off road), not for the exact discretisation
+/// of a filter of two or more states, which would need a noise covariance instead.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShapingFilter {
     /// `A`, `n × n`, row-major.
@@ -161,6 +178,7 @@ mod tests {
         assert_eq!(w.name(), "white");
         let e = by_name("cobbles", &RoadSettings::default()).unwrap_err().to_string();
         assert_eq!(e, "`road` = cobbles is out of range: expected one of white");
+        assert_eq!(names(), ["white"]);
         assert!(by_name("white", &RoadSettings { sigma: 0.0 }).is_err());
     }
 }

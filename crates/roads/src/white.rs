@@ -92,6 +92,7 @@ pub struct WhiteStream {
 
 impl WhiteStream {
     /// The next sample (m).
+    #[inline]
     pub fn next_sample(&mut self) -> f64 {
         let n: f64 = StandardNormal.sample(&mut self.rng);
         self.sigma * n
@@ -101,8 +102,7 @@ impl WhiteStream {
 impl SampleStream for WhiteStream {
     fn fill(&mut self, out: &mut [f64]) {
         for z in out {
-            let n: f64 = StandardNormal.sample(&mut self.rng);
-            *z = self.sigma * n;
+            *z = self.next_sample();
         }
     }
 }

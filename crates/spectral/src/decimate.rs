@@ -7,7 +7,8 @@ use crate::error::SpectralError;
 use crate::fir::{self, LowPassSpec};
 
 /// Largest factor accepted.
-const MAX_FACTOR: usize = 10_000;
+/// The largest decimation factor a [`DecimatorDesign`] takes.
+pub const MAX_FACTOR: usize = 10_000;
 
 /// Stopband target of the cascade: 80 dB with 10 % in hand, for the dense check's
 /// sampling (up to 2 % below the true lobe maxima) and for the gain (≤ 1 + ripple) of

@@ -38,7 +38,7 @@ mod testsignal;
 mod transfer;
 mod welch;
 
-pub use decimate::{Decimator, DecimatorDesign};
+pub use decimate::{Decimator, DecimatorDesign, MAX_FACTOR};
 pub use error::SpectralError;
 pub use fft::real_pair_dft;
 pub use paper::{PaperEstimate, Smoothed};

@@ -122,10 +122,10 @@ impl Protocol {
         if self.durations.is_empty() || !ascending(&self.durations) {
             bail!("`durations` = {:?} is out of range: it must be ascending", self.durations);
         }
+        let dt_d = plan().dt_d;
         for &d in &self.durations {
             // Whole decimation blocks (0.02 s at dt = 1e-4) and at least two 512-sample
             // Welch segments.
-            let dt_d = plan().dt_d;
             let blocks = d / dt_d;
             if (blocks - blocks.round()).abs() > 1e-9 || d < 20.0 {
                 bail!("`durations` holds {d} s: each must be a multiple of {dt_d} s and ≥ 20 s");
@@ -135,8 +135,9 @@ impl Protocol {
     }
 }
 
-/// The laws, in table order: the registry's.
-pub const CONTROLS: &[Control] = &Control::ALL;
+/// The laws, in table order: the study's three (its protocol and tables are about them; a
+/// new law in the registry does not change this study).
+pub const CONTROLS: &[Control] = &[Control::Passive, Control::Skyhook, Control::Groundhook];
 
 /// An estimator of the study's objectives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -215,6 +216,25 @@ pub fn series() -> &'static [(Estimator, Metric)] {
     &SERIES
 }
 
+/// The estimators of [`series`], in order of first appearance.
+pub fn estimators() -> Vec<Estimator> {
+    let mut out: Vec<Estimator> = Vec::new();
+    for &(e, _) in series() {
+        if !out.contains(&e) {
+            out.push(e);
+        }
+    }
+    out
+}
+
+/// The metric of [`series`] whose objective is called `name` (as the tables spell it).
+///
+/// # Panics
+/// For a name no series reads.
+pub fn metric_named(name: &str) -> Metric {
+    series().iter().map(|&(_, m)| m).find(|m| m.name() == name).expect("a metric of the series")
+}
+
 /// The study's nine points `(k_s, c_s)`.
 pub fn points() -> Vec<(f64, f64)> {
     NINE_POINTS.to_vec()
@@ -276,7 +296,6 @@ struct Setup {
     welch: Vec<(Welch, Vec<num_complex::Complex64>)>,
     /// Whole-record correction per duration.
     paper: Vec<Vec<num_complex::Complex64>>,
-    w_max: f64,
 }
 
 /// Runs the protocol, calling `progress(done, total)` after every run of every
@@ -298,26 +317,23 @@ pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
     }
     let plan = plan();
     let d = plan.decimation as u64;
-    let burn_steps = ((burn_in / DT).round() as u64).div_ceil(d) * d;
+    let burn_steps = plan.burn_steps(burn_in, DT);
     let steps: Vec<u64> = protocol.durations.iter().map(|&s| (s / DT).round() as u64).collect();
     let welch = steps
         .iter()
         .map(|&n| {
             let segment_len = plan.segment_len((n / d) as usize);
-            let corr = decimation_correction(&plan.design, DT, plan.decimation, segment_len);
+            let corr = decimation_correction(&plan.design, DT, segment_len);
             (Welch { segment_len, ..Welch::default() }, corr)
         })
         .collect();
-    let paper = steps
-        .iter()
-        .map(|&n| decimation_correction(&plan.design, DT, plan.decimation, (n / d) as usize))
-        .collect();
+    let paper =
+        steps.iter().map(|&n| decimation_correction(&plan.design, DT, (n / d) as usize)).collect();
     let ctx = Setup {
         protocol: protocol.clone(),
         plant: car.plant(),
         bounds: Bounds::default(),
         road: road.clone(),
-        w_max: plan.w_max(),
         plan: plan.clone(),
         burn_steps,
         steps: steps.clone(),
@@ -446,7 +462,7 @@ impl Setup {
         let mut out = vec![vec![f64::NAN; CONTROLS.len() * ns * nd * nn * 9]; g];
         let s = self.road.reference_psd(DT);
         let d = self.plan.decimation as u64;
-        let dt_d = self.plan.dt_d;
+        let (dt_d, w_max) = (self.plan.dt_d, self.plan.w_max());
         let lane_points: Vec<(f64, f64)> =
             pts.iter().flat_map(|&p| std::iter::repeat_n(p, LANES)).collect();
         let lane = |p: usize, slot: usize| p * LANES + slot;
@@ -598,8 +614,8 @@ impl Setup {
                             for (si, (est, metric)) in series().iter().enumerate() {
                                 let o = metric.objective;
                                 let v = match est {
-                                    Estimator::Paper => o.spectral_value(&view, self.w_max),
-                                    Estimator::Welch => o.spectral_value(&welch, self.w_max),
+                                    Estimator::Paper => o.spectral_value(&view, w_max),
+                                    Estimator::Welch => o.spectral_value(&welch, w_max),
                                     Estimator::TimeDomain => o
                                         .output()
                                         .and_then(|q| q.index())

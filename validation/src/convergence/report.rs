@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 
 use super::stats::{self, Cell, Cheapest, Reduction, Z95};
-use super::{CONTROLS, Study, series};
+use super::{CONTROLS, Estimator, Study, metric_named, series};
 use crate::normality::LillieforsNull;
 
 /// Seed of the simulated Lilliefors null (apart from the roads' seeds by design: any
@@ -217,8 +217,7 @@ fn tables(
         let _ = writeln!(s, "|---|---|---|---|---|---|---|");
         for &(e, m) in series() {
             let c = find(cells, "passive", e.name(), m.name(), hn, hd);
-            let study =
-                if m.name() == "rms_h1" || m.name() == "ms_disp" { "8.07 % (RMS)" } else { "—" };
+            let study = if m.estimates_rms_h1() { "8.07 % (RMS)" } else { "—" };
             let _ = writeln!(
                 s,
                 "| {} | `{}` | {:.2} % | {} | {} | {} | {study} |",
@@ -292,7 +291,11 @@ fn tables(
     let pooled = |f: &dyn Fn(&Reduction) -> f64| {
         let v: Vec<f64> = reductions
             .iter()
-            .filter(|r| r.estimator != "paper" && r.metric != "peak_hz" && r.runs >= 2)
+            .filter(|r| {
+                r.estimator != Estimator::Paper.name()
+                    && !metric_named(r.metric).is_peak_hz()
+                    && r.runs >= 2
+            })
             .map(f)
             .filter(|v| v.is_finite())
             .collect();
@@ -344,9 +347,7 @@ fn tables(
             let cell = |n: usize, d: f64| find(cells, control, e.name(), m.name(), n, d);
             grid(&mut s, pr, |n, d| {
                 let ours = format!("{:.2} %", cell(n, d).worst_cv_pct);
-                match study_value(control, n, d)
-                    .filter(|_| matches!(m.name(), "rms_h1" | "ms_disp"))
-                {
+                match study_value(control, n, d).filter(|_| m.estimates_rms_h1()) {
                     Some(v) => format!("{ours} [{v:.2} %]"),
                     None => ours,
                 }

@@ -1,7 +1,7 @@
 //! From the repetitions' estimates to the study's tables: worst-point coefficients of
 //! variation, normality, variance reduction and the cheapest settings.
 
-use super::{CONTROLS, Estimator, Study, points, series};
+use super::{CONTROLS, Study, estimators, metric_named, points, series};
 use crate::normality::LillieforsNull;
 
 /// z of a two-sided 95 % normal interval: the interval's relative half-width is
@@ -274,7 +274,7 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
     let mut out = Vec::new();
     for control in CONTROLS {
         let control = control.name();
-        for est in [Estimator::Paper, Estimator::Welch, Estimator::TimeDomain] {
+        for est in estimators() {
             let methods: &[&'static str] = if control == "passive" {
                 &["plain"]
             } else {
@@ -366,8 +366,8 @@ pub fn cheapest(study: &Study, cells: &[Cell], reductions: &[Reduction]) -> Vec<
                                     !(c.control == control
                                         && c.estimator == est.name()
                                         && (criterion != "rms_h1"
-                                            || matches!(c.metric, "rms_h1" | "ms_disp"))
-                                        && c.metric != "peak_hz"
+                                            || metric_named(c.metric).estimates_rms_h1())
+                                        && !metric_named(c.metric).is_peak_hz()
                                         && c.runs == n
                                         && c.duration_s == dur
                                         && c.ks_p.is_some_and(|p| p < 0.01))

@@ -200,6 +200,8 @@ impl MapConfig {
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
             return Err(invalid("dt", self.dt, "must be in (0, 0.1] s"));
         }
+        // A map's records must hold the spectral band at this step (dt ≤ 0.02 s).
+        SpectralSpec::default().plan(self.dt)?;
         if self.integrator.parse::<Scheme>().is_err() {
             return Err(invalid("integrator", &self.integrator, "must be `euler` or `rk4`"));
         }

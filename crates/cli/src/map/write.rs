@@ -207,9 +207,8 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     let _ = writeln!(
         md,
         "{} × {} log grid, k_s ∈ [{:e}, {:e}] N/m, c_s ∈ [{:e}, {:e}] N·s/m; {} at dt = {} s; \
-         {} runs per cell; bounds {} / {}; seed {}. Values ± one standard error over runs. \
-         Mean squares per unit one-sided road PSD in rad/s (`rms_h1`, `ms_disp` in rad/s, \
-         `ms_acc` in rad/s⁵); `roadhold` = max |H2 − 1| (dimensionless).\n",
+         {} runs per cell; bounds {} / {}; seed {}; {} road. Values ± one standard error over \
+         runs. Objectives: {}.\n",
         ks.len(),
         cs.len(),
         ks.at(0),
@@ -221,8 +220,16 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         spec.runs,
         spec.bounds.floor(),
         spec.bounds.ceiling(),
-        spec.seed
+        spec.seed,
+        spec.road.name(),
+        OBJECTIVES
+            .iter()
+            .map(|o| format!("`{}` ({}) {}", o.name, o.unit, o.meaning))
+            .collect::<Vec<_>>()
+            .join("; ")
     );
+    let corrected: Vec<&str> =
+        OBJECTIVES.iter().filter(|o| o.control_variate()).map(|o| o.name).collect();
     for m in &result.maps {
         let _ = writeln!(
             md,
@@ -239,11 +246,14 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
             m.timing.spectral_s,
             100.0 * m.timing.spectral_fraction(),
             if m.reference.is_some() {
-                "; ms_disp, ms_acc corrected by the passive control variate \
-                 (semi − β (passive − exact passive), β per cell over its runs; their % of \
-                 passive against the passive scheme's exact answer)"
+                format!(
+                    "; {} corrected by the passive control variate (semi − β (passive − exact \
+                     passive), β per cell over its runs; their % of passive against the passive \
+                     scheme's exact answer)",
+                    corrected.join(", ")
+                )
             } else {
-                ""
+                String::new()
             }
         );
     }
@@ -400,7 +410,10 @@ fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<
     units.insert("k_s".into(), json!("N/m"));
     units.insert("c_s".into(), json!("N·s/m"));
     for o in OBJECTIVES {
-        units.insert(o.name.into(), json!(format!("{}: {}", o.unit, o.meaning)));
+        units.insert(
+            o.name.into(),
+            json!(format!("{}: {}; estimated as {}", o.unit, o.meaning, o.estimate)),
+        );
     }
     units.insert("*_se".into(), json!("standard error over runs"));
     units.insert("*_exact".into(), json!("analytic, passive"));
@@ -410,6 +423,7 @@ fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<
         "seed": result.spec.seed,
         "threads": result.threads,
         "road": result.spec.road.name(),
+        "durations_s": result.spec.laws.iter().map(|r| (r.law.name().to_string(), json!(r.duration))).collect::<serde_json::Map<_, _>>(),
         "cells": result.exact.len(),
         "units": units,
         "controllers": result.maps.iter().map(|m| json!({

@@ -1,6 +1,6 @@
 //! Groundhook (MISSION §5).
 
-use crate::{Coefficients, DamperLaw, clamp_between};
+use crate::{Coefficients, DamperLaw, LawInfo, clamp_between};
 
 /// Groundhook: `c = C_ground v_u / (v_u − v_s)` clipped to the bounds, evaluated without
 /// dividing as the desired force `−C_ground v_u` clamped between the floor and ceiling
@@ -9,11 +9,13 @@ use crate::{Coefficients, DamperLaw, clamp_between};
 pub struct Groundhook;
 
 impl DamperLaw for Groundhook {
-    const NAME: &'static str = "groundhook";
-    const DESCRIPTION: &'static str = "semi-active, emulates a damper from wheel to ground";
-    const SEMI_ACTIVE: bool = true;
     /// The study's estimates converged more slowly for Groundhook; it ran 1200 s.
-    const STUDY_DURATION: Option<f64> = Some(1200.0);
+    const INFO: LawInfo = LawInfo {
+        name: "groundhook",
+        description: "semi-active, emulates a damper from wheel to ground",
+        semi_active: true,
+        study_duration: Some(1200.0),
+    };
 
     #[inline(always)]
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {

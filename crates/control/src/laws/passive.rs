@@ -1,15 +1,18 @@
 //! The passive damper.
 
-use crate::{Coefficients, DamperLaw};
+use crate::{Coefficients, DamperLaw, LawInfo};
 
 /// Linear damper: `f = c_nom (v_s − v_u)`.
 #[derive(Debug, Clone, Copy)]
 pub struct Passive;
 
 impl DamperLaw for Passive {
-    const NAME: &'static str = "passive";
-    const DESCRIPTION: &'static str = "linear damper at c_s";
-    const SEMI_ACTIVE: bool = false;
+    const INFO: LawInfo = LawInfo {
+        name: "passive",
+        description: "linear damper at c_s",
+        semi_active: false,
+        study_duration: None,
+    };
 
     #[inline(always)]
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {

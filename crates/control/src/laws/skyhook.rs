@@ -1,6 +1,6 @@
 //! Skyhook (MISSION §5).
 
-use crate::{Coefficients, DamperLaw, clamp_between};
+use crate::{Coefficients, DamperLaw, LawInfo, clamp_between};
 
 /// Skyhook: `c = C_sky v_s / (v_s − v_u)` clipped to the bounds, evaluated without dividing
 /// as the desired force `C_sky v_s` clamped between the floor and ceiling forces.
@@ -8,9 +8,12 @@ use crate::{Coefficients, DamperLaw, clamp_between};
 pub struct Skyhook;
 
 impl DamperLaw for Skyhook {
-    const NAME: &'static str = "skyhook";
-    const DESCRIPTION: &'static str = "semi-active, emulates a damper from body to sky";
-    const SEMI_ACTIVE: bool = true;
+    const INFO: LawInfo = LawInfo {
+        name: "skyhook",
+        description: "semi-active, emulates a damper from body to sky",
+        semi_active: true,
+        study_duration: None,
+    };
 
     #[inline(always)]
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64 {
