@@ -8,3 +8,4 @@
 
 pub mod format;
 pub mod map;
+pub mod target;

@@ -1,5 +1,6 @@
 //! The `ridemap` command line.
 
+use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
@@ -227,7 +228,7 @@ fn main() -> ExitCode {
         Command::Map(args) => run_map(&args, parallelism),
     });
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(text) => emit(&text),
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
@@ -235,7 +236,22 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<(), SimError> {
+/// Writes a command's output to stdout: a closed pipe (`| head`) ends quietly with
+/// success, any other failure (`> /dev/full`) is an error with exit code 1.
+fn emit(text: &str) -> ExitCode {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: could not write the output to stdout: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<String, SimError> {
     let mut cfg = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| {
@@ -285,7 +301,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<(), SimError> {
     }
     let spec = cfg.to_spec(parallelism)?;
     let out = std::path::PathBuf::from(&cfg.out);
-    map::check_out(&out, args.force)?;
+    let target = ridemap::target::Target::prepare(&out, args.force, false)?;
     eprintln!(
         "ridemap map: {} × {} cells, {} runs, controllers {}, {} at dt = {} s",
         cfg.points,
@@ -305,12 +321,13 @@ fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<(), SimError> {
     let result = ridemap_engine::evaluate(&spec, |total| bar.set_length(total), &|n| bar.inc(n));
     bar.finish_and_clear();
     let result = result?;
-    let files = map::write(&result, &cfg, &out, args.force)?;
-    println!("wrote {} files to {} in {:.1} s:", files.len(), out.display(), result.seconds);
+    let files = map::write(&result, &cfg, target)?;
+    let mut text =
+        format!("wrote {} files to {} in {:.1} s:\n", files.len(), out.display(), result.seconds);
     for f in files {
-        println!("  {}", f.display());
+        let _ = writeln!(text, "  {}", f.display());
     }
-    Ok(())
+    Ok(text)
 }
 
 fn bench(
@@ -321,7 +338,7 @@ fn bench(
     record: Option<usize>,
     json: bool,
     parallelism: Parallelism,
-) -> Result<(), SimError> {
+) -> Result<String, SimError> {
     if !(1.0..=1e13).contains(&steps) {
         return Err(invalid("steps", steps, "a whole number in [1, 1e13]"));
     }
@@ -344,10 +361,10 @@ fn bench(
             "record_every": record,
             "threads": info.threads,
         });
-        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
+        Ok(json_text(&v))
     } else {
-        println!(
-            "{} {}: {} points × {} steps in {:.3} s = {:.4e} lane-steps/s on {} threads",
+        Ok(format!(
+            "{} {}: {} points × {} steps in {:.3} s = {:.4e} lane-steps/s on {} threads\n",
             control.name(),
             scheme,
             info.points,
@@ -355,12 +372,11 @@ fn bench(
             info.seconds,
             info.lane_steps_per_s,
             info.threads
-        );
+        ))
     }
-    Ok(())
 }
 
-fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
+fn analytic(args: &CarArgs, json: bool) -> Result<String, SimError> {
     let car = args.params().build()?;
     let road = study_road();
     let search = PeakSearch::default();
@@ -383,20 +399,19 @@ fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
             v.insert(o.name.into(), json!(x));
         }
         v.insert("modes".into(), json!(modes));
-        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
-        return Ok(());
+        return Ok(json_text(&v));
     }
-    println!(
-        "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)",
+    let mut text = format!(
+        "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)\n",
         args.ks, args.cs, args.ms, args.mu, args.kt
     );
-    println!(
-        "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n"
+    text.push_str(
+        "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n\n",
     );
     let rows: Vec<Vec<String>> =
         values.iter().map(|(o, &x)| output::row(o.name, x, o.unit, o.meaning)).collect();
-    output::print_table(&["quantity", "value", "unit", "meaning"], &rows);
-    println!("\nModes (eigenvalues of A):");
+    text.push_str(&output::table(&["quantity", "value", "unit", "meaning"], &rows));
+    text.push_str("\nModes (eigenvalues of A):\n");
     let rows: Vec<Vec<String>> = modes
         .iter()
         .map(|m| {
@@ -407,11 +422,11 @@ fn analytic(args: &CarArgs, json: bool) -> Result<(), SimError> {
             ]
         })
         .collect();
-    output::print_table(&["natural (Hz)", "damping ratio", "eigenvalue (1/s)"], &rows);
-    Ok(())
+    text.push_str(&output::table(&["natural (Hz)", "damping ratio", "eigenvalue (1/s)"], &rows));
+    Ok(text)
 }
 
-fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimError> {
+fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<String, SimError> {
     let burn_in = if args.burn_in == "auto" {
         BurnIn::Auto
     } else {
@@ -453,11 +468,10 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimErro
                 v.insert(format!("{}_exact", o.name), json!(x));
             }
         }
-        println!("{}", serde_json::to_string_pretty(&v).expect("JSON of numbers"));
-        return Ok(());
+        return Ok(json_text(&v));
     }
-    println!(
-        "{} damper, k_s = {} N/m, c_s = {} N·s/m; {} at dt = {} s; {} runs × {} s after a {} s burn-in; seed {}",
+    let mut text = format!(
+        "{} damper, k_s = {} N/m, c_s = {} N·s/m; {} at dt = {} s; {} runs × {} s after a {} s burn-in; seed {}\n",
         args.control.name(),
         args.car.ks,
         args.car.cs,
@@ -468,8 +482,8 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimErro
         info.burn_in,
         args.seed
     );
-    println!(
-        "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n"
+    text.push_str(
+        "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n\n",
     );
     let mut rows = Vec::new();
     for &(o, e) in &estimates {
@@ -481,6 +495,11 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<(), SimErro
             o.unit.to_string(),
         ]);
     }
-    output::print_table(&["quantity", "estimate", "± se", "exact", "unit"], &rows);
-    Ok(())
+    text.push_str(&output::table(&["quantity", "estimate", "± se", "exact", "unit"], &rows));
+    Ok(text)
+}
+
+/// A JSON value as pretty text with a final newline.
+fn json_text(v: &impl serde::Serialize) -> String {
+    serde_json::to_string_pretty(v).expect("JSON of plain data") + "\n"
 }

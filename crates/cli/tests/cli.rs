@@ -83,3 +83,31 @@ fn bench_reports_its_throughput_fields() {
     assert!((rate * secs / 40_000.0 - 1.0).abs() < 1e-9, "rate × seconds = lane-steps");
     assert_eq!(ridemap(&["bench", "--points", "0"]).status.code(), Some(2));
 }
+
+/// A closed pipe ends quietly with success; a full device is an error with exit code 1
+/// (issue 11: both used to panic with exit 101).
+#[test]
+fn closed_pipe_is_quiet_and_a_full_device_is_an_error() {
+    // The pipe's read end is closed before the command writes a byte: every write meets
+    // a closed pipe, deterministically.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = Command::new(env!("CARGO_BIN_EXE_ridemap"))
+        .args(["analytic", "--ks", "1000", "--cs", "1000"])
+        .stdout(writer)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    #[cfg(target_os = "linux")]
+    {
+        let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_ridemap"))
+            .args(["analytic", "--ks", "1000", "--cs", "1000"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&out.stderr).contains("could not write the output"));
+    }
+}

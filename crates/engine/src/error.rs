@@ -40,13 +40,21 @@ pub enum SimError {
     /// input).
     #[error("{0}")]
     Threads(String),
+    /// Reading or writing a file failed after the input was accepted (a full disk, say).
+    #[error("{0}")]
+    Io(String),
 }
 
 impl SimError {
     /// Whether the error is the user's input (exit code 2) rather than a failure during
     /// the run.
     pub fn is_input_error(&self) -> bool {
-        !matches!(self, SimError::Integrator(IntegratorError::BlowUp { .. }) | SimError::Threads(_))
+        !matches!(
+            self,
+            SimError::Integrator(IntegratorError::BlowUp { .. })
+                | SimError::Threads(_)
+                | SimError::Io(_)
+        )
     }
 }
 

@@ -6,4 +6,4 @@ pub mod figures;
 mod write;
 
 pub use config::MapConfig;
-pub use write::{check_out, write};
+pub use write::write;

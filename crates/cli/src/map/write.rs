@@ -11,58 +11,32 @@ use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::OBJECTIVES;
 use ridemap_engine::optima::{exact_optima, minimised, optima};
-use ridemap_engine::{MapResult, SimError, invalid};
+use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
 
 use crate::format::sig;
 use crate::map::MapConfig;
 use crate::map::figures::{self, Figure};
+use crate::target::Target;
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    invalid("out", path.display(), format!("a writable directory ({e})"))
+    SimError::Io(format!("could not write {}: {e}", path.display()))
 }
 
-/// Refuses an existing output directory unless `force`.
+/// Writes every output file of `result` (made from `config`) into `target`'s staging
+/// directory, puts them in place of the target at once, and returns their paths.
 ///
 /// # Errors
-/// [`SimError::InvalidSetting`] naming `out`.
-pub fn check_out(out: &Path, force: bool) -> Result<(), SimError> {
-    if out.exists() && !force {
-        return Err(invalid(
-            "out",
-            out.display(),
-            "a directory that does not exist yet (or pass --force to replace it)",
-        ));
-    }
-    Ok(())
-}
-
-/// Writes every output file of `result` (made from `config`) under `out` and returns
-/// their paths.
-///
-/// # Errors
-/// [`SimError::InvalidSetting`] naming `out` when it cannot be written.
+/// [`SimError::Io`] when a file cannot be written (the target then holds its old output,
+/// or nothing if it had none).
 pub fn write(
     result: &MapResult,
     config: &MapConfig,
-    out: &Path,
-    force: bool,
+    target: Target,
 ) -> Result<Vec<PathBuf>, SimError> {
-    check_out(out, force)?;
-    let name =
-        out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-    let staging = out.with_file_name(format!(".{name}.partial-{}", std::process::id()));
-    if staging.exists() {
-        fs::remove_dir_all(&staging).map_err(|e| io_err(&staging, e))?;
-    }
-    fs::create_dir_all(&staging).map_err(|e| io_err(&staging, e))?;
-    let written = write_all(result, config, &staging).inspect_err(|_| {
-        let _ = fs::remove_dir_all(&staging);
-    })?;
-    if out.exists() {
-        fs::remove_dir_all(out).map_err(|e| io_err(out, e))?;
-    }
-    fs::rename(&staging, out).map_err(|e| io_err(out, e))?;
+    let written = write_all(result, config, &target.product())?;
+    let out = target.path().to_path_buf();
+    target.commit()?;
     Ok(written.iter().map(|f| out.join(f)).collect())
 }
 
