@@ -22,8 +22,12 @@ mod output;
 struct Cli {
     /// Threads to spread the work over (default: every core). Results are the same bits
     /// whatever the count.
-    #[arg(long, global = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole("threads", 1), global = true)]
     threads: Option<usize>,
+    /// Most memory a command may use, e.g. 4G or 512M (default: what the system reports
+    /// available); a run estimated to need more is refused before it starts.
+    #[arg(long, global = true)]
+    max_memory: Option<String>,
     #[command(subcommand)]
     command: Command,
 }
@@ -51,7 +55,7 @@ enum Command {
         #[arg(long, default_value = "passive", help = law_help())]
         control: Control,
         /// Grid points (lanes).
-        #[arg(long, default_value_t = 4096)]
+        #[arg(long, allow_negative_numbers = true, value_parser = whole("points", 1), default_value_t = 4096)]
         points: usize,
         /// Steps per lane, timed after an untimed warm-up of a quarter of them (at most
         /// 250 000).
@@ -62,7 +66,7 @@ enum Command {
         integrator: Scheme,
         /// Also record triangular averages every this many steps, as a map does (200 at
         /// the default dt); by default, the plain kernel.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = whole("record", 1))]
         record: Option<usize>,
         /// Print one JSON object instead of a line.
         #[arg(long)]
@@ -107,7 +111,7 @@ struct SimulateArgs {
     #[arg(long, default_value = "passive", help = law_help())]
     control: Control,
     /// Independent runs (roads), at least 2.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2), default_value_t = 7)]
     runs: usize,
     /// Simulated time per run after the burn-in, s.
     #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
@@ -119,7 +123,7 @@ struct SimulateArgs {
     #[arg(long, default_value = "euler")]
     integrator: Scheme,
     /// Seed of the road streams.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, value_parser = seed, default_value_t = 1)]
     seed: u64,
     /// Burn-in before accumulating, s, or `auto` (until the start from rest has died
     /// out to 1e-3 of the stationary covariance, at most 10 % of the duration).
@@ -134,6 +138,21 @@ struct SimulateArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// A parser of a whole-number flag that names the flag, the value and the range.
+fn whole(field: &'static str, min: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(v) if v >= min => Ok(v),
+        _ => Err(format!("`{field}` = {s} is out of range: it must be a whole number ≥ {min}")),
+    }
+}
+
+/// A parser of `--seed`: a whole number in [0, 2^64).
+fn seed(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| {
+        format!("`seed` = {s} is out of range: it must be a whole number in [0, 2^64)")
+    })
 }
 
 /// The `--control` help: every law of the registry.
@@ -185,10 +204,10 @@ struct MapArgs {
     #[arg(long)]
     config: Option<std::path::PathBuf>,
     /// Grid points per axis (default 41).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole("points", 2))]
     points: Option<usize>,
     /// Runs (roads) per cell (default 7).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2))]
     runs: Option<usize>,
     /// Simulated time per run, s, for every law (default 600; Groundhook 1200).
     #[arg(long, allow_negative_numbers = true)]
@@ -203,7 +222,7 @@ struct MapArgs {
     #[arg(long, value_delimiter = ',')]
     controllers: Option<Vec<String>>,
     /// Seed of the road streams (default 1).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = seed)]
     seed: Option<u64>,
     /// Semi-active variance reduction: none or control-variate (default none).
     #[arg(long)]
@@ -219,13 +238,19 @@ struct MapArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let parallelism = cli.threads.map_or(Parallelism::Global, Parallelism::Threads);
-    let result = parallelism.validate().and_then(|()| match cli.command {
-        Command::Analytic { car, json } => analytic(&car, json),
-        Command::Simulate(args) => simulate(&args, parallelism),
-        Command::Bench { control, points, steps, integrator, record, json } => {
-            bench(control, points, steps, integrator, record, json, parallelism)
+    let result = parallelism.validate().and_then(|()| {
+        let memory = Memory::from_flag(cli.max_memory.as_deref())?;
+        match cli.command {
+            Command::Analytic { car, json } => analytic(&car, json),
+            Command::Simulate(args) => simulate(&args, parallelism, memory),
+            Command::Bench { control, points, steps, integrator, record, json } => {
+                if points <= ridemap_engine::bench::MAX_POINTS {
+                    memory.check(ridemap_engine::bench::memory_bytes(points))?;
+                }
+                bench(control, points, steps, integrator, record, json, parallelism)
+            }
+            Command::Map(args) => run_map(&args, parallelism, memory),
         }
-        Command::Map(args) => run_map(&args, parallelism),
     });
     match result {
         Ok(text) => emit(&text),
@@ -251,7 +276,7 @@ fn emit(text: &str) -> ExitCode {
     }
 }
 
-fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<String, SimError> {
+fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<String, SimError> {
     let mut cfg = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| {
@@ -300,14 +325,17 @@ fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<String, SimError>
         cfg.variance_reduction = v.clone();
     }
     let spec = cfg.to_spec(parallelism)?;
+    memory.check(spec.memory_bytes()?)?;
     let out = std::path::PathBuf::from(&cfg.out);
     let target = ridemap::target::Target::prepare(&out, args.force, false)?;
+    let laws: Vec<String> =
+        spec.laws.iter().map(|r| format!("{} ({} s per run)", r.law, r.duration)).collect();
     eprintln!(
-        "ridemap map: {} × {} cells, {} runs, controllers {}, {} at dt = {} s",
+        "ridemap map: {} × {} cells, {} runs, {}, {} at dt = {} s",
         cfg.points,
         cfg.points,
         cfg.runs,
-        cfg.controllers.join(","),
+        laws.join(", "),
         cfg.integrator,
         cfg.dt
     );
@@ -321,6 +349,11 @@ fn run_map(args: &MapArgs, parallelism: Parallelism) -> Result<String, SimError>
     let result = ridemap_engine::evaluate(&spec, |total| bar.set_length(total), &|n| bar.inc(n));
     bar.finish_and_clear();
     let result = result?;
+    for m in &result.maps {
+        if let Some(t) = &m.transient {
+            eprintln!("warning: {}: {}", m.control, transient_text(t, m.duration));
+        }
+    }
     let files = map::write(&result, &cfg, target)?;
     let mut text =
         format!("wrote {} files to {} in {:.1} s:\n", files.len(), out.display(), result.seconds);
@@ -339,8 +372,8 @@ fn bench(
     json: bool,
     parallelism: Parallelism,
 ) -> Result<String, SimError> {
-    if !(1.0..=1e13).contains(&steps) {
-        return Err(invalid("steps", steps, "a whole number in [1, 1e13]"));
+    if !(1.0..=1e13).contains(&steps) || steps.fract() != 0.0 {
+        return Err(invalid("steps", steps, "must be a whole number in [1, 1e13]"));
     }
     let info = ridemap_engine::bench::run(
         control,
@@ -426,7 +459,11 @@ fn analytic(args: &CarArgs, json: bool) -> Result<String, SimError> {
     Ok(text)
 }
 
-fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<String, SimError> {
+fn simulate(
+    args: &SimulateArgs,
+    parallelism: Parallelism,
+    memory: Memory,
+) -> Result<String, SimError> {
     let burn_in = if args.burn_in == "auto" {
         BurnIn::Auto
     } else {
@@ -449,13 +486,20 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<String, Sim
         ..SimParams::default()
     };
     let car = args.car.params().build()?;
+    params.validate()?;
+    memory.check(ridemap_engine::simulate::memory_bytes(1, &params))?;
     let info =
         ridemap_engine::simulate(args.car.vehicle(), &[(args.car.ks, args.car.cs)], &params)?;
+    if let Some(t) = info.transient {
+        eprintln!("warning: {}", transient_text(&t, args.duration));
+    }
     let p = &info.points[0];
     let search = PeakSearch::default();
     let solution = PassiveSolution::new(car, &*params.road, &search);
+    // An exact value outside the range where it is accurate is left out, not fatal: the
+    // simulation does not depend on it.
     let exact = |o| -> Result<Option<f64>, SimError> {
-        if args.control.is_semi_active() { Ok(None) } else { solution.value(o).map(Some) }
+        if args.control.is_semi_active() { Ok(None) } else { Ok(solution.value(o).ok()) }
     };
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
@@ -497,6 +541,90 @@ fn simulate(args: &SimulateArgs, parallelism: Parallelism) -> Result<String, Sim
     }
     text.push_str(&output::table(&["quantity", "estimate", "± se", "exact", "unit"], &rows));
     Ok(text)
+}
+
+/// How much memory a command may use.
+#[derive(Debug, Clone, Copy)]
+struct Memory {
+    /// Bytes, and whether the user set them.
+    limit: Option<(f64, bool)>,
+}
+
+impl Memory {
+    /// `--max-memory`, else the system's available memory (Linux's `MemAvailable`), else
+    /// no limit.
+    fn from_flag(flag: Option<&str>) -> Result<Self, SimError> {
+        if let Some(text) = flag {
+            let t = text.trim().trim_end_matches(['B', 'b']);
+            let (num, scale) = match t.char_indices().last() {
+                Some((i, c)) if c.is_ascii_alphabetic() => {
+                    let scale = match c.to_ascii_uppercase() {
+                        'K' => 1024f64,
+                        'M' => 1024f64.powi(2),
+                        'G' => 1024f64.powi(3),
+                        'T' => 1024f64.powi(4),
+                        _ => 0.0,
+                    };
+                    (&t[..i], scale)
+                }
+                _ => (t, 1.0),
+            };
+            return match num.trim().parse::<f64>() {
+                Ok(v) if v > 0.0 && v.is_finite() && scale > 0.0 => {
+                    Ok(Self { limit: Some((v * scale, true)) })
+                }
+                _ => Err(invalid(
+                    "max-memory",
+                    text,
+                    "a size such as 4G, 512M or 100000000 (bytes), > 0",
+                )),
+            };
+        }
+        let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+            m.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+                .map(|kb| kb * 1024.0)
+        });
+        Ok(Self { limit: available.map(|b| (b, false)) })
+    }
+
+    /// Refuses a run estimated to need more than the limit.
+    fn check(self, need: f64) -> Result<(), SimError> {
+        match self.limit {
+            Some((limit, set)) if need > limit => Err(invalid(
+                "memory",
+                format!("{:.3} GB", need / 1e9),
+                format!(
+                    "the run is estimated to need that, and at most {:.3} GB may be used ({}); \
+                     fewer runs or cells, or shorter runs, need less",
+                    limit / 1e9,
+                    if set {
+                        "--max-memory"
+                    } else {
+                        "what the system has available; --max-memory sets another limit"
+                    }
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// What a start-up transient does to the estimates, for a warning.
+fn transient_text(t: &ridemap_engine::exact::Transient, duration: f64) -> String {
+    format!(
+        "at (k_s, c_s) = ({}, {}) the car settles from rest in {:.3e} s: runs of {duration} s \
+         estimate {} {:+.1} % off its long-run value (exact for the passive car); runs of at \
+         least {:.3e} s let it settle within their burn-in",
+        t.ks,
+        t.cs,
+        t.settling_s,
+        t.output,
+        100.0 * t.bias,
+        10.0 * t.settling_s
+    )
 }
 
 /// A JSON value as pretty text with a final newline.

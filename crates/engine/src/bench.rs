@@ -28,6 +28,14 @@ pub struct BenchInfo {
     pub threads: usize,
 }
 
+/// The most lanes `run` advances (about 200 bytes each, 2 GB in all).
+pub const MAX_POINTS: usize = 10_000_000;
+
+/// The memory [`run`] needs for `points` lanes, bytes (an estimate within a small factor).
+pub fn memory_bytes(points: usize) -> f64 {
+    points as f64 * 200.0
+}
+
 /// Most steps of the untimed warm-up (a quarter of the timed steps, at most this).
 const WARM_UP: u64 = 250_000;
 
@@ -59,6 +67,14 @@ pub fn run(
     }
     if record == Some(0) {
         return Err(invalid("record", 0, "must be ≥ 1 step per record"));
+    }
+    if points > MAX_POINTS {
+        return Err(invalid("points", points, format!("must be in [1, {MAX_POINTS}]")));
+    }
+    if let Some(d) = record
+        && d as u64 > steps
+    {
+        return Err(invalid("record", d, format!("must be at most the steps ({steps})")));
     }
     let dt = 1e-4;
     let pts: Vec<(f64, f64)> = (0..points)

@@ -135,18 +135,23 @@ pub fn estimate_cells_with_progress(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<CellsInfo, SimError> {
     params.validate()?;
-    params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress))?
+    params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress, None))?
 }
 
-/// [`estimate_cells_with_progress`] on the current thread pool.
+/// [`estimate_cells_with_progress`] on the current thread pool; `burn_in` as [`prepare`]
+/// found it, where the caller has.
 pub(crate) fn cells_here(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
     spec: &SpectralSpec,
     progress: &(dyn Fn(u64) + Sync),
+    burn_in: Option<f64>,
 ) -> Result<CellsInfo, SimError> {
-    let burn_in = prepare(vehicle, points, params)?;
+    let burn_in = match burn_in {
+        Some(b) => b,
+        None => prepare(vehicle, points, params)?,
+    };
     let plan = spec.plan(params.dt)?;
     let burn_steps = plan.burn_steps(burn_in, params.dt);
     let (steps, samples, segment_len) = plan.records(params.duration, params.dt, "duration")?;

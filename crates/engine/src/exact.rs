@@ -46,8 +46,8 @@ pub struct PassiveSolution<'a> {
     car: QuarterCar,
     road: &'a dyn RoadModel,
     search: &'a PeakSearch,
-    white: OnceCell<Mat<f64>>,
-    driven: OnceCell<Mat<f64>>,
+    white: OnceCell<linalg::Solution>,
+    driven: OnceCell<linalg::Solution>,
     peaks: [OnceCell<Peak>; 2],
 }
 
@@ -69,17 +69,28 @@ impl<'a> PassiveSolution<'a> {
         }
     }
 
+    /// The Lyapunov solution of the car driven by `filter`, balanced where the kernel's
+    /// outputs need it (see `linalg::continuous_guarded`).
     fn covariance<'s>(
         &'s self,
-        cell: &'s OnceCell<Mat<f64>>,
+        cell: &'s OnceCell<linalg::Solution>,
         filter: &ShapingFilter,
-    ) -> Result<&'s Mat<f64>, ModelError> {
+    ) -> Result<&'s linalg::Solution, ModelError> {
         if let Some(p) = cell.get() {
             return Ok(p);
         }
         let ss = self.car.state_space();
         let (a, b) = augment(&ss.a, &ss.b, filter);
-        let p = linalg::continuous(&a, &Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]))?;
+        let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
+        let rows: Vec<Vec<f64>> = OUTPUTS
+            .iter()
+            .map(|o| {
+                let (c, d) = o.physical(&ss);
+                c.iter().copied().chain(filter.c.iter().map(|&cr| d * cr)).collect()
+            })
+            .collect();
+        let rows: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
+        let p = linalg::continuous_guarded(&a, &q, &rows)?;
         Ok(cell.get_or_init(|| p))
     }
 
@@ -104,15 +115,17 @@ impl<'a> PassiveSolution<'a> {
     fn continuous_mean_square(
         &self,
         out: &QuadraticOutput,
-        cell: &OnceCell<Mat<f64>>,
+        cell: &OnceCell<linalg::Solution>,
         filter: &ShapingFilter,
     ) -> Result<Option<f64>, ModelError> {
         let (c, d) = out.physical(&self.car.state_space());
         if d * filter.d != 0.0 {
             return Ok(None);
         }
-        let p = self.covariance(cell, filter)?;
-        Ok(Some(quadratic(c, d, filter, p)))
+        let sol = self.covariance(cell, filter)?;
+        let row: Vec<f64> = c.iter().copied().chain(filter.c.iter().map(|&cr| d * cr)).collect();
+        self.car.check(sol, out.name(), &row)?;
+        Ok(Some(quadratic(c, d, filter, &sol.p)))
     }
 
     /// The peak of `|R|`.
@@ -176,6 +189,88 @@ pub fn scheme_expectation(
         let q = quadratic(c, d, &filter, &m);
         if d == 0.0 { q } else { q + filter.noise * (d * filter.d).powi(2) }
     }))
+}
+
+/// The long-run mean square of every kernel output (per unit reference PSD) of the passive
+/// `car` simulated by `scheme` at `dt` on `road`: the stationary covariance of the scheme
+/// and the road's discrete filter together.
+///
+/// # Errors
+/// When the Stein equation cannot be solved.
+pub fn scheme_stationary(
+    car: &QuarterCar,
+    scheme: Scheme,
+    dt: f64,
+    road: &dyn RoadModel,
+) -> Result<[f64; N_OUTPUTS], ModelError> {
+    let (phi, gamma) = scheme.step_matrices(car, dt);
+    let filter = road.discrete(dt);
+    let (phi, b) = augment(&phi, &gamma, &filter);
+    let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
+    let p = linalg::discrete(&phi, &q)?;
+    let ss = car.state_space();
+    Ok(std::array::from_fn(|k| {
+        let (c, d) = OUTPUTS[k].physical(&ss);
+        let q = quadratic(c, d, &filter, &p);
+        if d == 0.0 { q } else { q + filter.noise * (d * filter.d).powi(2) }
+    }))
+}
+
+/// How far a run's time-domain estimates sit from the long-run values because the car
+/// starts from rest: the worst relative bias `E[estimate] / stationary − 1` over the points
+/// and the kernel's outputs, for the passive car at the nominal damping (for a semi-active
+/// law, the passive car at its nominal coefficient stands in: the start-up transient is the
+/// car's slow modes, which the law moves little).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transient {
+    /// The point, N/m.
+    pub ks: f64,
+    /// The point, N·s/m.
+    pub cs: f64,
+    /// The output, `x_s` or `a_s`.
+    pub output: &'static str,
+    /// `E[estimate] / stationary − 1`.
+    pub bias: f64,
+    /// The point's settling time from rest (its slowest mode's share of the covariance
+    /// down to 1e-3), s.
+    pub settling_s: f64,
+}
+
+/// The worst [`Transient`] over `points` for runs of `steps` after `burn_steps` at `dt`.
+///
+/// # Errors
+/// When a Stein equation cannot be solved.
+pub fn worst_transient(
+    vehicle: crate::spec::Vehicle,
+    points: &[(f64, f64)],
+    scheme: Scheme,
+    dt: f64,
+    road: &dyn RoadModel,
+    burn_steps: u64,
+    steps: u64,
+) -> Result<Option<Transient>, SimError> {
+    use rayon::prelude::*;
+    let per_point: Vec<Option<(f64, f64, usize, f64)>> = points
+        .par_iter()
+        .map(|&(ks, cs)| {
+            let car = vehicle.at(ks, cs).build()?;
+            let expected = scheme_expectation(&car, scheme, dt, road, burn_steps, steps)?;
+            let stationary = scheme_stationary(&car, scheme, dt, road)?;
+            Ok::<_, SimError>(
+                (0..N_OUTPUTS)
+                    .map(|k| (ks, cs, k, expected[k] / stationary[k] - 1.0))
+                    .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs())),
+            )
+        })
+        .collect::<Result<_, _>>()?;
+    // The first point of the largest bias, in point order, whatever the threads.
+    let Some((ks, cs, k, bias)) =
+        per_point.into_iter().flatten().reduce(|a, b| if b.3.abs() > a.3.abs() { b } else { a })
+    else {
+        return Ok(None);
+    };
+    let settling_s = vehicle.at(ks, cs).build()?.slowest_settling(1e-3)?;
+    Ok(Some(Transient { ks, cs, output: OUTPUTS[k].name(), bias, settling_s }))
 }
 
 #[cfg(test)]

@@ -12,7 +12,9 @@ use ridemap_optimize::Grid;
 use crate::cells::{CellEstimate, Timing, cells_here};
 use crate::error::SimError;
 use crate::exact::PassiveSolution;
+use crate::exact::Transient;
 use crate::objectives::PerObjective;
+use crate::simulate::{check_transient, prepare};
 use crate::spec::{LawRun, MapSpec, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
@@ -40,6 +42,9 @@ pub struct ControllerMap {
     /// When the control variate was applied (semi-active maps): the passive scheme's
     /// exact answers it used, per cell.
     pub reference: Option<Vec<PassiveReference>>,
+    /// The worst start-up bias of the time-domain estimates where it exceeds
+    /// `simulate::WARN_BIAS` (runs short against the slowest cell's settling).
+    pub transient: Option<Transient>,
 }
 
 /// A whole response map.
@@ -89,6 +94,11 @@ pub fn evaluate(
     spec.parallelism.install(|| evaluate_here(spec, start, progress))?
 }
 
+/// The control variate's passive companions, as law runs.
+fn companion_runs(durations: &[f64]) -> Vec<LawRun> {
+    durations.iter().map(|&duration| LawRun { law: Control::Passive, duration }).collect()
+}
+
 fn evaluate_here(
     spec: &MapSpec,
     start: impl FnOnce(u64),
@@ -123,10 +133,33 @@ fn evaluate_here(
             / spec.dt
             * (cells.len() * spec.runs) as f64;
     start(total as u64);
+    // Every law's burn-in and start-up transient, checked before any simulation.
+    let plan = spec.spectral.plan(spec.dt)?;
+    let mut checked = Vec::new();
+    for &run in spec.laws.iter().chain(&companion_runs(&companions)) {
+        let params = spec.sim_params(run);
+        let burn_in = prepare(spec.vehicle, &cells, &params)?;
+        let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
+        let field = format!("duration of {}", run.law);
+        let transient = check_transient(
+            spec.vehicle,
+            &cells,
+            &params,
+            plan.burn_steps(burn_in, spec.dt),
+            steps,
+            &field,
+        )?;
+        checked.push((run, burn_in, transient));
+    }
+    let prepared = |run: LawRun| {
+        checked.iter().find(|(r, _, _)| *r == run).map(|&(_, b, t)| (b, t)).expect("checked")
+    };
     let run_one = |run: LawRun| -> Result<ControllerMap, SimError> {
         let t = Instant::now();
         let params = spec.sim_params(run);
-        let info = cells_here(spec.vehicle, &cells, &params, &spec.spectral, progress)?;
+        let (burn_in, transient) = prepared(run);
+        let info =
+            cells_here(spec.vehicle, &cells, &params, &spec.spectral, progress, Some(burn_in))?;
         Ok(ControllerMap {
             control: run.law,
             duration: run.duration,
@@ -138,6 +171,7 @@ fn evaluate_here(
             steps: (info.burn_steps, info.steps),
             timing: info.timing,
             reference: None,
+            transient,
         })
     };
     let mut maps = Vec::with_capacity(spec.laws.len());
@@ -145,8 +179,8 @@ fn evaluate_here(
         maps.push(run_one(run)?);
     }
     let mut companion_maps = Vec::with_capacity(companions.len());
-    for &duration in &companions {
-        companion_maps.push(run_one(LawRun { law: Control::Passive, duration })?);
+    for run in companion_runs(&companions) {
+        companion_maps.push(run_one(run)?);
     }
     if control_variate {
         // Owned, since the semi-active maps beside them in `maps` are corrected in place.

@@ -3,10 +3,11 @@
 //! errors over runs.
 
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, stability};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, stability};
 
 use crate::drive::{SharedRoad, drive};
-use crate::error::SimError;
+use crate::error::{SimError, invalid};
+use crate::exact::Transient;
 use crate::objectives::{Objective, PerObjective};
 use crate::spec::{BurnIn, SimParams, Vehicle};
 
@@ -75,6 +76,60 @@ pub struct SimInfo {
     pub burn_steps: u64,
     /// Accumulated steps per run.
     pub steps: u64,
+    /// Where the start from rest biases the estimates by more than [`WARN_BIAS`] (at most
+    /// [`MAX_BIAS`]: beyond, the run is refused).
+    pub transient: Option<Transient>,
+}
+
+/// A start-up bias above this is reported with the results.
+pub const WARN_BIAS: f64 = 0.01;
+
+/// A start-up bias above this refuses the run: the estimate would measure the start from
+/// rest, not the car (below it the run goes on, and the bias is reported).
+pub const MAX_BIAS: f64 = 0.9;
+
+/// The worst start-up transient of runs of `steps` after `burn_steps` (see
+/// [`crate::exact::worst_transient`]): `Some` above [`WARN_BIAS`].
+///
+/// # Errors
+/// [`SimError::InvalidSetting`] naming `field` (the run length) above [`MAX_BIAS`], with
+/// the duration that would let the slowest point settle; a Stein equation that cannot be
+/// solved.
+pub fn check_transient(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    burn_steps: u64,
+    steps: u64,
+    field: &str,
+) -> Result<Option<Transient>, SimError> {
+    let worst = crate::exact::worst_transient(
+        vehicle,
+        points,
+        params.scheme,
+        params.dt,
+        &*params.road,
+        burn_steps,
+        steps,
+    )?;
+    match worst {
+        Some(t) if t.bias.abs() > MAX_BIAS => Err(invalid(
+            field,
+            params.duration,
+            format!(
+                "must be ≥ {:.3e} s: at (k_s, c_s) = ({}, {}) the car starts from rest and settles \
+                 in {:.3e} s, so a run this short would estimate {} {:+.0} % off its long-run value",
+                10.0 * t.settling_s,
+                t.ks,
+                t.cs,
+                t.settling_s,
+                t.output,
+                100.0 * t.bias
+            ),
+        )),
+        Some(t) if t.bias.abs() > WARN_BIAS => Ok(Some(t)),
+        _ => Ok(None),
+    }
 }
 
 /// Lanes per task of [`simulate`].
@@ -120,9 +175,12 @@ pub fn simulate(
     let burn_in = prepare(vehicle, points, params)?;
     let burn_steps = (burn_in / params.dt).round() as u64;
     let steps = (params.duration / params.dt).round() as u64;
+    let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
     let batches: Vec<&[(f64, f64)]> = points.chunks(BATCH_LANES).collect();
     let tasks: Vec<(usize, usize)> =
         (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+    // A task keeps what the estimates need of its batch: each lane's sums, and whether its
+    // state stayed finite.
     let run_task = |&(b, r): &(usize, usize)| {
         let mut batch = [LaneBatch::new(vehicle.plant(), batches[b], params.bounds, params.dt)];
         let mut feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
@@ -130,27 +188,44 @@ pub fn simulate(
         drive(&mut feed, &mut batch, &laws, params.scheme, burn_steps, Mode::STEP);
         drive(&mut feed, &mut batch, &laws, params.scheme, steps, Mode::ACCUMULATE);
         let [batch] = batch;
-        batch
+        (0..batch.len())
+            .map(|l| (batch.sums(l), batch.state(l).iter().all(|v| v.is_finite())))
+            .collect::<Vec<_>>()
     };
-    let done: Vec<LaneBatch> =
+    let done: Vec<Vec<([f64; N_OUTPUTS], bool)>> =
         params.parallelism.install(|| tasks.par_iter().map(run_task).collect())?;
     let norm = 1.0 / (steps as f64 * params.road.reference_psd(params.dt));
     let mut out = Vec::with_capacity(points.len());
     for (b, pts) in batches.iter().enumerate() {
         for (l, &(ks, cs)) in pts.iter().enumerate() {
             let runs = &done[b * params.runs..(b + 1) * params.runs];
-            if runs.iter().any(|batch| batch.state(l).iter().any(|v| !v.is_finite())) {
+            if runs.iter().any(|lanes| !lanes[l].1) {
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
             let estimates = PerObjective::from_fn(|o| {
                 let k = o.output()?.index().expect("an accumulated output");
-                let per_run = runs.iter().map(|batch| batch.sums(l)[k] * norm).collect();
+                let per_run = runs.iter().map(|lanes| lanes[l].0[k] * norm).collect();
                 Some(ObjectiveEstimate::mean_of(per_run))
             });
             out.push(PointEstimate { ks, cs, estimates });
         }
     }
-    Ok(SimInfo { points: out, burn_in: burn_steps as f64 * params.dt, burn_steps, steps })
+    Ok(SimInfo {
+        points: out,
+        burn_in: burn_steps as f64 * params.dt,
+        burn_steps,
+        steps,
+        transient,
+    })
+}
+
+/// The memory [`simulate`] needs for `points` points, bytes (an estimate within a small
+/// factor): a batch and its sums per task, every run's values per point.
+pub fn memory_bytes(points: usize, params: &SimParams) -> f64 {
+    // Per task and lane its sums and a flag (kept), per point and run its values.
+    let lanes = points.div_ceil(LANES) * LANES;
+    let per_run = lanes as f64 * (8.0 * N_OUTPUTS as f64 + 8.0) + points as f64 * 8.0 * 4.0;
+    params.runs as f64 * per_run + lanes.min(BATCH_LANES) as f64 * 300.0 * 4.0
 }
 
 /// Mean and standard error of the mean (sample standard deviation / √n); NaN standard

@@ -108,6 +108,13 @@ impl Default for SimParams {
     }
 }
 
+/// The most runs a simulation takes: a standard error over a million runs is plenty, and
+/// every run's values are kept.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// The most time steps of a run (or of its burn-in).
+pub const MAX_STEPS: f64 = 1e12;
+
 /// The study's road: white, 0.01 m per sample.
 pub fn study_road() -> Arc<dyn RoadModel> {
     Arc::new(WhiteRoad::new(0.01).expect("a positive sigma"))
@@ -130,16 +137,32 @@ impl SimParams {
         {
             return Err(invalid("burn-in", b, "must be finite and ≥ 0 s (or `auto`)"));
         }
-        if self.runs < 2 {
+        if !(2..=MAX_RUNS).contains(&self.runs) {
             return Err(invalid(
                 "runs",
                 self.runs,
-                "must be ≥ 2 (a standard error needs two runs)",
+                format!("must be in [2, {MAX_RUNS}] (a standard error needs two runs)"),
             ));
         }
         let steps = (self.duration / self.dt).round();
-        if steps > 1e12 {
-            return Err(invalid("duration", self.duration, "must be at most 1e12 time steps"));
+        let cap = |field: &str, v: f64| {
+            invalid(
+                field,
+                v,
+                format!(
+                    "must be at most {:e} s ({MAX_STEPS:e} steps of dt = {} s)",
+                    MAX_STEPS * self.dt,
+                    self.dt
+                ),
+            )
+        };
+        if steps > MAX_STEPS {
+            return Err(cap("duration", self.duration));
+        }
+        if let BurnIn::Seconds(b) = self.burn_in
+            && (b / self.dt).round() > MAX_STEPS
+        {
+            return Err(cap("burn-in", b));
         }
         self.parallelism.validate()?;
         self.road.check(self.dt)?;
@@ -440,6 +463,33 @@ impl MapSpec {
         }
         self.vehicle.validate()?;
         Ok(())
+    }
+
+    /// The memory a run of this map needs at its peak, bytes (an estimate within a small
+    /// factor): per thread, one batch's records (taken into per-lane vectors) and pooled
+    /// spectra; every run's decimated road; every cell's per-run values.
+    ///
+    /// # Errors
+    /// As [`SpectralSpec::plan`] and [`SpectralPlan::records`].
+    pub fn memory_bytes(&self) -> Result<f64, SimError> {
+        let plan = self.spectral.plan(self.dt)?;
+        let cells = (self.grid.ks.len() * self.grid.cs.len()) as f64;
+        let threads = match self.parallelism {
+            Parallelism::Threads(n) => n,
+            Parallelism::Global => rayon::current_num_threads(),
+        } as f64;
+        let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
+        let mut peak: f64 = 0.0;
+        for run in &self.laws {
+            let (_, samples, segment) = plan.records(run.duration, self.dt, "duration")?;
+            let (samples, segment) = (samples as f64, segment as f64);
+            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
+            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
+            let roads = self.runs as f64 * samples * 8.0;
+            peak = peak.max(threads * (records + spectra) + roads);
+        }
+        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
+        Ok(peak + values)
     }
 
     /// The time-domain settings of one law's runs.

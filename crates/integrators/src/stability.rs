@@ -12,8 +12,8 @@ pub enum IntegratorError {
     /// The scheme is unstable at this point and time step.
     #[error(
         "{scheme} is unstable at k_s = {ks} N/m, c_s = {cs} N·s/m (damping coefficient \
-         {c} N·s/m) with dt = {dt} s: step-matrix spectral radius {radius:.6}; the largest \
-         stable dt there is {max_dt:.4e} s"
+         {c} N·s/m) with dt = {dt} s: step-matrix spectral radius {radius:.6}; {}",
+        limit_text(*max_dt, *dt)
     )]
     Unstable {
         /// The scheme.
@@ -42,6 +42,21 @@ pub enum IntegratorError {
     /// The model rejected a parameter or failed.
     #[error(transparent)]
     Model(#[from] ModelError),
+}
+
+/// What to say of the largest stable step.
+fn limit_text(max_dt: f64, dt: f64) -> String {
+    if max_dt.is_nan() || max_dt <= 0.0 {
+        "no time step is stable there (a mode without damping, or too slow to resolve)".into()
+    } else if max_dt > dt {
+        // Not monotone in dt: the step matrix's spectral radius is 1 to within rounding.
+        format!(
+            "it is marginal (spectral radius 1 to within rounding: a mode too slow or too \
+             lightly damped to simulate; steps up to {max_dt:.4e} s only look stable)"
+        )
+    } else {
+        format!("the largest stable dt there is {max_dt:.4e} s")
+    }
 }
 
 /// Spectral radius of the passive step matrix Φ(dt).

@@ -107,14 +107,80 @@ impl QuarterCar {
         Ok(self.mean_squares()?.1)
     }
 
-    /// `(rms_h1, ms_acc)` from one Lyapunov solve.
+    /// `(rms_h1, ms_acc)` from one Lyapunov solve, each checked to carry at most
+    /// [`linalg::ACCURACY`] of estimated relative error.
+    ///
+    /// # Errors
+    /// [`ModelError::Inaccurate`] naming the parameters where it would carry more (a soft
+    /// spring under a heavy damper, say, whose slow pole all but cancels a zero), or
+    /// [`ModelError::SingularLyapunov`].
     pub fn mean_squares(&self) -> Result<(f64, f64), ModelError> {
         let ss = self.state_space();
-        let p = linalg::continuous(&ss.a, &ss.bbt())?;
+        let sol = self.lyapunov(&ss.a, &ss.bbt(), &[("x_s", &ss.c_disp), ("a_s", &ss.c_acc)])?;
         Ok((
-            PI * linalg::quadratic_form(&ss.c_disp, &p),
-            PI * linalg::quadratic_form(&ss.c_acc, &p),
+            PI * linalg::quadratic_form(&ss.c_disp, &sol.p),
+            PI * linalg::quadratic_form(&ss.c_acc, &sol.p),
         ))
+    }
+
+    /// `A P + P Aᵀ + Q = 0` for a system of this car (its own, or augmented with a road
+    /// filter), guarded for the named output rows `(name, c)`: every `c P cᵀ` carries at
+    /// most [`linalg::ACCURACY`] of estimated relative error.
+    ///
+    /// # Errors
+    /// [`ModelError::Inaccurate`] naming the first output that would carry more, with this
+    /// car's parameters; [`ModelError::SingularLyapunov`].
+    pub fn lyapunov(
+        &self,
+        a: &Mat<f64>,
+        q: &Mat<f64>,
+        outputs: &[(&'static str, &[f64])],
+    ) -> Result<linalg::Solution, ModelError> {
+        let rows: Vec<&[f64]> = outputs.iter().map(|(_, c)| *c).collect();
+        let sol = match linalg::continuous_guarded(a, q, &rows) {
+            Err(ModelError::SingularLyapunov) => {
+                // Name the car: a singular system is as far from accurate as it gets.
+                let output = outputs.first().map_or("x_s", |o| o.0);
+                return Err(self.inaccurate(output, f64::INFINITY, f64::INFINITY));
+            }
+            other => other?,
+        };
+        for &(output, c) in outputs {
+            self.check(&sol, output, c)?;
+        }
+        Ok(sol)
+    }
+
+    /// Checks that `c P cᵀ` of a solution for this car carries at most
+    /// [`linalg::ACCURACY`] of estimated relative error.
+    ///
+    /// # Errors
+    /// [`ModelError::Inaccurate`] naming `output` and this car's parameters.
+    pub fn check(
+        &self,
+        sol: &linalg::Solution,
+        output: &'static str,
+        c: &[f64],
+    ) -> Result<(), ModelError> {
+        let bound = sol.error_bound(c);
+        if bound <= linalg::ACCURACY {
+            return Ok(());
+        }
+        Err(self.inaccurate(output, bound, sol.kappa))
+    }
+
+    fn inaccurate(&self, output: &'static str, bound: f64, kappa: f64) -> ModelError {
+        let p = self.params();
+        ModelError::Inaccurate {
+            output,
+            ks: p.ks,
+            cs: p.cs,
+            ms: p.ms,
+            mu: p.mu,
+            kt: p.kt,
+            bound,
+            kappa,
+        }
     }
 
     /// The eigenvalues of `A`, as modes sorted by natural frequency.
@@ -134,6 +200,19 @@ impl QuarterCar {
             .collect();
         modes.sort_by(|a, b| a.natural_hz.total_cmp(&b.natural_hz));
         Ok(modes)
+    }
+
+    /// The time (s) in which the slowest mode's share of the covariance decays to
+    /// `rel_tol`, `ln(1/rel_tol) / (2 σ)` with `σ = min −Re λ` over the eigenvalues of `A`:
+    /// an estimate of [`QuarterCar::settling_time`] that costs one eigenvalue solve
+    /// whatever its size (for messages, not for the burn-in).
+    ///
+    /// # Errors
+    /// [`ModelError::Eigen`] if the eigenvalue solver fails.
+    pub fn slowest_settling(&self, rel_tol: f64) -> Result<f64, ModelError> {
+        let ev = self.state_space().a.eigenvalues().map_err(|_| ModelError::Eigen)?;
+        let sigma = ev.iter().map(|l| -l.re).fold(f64::INFINITY, f64::min);
+        Ok((1.0 / rel_tol).ln() / (2.0 * sigma.max(f64::MIN_POSITIVE)))
     }
 
     /// Time (s) after which a simulation started from rest has a state covariance within
@@ -163,6 +242,7 @@ impl QuarterCar {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::QuarterCarParams;
 
     fn car(ks: f64, cs: f64) -> QuarterCar {
         QuarterCar::new(ks, cs).unwrap()
@@ -236,6 +316,74 @@ mod tests {
             q2 = q2 * h / 3.0 + (ku * cc / xi).powi(2) / 1e8;
             assert!((q1 - rms).abs() < 1e-8 * rms, "ks={ks} cs={cs}: {q1} vs {rms}");
             assert!((q2 - acc).abs() < 1e-8 * acc, "ks={ks} cs={cs}: {q2} vs {acc}");
+        }
+    }
+
+    /// The guard's promise: over a passenger car's range (log-uniform M_s 100–1000 kg,
+    /// M_u 10–100 kg, k_u 5e4–5e5 N/m, k_s and c_s 1e2–1e5), every exact mean square is
+    /// accepted and agrees with an independent quadrature of the closed forms (composite
+    /// Simpson in ln w over the poles' span and four decades beyond, analytic tails) to 1e-6
+    /// relative; and the reproductions of issue 11 are refused, not answered.
+    #[test]
+    fn guarded_solve_matches_quadrature_over_the_documented_range() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut log = |lo: f64, hi: f64| 10f64.powf(lo + (hi - lo) * uniform());
+        for _ in 0..150 {
+            let p = QuarterCarParams {
+                ms: log(2.0, 3.0),
+                mu: log(1.0, 2.0),
+                kt: log(4.7, 5.7),
+                ks: log(2.0, 5.0),
+                cs: log(2.0, 5.0),
+            };
+            let c = p.build().unwrap();
+            let (rms, acc) = c.mean_squares().unwrap_or_else(|e| panic!("{p:?}: {e}"));
+            let mags: Vec<f64> = c.modes().unwrap().iter().map(|m| m.eigenvalue.norm()).collect();
+            let lo = mags.iter().copied().fold(f64::INFINITY, f64::min) * 1e-4;
+            let hi = mags.iter().copied().fold(0.0, f64::max) * 1e4;
+            let n = 200_000;
+            let (u0, u1) = (lo.ln(), hi.ln());
+            let h = (u1 - u0) / n as f64;
+            let (mut q1, mut q2) = (0.0, 0.0);
+            for i in 0..=n {
+                let w = (u0 + i as f64 * h).exp();
+                let wt = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                let g = c.h1(w).norm_sqr() * w;
+                q1 += wt * g;
+                q2 += wt * g * w.powi(4);
+            }
+            let (_, ku, cc, xi) = c.scaled();
+            // Below `lo` |H1| = 1 (and |w² H1|² ≤ w⁴, negligible); above `hi`
+            // |H1|² → (K_u C / ξ)² / w⁶ and |w² H1|² → (K_u C / ξ)² / w².
+            let tail = (ku * cc / xi).powi(2);
+            q1 = q1 * h / 3.0 + lo + tail / (5.0 * hi.powi(5));
+            q2 = q2 * h / 3.0 + lo.powi(5) / 5.0 + tail / hi;
+            assert!((q1 / rms - 1.0).abs() < 1e-6, "{p:?}: rms_h1 {rms} vs {q1}");
+            assert!((q2 / acc - 1.0).abs() < 1e-6, "{p:?}: ms_acc {acc} vs {q2}");
+        }
+        for (ks, cs, ms, kt) in [
+            (1e-15, 1e3, 250.0, 1e5),
+            (1e-12, 1e3, 250.0, 1e5),
+            (1e3, 1e20, 250.0, 1e5),
+            (1e3, 1e3, 250.0, 1e-10),
+        ] {
+            let c =
+                QuarterCarParams { ks, cs, ms, kt, ..QuarterCarParams::default() }.build().unwrap();
+            let e = c.mean_squares().unwrap_err();
+            assert!(matches!(e, ModelError::Inaccurate { .. }), "{e}");
+            assert!(e.to_string().contains(&format!("k_s = {ks} N/m")), "{e}");
         }
     }
 

@@ -13,10 +13,41 @@ pub enum ModelError {
         /// Unit of the parameter, for the message.
         unit: &'static str,
     },
-    /// The Lyapunov equation is singular: the system matrix is not stable.
-    #[error("the Lyapunov equation is singular (the system is not asymptotically stable)")]
+    /// The Lyapunov equation is singular: the system matrix is not stable, or so close to
+    /// it that the solve fails.
+    #[error(
+        "the Lyapunov equation is singular (the system is not asymptotically stable, or too \
+         close to it to solve)"
+    )]
     SingularLyapunov,
     /// The eigenvalue solver did not converge.
     #[error("the eigenvalue solver did not converge")]
     Eigen,
+    /// An exact value would not be accurate: outside the range where the Lyapunov solve
+    /// is trustworthy.
+    #[error(
+        "the exact `{output}` at k_s = {ks} N/m, c_s = {cs} N·s/m (M_s = {ms} kg, M_u = {mu} kg, \
+         k_u = {kt} N/m) could be off by {bound:.1e} relative (the Lyapunov equation's condition \
+         number is {kappa:.1e}): outside the range where the analytic solution is accurate to \
+         1e-4; a passenger car's range (M_s 100–1000 kg, M_u 10–100 kg, k_u 5e4–5e5 N/m, \
+         k_s and c_s 1e2–1e5) always is"
+    )]
+    Inaccurate {
+        /// The output, `x_s` or `a_s`.
+        output: &'static str,
+        /// Suspension stiffness, N/m.
+        ks: f64,
+        /// Damping, N·s/m.
+        cs: f64,
+        /// Sprung mass, kg.
+        ms: f64,
+        /// Unsprung mass, kg.
+        mu: f64,
+        /// Tyre stiffness, N/m.
+        kt: f64,
+        /// The estimated relative error.
+        bound: f64,
+        /// The condition number.
+        kappa: f64,
+    },
 }

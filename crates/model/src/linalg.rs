@@ -74,6 +74,133 @@ fn solve_vec(k: &Mat<f64>, q: &Mat<f64>, sign: f64) -> Result<Mat<f64>, ModelErr
     }
 }
 
+/// The largest estimated relative error an exact value may carry: 1e-4, four correct
+/// digits at the least (the bound is a worst case; the errors seen are far smaller).
+pub const ACCURACY: f64 = 1e-4;
+
+/// A Lyapunov solution with what it takes to bound the error of a quadratic form of it.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// The solution.
+    pub p: Mat<f64>,
+    /// The 2-norm condition number of the Kronecker system that was solved (the original
+    /// one, or its balanced form).
+    pub kappa: f64,
+}
+
+impl Solution {
+    /// An upper estimate of the relative error of `c P cᵀ`: `κ ε Σ|cᵢ Pᵢⱼ cⱼ| / |c P cᵀ|`
+    /// (the condition number bounds the solution's normwise error, the sum of absolute terms
+    /// what cancellation makes of it in the form; the sum is the same in balanced
+    /// coordinates); infinite for a form that is not positive.
+    pub fn error_bound(&self, c: &[f64]) -> f64 {
+        let n = c.len();
+        let (mut abs, mut value) = (0.0, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let t = c[i] * self.p[(i, j)] * c[j];
+                abs += t.abs();
+                value += t;
+            }
+        }
+        if abs == 0.0 {
+            return 0.0;
+        }
+        if value.is_nan() || value <= 0.0 || value.is_infinite() {
+            return f64::INFINITY;
+        }
+        self.kappa * f64::EPSILON * abs / value
+    }
+}
+
+/// `A P + P Aᵀ + Q = 0` as [`continuous`], with the system's condition number, and — where
+/// the largest [`Solution::error_bound`] of the forms `outputs` exceeds [`ACCURACY`] — the
+/// system balanced by a diagonal scaling of powers of two (exact), whichever bound is
+/// smaller. A well-conditioned system is solved exactly as [`continuous`] solves it.
+///
+/// # Errors
+/// As [`continuous`].
+pub fn continuous_guarded(
+    a: &Mat<f64>,
+    q: &Mat<f64>,
+    outputs: &[&[f64]],
+) -> Result<Solution, ModelError> {
+    let n = a.nrows();
+    let worst = |s: &Solution| outputs.iter().map(|c| s.error_bound(c)).fold(0.0, f64::max);
+    let plain = Solution { p: continuous(a, q)?, kappa: kronecker_condition(a) };
+    if worst(&plain) <= ACCURACY {
+        return Ok(plain);
+    }
+    let d = balancing(a);
+    let ab = Mat::from_fn(n, n, |i, j| a[(i, j)] * d[j] / d[i]);
+    let qb = Mat::from_fn(n, n, |i, j| q[(i, j)] / (d[i] * d[j]));
+    let Ok(pb) = continuous(&ab, &qb) else { return Ok(plain) };
+    let balanced = Solution {
+        p: Mat::from_fn(n, n, |i, j| pb[(i, j)] * d[i] * d[j]),
+        kappa: kronecker_condition(&ab),
+    };
+    Ok(if worst(&balanced) < worst(&plain) { balanced } else { plain })
+}
+
+/// The 2-norm condition number of `I ⊗ A + A ⊗ I`, from its singular values.
+fn kronecker_condition(a: &Mat<f64>) -> f64 {
+    let n = a.nrows();
+    let k = Mat::<f64>::from_fn(n * n, n * n, |r, c| {
+        let (i, j) = (r % n, r / n);
+        let (k, l) = (c % n, c / n);
+        let mut v = 0.0;
+        if j == l {
+            v += a[(i, k)];
+        }
+        if i == k {
+            v += a[(j, l)];
+        }
+        v
+    });
+    match k.singular_values() {
+        Ok(s) if !s.is_empty() && s[s.len() - 1] > 0.0 => s[0] / s[s.len() - 1],
+        _ => f64::INFINITY,
+    }
+}
+
+/// Diagonal scaling `d` (powers of two) balancing `A`: `D⁻¹ A D` with rows and columns of
+/// comparable norms (Parlett and Reinsch's iteration, as LAPACK's `gebal` without
+/// permutations).
+fn balancing(a: &Mat<f64>) -> Vec<f64> {
+    let n = a.nrows();
+    let mut b = a.clone();
+    let mut d = vec![1.0; n];
+    for _ in 0..100 {
+        let mut done = true;
+        for i in 0..n {
+            let c: f64 = (0..n).filter(|&j| j != i).map(|j| b[(j, i)].abs()).sum();
+            let r: f64 = (0..n).filter(|&j| j != i).map(|j| b[(i, j)].abs()).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let (mut cc, mut rr, mut f) = (c, r, 1.0);
+            while cc < rr / 2.0 {
+                (cc, rr, f) = (cc * 2.0, rr / 2.0, f * 2.0);
+            }
+            while cc >= rr * 2.0 {
+                (cc, rr, f) = (cc / 2.0, rr * 2.0, f / 2.0);
+            }
+            if cc + rr < 0.95 * (c + r) {
+                done = false;
+                d[i] *= f;
+                for j in 0..n {
+                    b[(i, j)] /= f;
+                    b[(j, i)] *= f;
+                }
+            }
+        }
+        if done {
+            break;
+        }
+    }
+    d
+}
+
 /// `c M cᵀ` for a row vector `c` given as a slice.
 pub fn quadratic_form(c: &[f64], m: &Mat<f64>) -> f64 {
     let n = c.len();

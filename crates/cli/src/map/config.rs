@@ -4,8 +4,9 @@
 
 use std::collections::BTreeMap;
 
-use ridemap_engine::control::{Bounds, Control};
+use ridemap_engine::control::{Bounds, Control, ControlError};
 use ridemap_engine::integrators::Scheme;
+use ridemap_engine::model::ModelError;
 use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::roads::{RoadSettings, by_name};
 use ridemap_engine::spec::STUDY_DURATION;
@@ -107,23 +108,35 @@ impl MapConfig {
     /// [`SimError::InvalidSetting`] (syntax, unknown key, wrong type, or out of range).
     pub fn from_toml(text: &str, file: &str) -> Result<Self, SimError> {
         let cfg: MapConfig = toml::from_str(text).map_err(|e| {
-            invalid(
-                "config",
-                file,
-                format!("a valid ridemap map TOML file: {}", e.to_string().trim_end()),
-            )
-        })?;
-        cfg.validate().map_err(|e| match e {
-            SimError::InvalidSetting { field, value, allowed } => {
-                let key = field.rsplit('.').next().unwrap_or(&field).replace('-', "_");
-                let line = text
-                    .lines()
-                    .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
-                    .map(|i| format!(" ({file}, line {})", i + 1))
-                    .unwrap_or_default();
-                SimError::InvalidSetting { field, value, allowed: format!("{allowed}{line}") }
+            // The parser quotes the offending line: cut it, so that a huge line does not
+            // fill the terminal.
+            let mut message = e.to_string().trim_end().to_string();
+            if message.chars().count() > 600 {
+                message = message.chars().take(600).collect::<String>() + " …";
             }
-            other => other,
+            invalid("config", file, format!("a valid ridemap map TOML file: {message}"))
+        })?;
+        cfg.validate().map_err(|e| {
+            // Every error that names a field gets the line that sets it.
+            let (field, value, allowed) = match e {
+                SimError::InvalidSetting { field, value, allowed } => (field, value, allowed),
+                SimError::Control(ControlError::InvalidBound { field, value, allowed }) => {
+                    (field.to_string(), value.to_string(), allowed)
+                }
+                SimError::Model(ModelError::InvalidParameter { field, value, unit }) => (
+                    field.to_string(),
+                    value.to_string(),
+                    format!("it must be finite and > 0 ({unit})"),
+                ),
+                other => return other,
+            };
+            let key = field.rsplit('.').next().unwrap_or(&field).replace('-', "_");
+            let line = text
+                .lines()
+                .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
+                .map(|i| format!(" ({file}, line {})", i + 1))
+                .unwrap_or_default();
+            SimError::InvalidSetting { field, value, allowed: format!("{allowed}{line}") }
         })?;
         Ok(cfg)
     }
@@ -329,5 +342,16 @@ mod tests {
         let e =
             MapConfig::from_toml("controllers = [\"sky\"]\n", "m.toml").unwrap_err().to_string();
         assert!(e.contains("`controllers` = sky"), "{e}");
+        // Errors of the bounds and the vehicle name their line too (issue 11).
+        let e = MapConfig::from_toml("runs = 3\nfloor = 0.9\nceiling = 0.5\n", "m.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`ceiling` = 0.5") && e.contains("m.toml, line 3"), "{e}");
+        let e = MapConfig::from_toml("\nms = 0\n", "m.toml").unwrap_err().to_string();
+        assert!(e.contains("`ms` = 0") && e.contains("m.toml, line 2"), "{e}");
+        // A bad line in a huge file is quoted, not echoed whole.
+        let huge = format!("points = [{}\n", "1,".repeat(2_000_000));
+        let e = MapConfig::from_toml(&huge, "big.toml").unwrap_err().to_string();
+        assert!(e.len() < 1000, "{} bytes", e.len());
     }
 }

@@ -230,6 +230,21 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                 String::new()
             }
         );
+        if let Some(t) = &m.transient {
+            let _ = writeln!(
+                md,
+                "  - **start-up bias**: at (k_s, c_s) = ({}, {}) the car settles from rest in {} s, \
+                 so {} s runs estimate `{}` {:+.1} % off its long-run value (exact for the passive \
+                 car); runs of at least {} s let it settle within their burn-in",
+                sig(t.ks, 4),
+                sig(t.cs, 4),
+                sig(t.settling_s, 3),
+                m.duration,
+                t.output,
+                100.0 * t.bias,
+                sig(10.0 * t.settling_s, 3)
+            );
+        }
     }
     let _ = writeln!(
         md,
@@ -413,6 +428,10 @@ fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<
                 "spectral": m.timing.spectral_s,
             },
             "control_variate": m.reference.is_some(),
+            "start_up_bias": m.transient.map(|t| json!({
+                "k_s": t.ks, "c_s": t.cs, "output": t.output, "relative_bias": t.bias,
+                "settling_s": t.settling_s,
+            })),
         })).collect::<Vec<_>>(),
         "seconds": result.seconds,
     });
