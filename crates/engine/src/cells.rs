@@ -102,6 +102,10 @@ impl Clock {
         self.0.fetch_add(since.elapsed().as_nanos() as u64, Ordering::Relaxed);
     }
 
+    fn add_seconds(&self, seconds: f64) {
+        self.0.fetch_add((seconds * 1e9).round() as u64, Ordering::Relaxed);
+    }
+
     fn seconds(&self) -> f64 {
         self.0.load(Ordering::Relaxed) as f64 * 1e-9
     }
@@ -152,56 +156,22 @@ pub(crate) fn cells_here(
         Some(b) => b,
         None => prepare(vehicle, points, params)?,
     };
-    let plan = spec.plan(params.dt)?;
-    let burn_steps = plan.burn_steps(burn_in, params.dt);
-    let (steps, samples, segment_len) = plan.records(params.duration, params.dt, "duration")?;
-    let threads = rayon::current_num_threads().max(1);
-    let per = points.len().div_ceil(4 * threads).div_ceil(LANES).clamp(1, 8) * LANES;
-    let batches: Vec<&[(f64, f64)]> = points.chunks(per).collect();
-    let correction = decimation_correction(&plan.design, params.dt, segment_len);
-    let (simulate, decimate, spectral) = (Clock::default(), Clock::default(), Clock::default());
-    let roads: Vec<Vec<f64>> = (0..params.runs)
-        .into_par_iter()
-        .map(|r| {
-            decimate.time(|| {
-                let feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
-                decimated_road(feed, &plan.design, burn_steps, steps, samples)
-            })
-        })
-        .collect();
-    let job = BatchJob {
-        vehicle,
-        params,
-        plan: &plan,
-        burn_steps,
-        steps,
-        samples,
-        segment_len,
-        correction: &correction,
-        roads: &roads,
-        progress,
-        simulate: &simulate,
-        spectral: &spectral,
-    };
-    let results: Vec<Result<Vec<CellEstimate>, SimError>> =
-        batches.par_iter().map(|b| job.run(b)).collect();
+    let job = LawJob::new(vehicle, params, spec, burn_in)?;
+    let batches: Vec<&[(f64, f64)]> = points.chunks(batch_lanes(points.len())).collect();
+    let results: Vec<Result<(Vec<CellEstimate>, Timing), SimError>> =
+        batches.par_iter().map(|b| job.run(b, progress)).collect();
     let mut cells = Vec::with_capacity(points.len());
     for r in results {
-        cells.extend(r?);
+        cells.extend(r?.0);
     }
-    Ok(CellsInfo {
-        cells,
-        burn_in: burn_steps as f64 * params.dt,
-        max_hz: plan.max_hz(),
-        resolution_hz: 1.0 / (segment_len as f64 * plan.dt_d),
-        burn_steps,
-        steps,
-        timing: Timing {
-            simulate_s: simulate.seconds(),
-            decimate_s: decimate.seconds(),
-            spectral_s: spectral.seconds(),
-        },
-    })
+    Ok(job.info(cells))
+}
+
+/// Lanes per batch of a map's cells: a fixed function of the number of cells (not of the
+/// threads), so that a map's work units are the same on every machine — up to eight chunks
+/// of [`LANES`], about an eighth of the cells each.
+pub fn batch_lanes(cells: usize) -> usize {
+    cells.div_ceil(8).div_ceil(LANES).clamp(1, 8) * LANES
 }
 
 /// The factors `F(f) / B(f) · e^{−jwτ}` that turn a raw transfer estimate between the
@@ -384,26 +354,96 @@ impl ResponseEstimate for Responses {
     }
 }
 
-struct BatchJob<'a> {
+/// What every batch of one law's cells shares: the settings, the records' plan, the
+/// decimation correction and each run's decimated road (drawn and decimated once per run for
+/// all batches), and where the threads' time went.
+pub(crate) struct LawJob {
     vehicle: Vehicle,
-    params: &'a SimParams,
-    plan: &'a SpectralPlan,
+    params: SimParams,
+    plan: SpectralPlan,
     burn_steps: u64,
     steps: u64,
     samples: usize,
     segment_len: usize,
-    correction: &'a [Complex64],
-    /// Each run's road through the anti-alias decimator, over the recorded window: the
-    /// same for every batch, so decimated once per run.
-    roads: &'a [Vec<f64>],
-    progress: &'a (dyn Fn(u64) + Sync),
-    simulate: &'a Clock,
-    spectral: &'a Clock,
+    correction: Vec<Complex64>,
+    /// Each run's road through the anti-alias decimator, over the recorded window.
+    roads: Vec<Vec<f64>>,
+    simulate: Clock,
+    decimate: Clock,
+    spectral: Clock,
 }
 
-impl BatchJob<'_> {
-    fn run(&self, pts: &[(f64, f64)]) -> Result<Vec<CellEstimate>, SimError> {
-        let p = self.params;
+impl LawJob {
+    /// The shared part of one law's cells, `burn_in` as [`prepare`] found it.
+    pub(crate) fn new(
+        vehicle: Vehicle,
+        params: &SimParams,
+        spec: &SpectralSpec,
+        burn_in: f64,
+    ) -> Result<Self, SimError> {
+        let plan = spec.plan(params.dt)?;
+        let burn_steps = plan.burn_steps(burn_in, params.dt);
+        let (steps, samples, segment_len) = plan.records(params.duration, params.dt, "duration")?;
+        let correction = decimation_correction(&plan.design, params.dt, segment_len);
+        let decimate = Clock::default();
+        let roads: Vec<Vec<f64>> = (0..params.runs)
+            .into_par_iter()
+            .map(|r| {
+                decimate.time(|| {
+                    let feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
+                    decimated_road(feed, &plan.design, burn_steps, steps, samples)
+                })
+            })
+            .collect();
+        Ok(Self {
+            vehicle,
+            params: params.clone(),
+            plan,
+            burn_steps,
+            steps,
+            samples,
+            segment_len,
+            correction,
+            roads,
+            simulate: Clock::default(),
+            decimate,
+            spectral: Clock::default(),
+        })
+    }
+
+    /// Where the threads' time went so far.
+    pub(crate) fn timing(&self) -> Timing {
+        Timing {
+            simulate_s: self.simulate.seconds(),
+            decimate_s: self.decimate.seconds(),
+            spectral_s: self.spectral.seconds(),
+        }
+    }
+
+    /// The cells' estimates with this law's settings.
+    pub(crate) fn info(&self, cells: Vec<CellEstimate>) -> CellsInfo {
+        CellsInfo {
+            cells,
+            burn_in: self.burn_steps as f64 * self.params.dt,
+            max_hz: self.plan.max_hz(),
+            resolution_hz: 1.0 / (self.segment_len as f64 * self.plan.dt_d),
+            burn_steps: self.burn_steps,
+            steps: self.steps,
+            timing: self.timing(),
+        }
+    }
+}
+
+impl LawJob {
+    /// Every objective of the cells `pts`, calling `progress(lane_steps)` after each run,
+    /// with the thread time this batch took (also added to the job's clocks).
+    pub(crate) fn run(
+        &self,
+        pts: &[(f64, f64)],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let own = (Clock::default(), Clock::default());
+        let p = &self.params;
         let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
         let dt_d = self.plan.dt_d;
         let w_max = self.plan.w_max();
@@ -421,11 +461,11 @@ impl BatchJob<'_> {
         for r in 0..p.runs {
             batch[0].reset();
             let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
-            self.simulate.time(|| {
-                drive(&mut feed, &mut batch, &laws, p.scheme, self.burn_steps, Mode::STEP);
-                drive(&mut feed, &mut batch, &laws, p.scheme, self.steps, Mode::RECORD);
-            });
-            (self.progress)((self.burn_steps + self.steps) * pts.len() as u64);
+            let t_simulate = Instant::now();
+            drive(&mut feed, &mut batch, &laws, p.scheme, self.burn_steps, Mode::STEP);
+            drive(&mut feed, &mut batch, &laws, p.scheme, self.steps, Mode::RECORD);
+            own.0.add(t_simulate);
+            progress((self.burn_steps + self.steps) * pts.len() as u64);
             let t_spectral = Instant::now();
             let batch = &mut batch[0];
             let z = &self.roads[r][..];
@@ -438,7 +478,7 @@ impl BatchJob<'_> {
                 records.iter().map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples])).collect();
             let spectra = RunSpectra::many(&welch, z, &lanes, dt_d)?;
             for ((l, &(ks, cs)), run_pool) in pts.iter().enumerate().zip(spectra) {
-                let responses = run_pool.responses(self.correction)?;
+                let responses = run_pool.responses(&self.correction)?;
                 let sums = batch.sums(l);
                 for (o, values) in per_run[l].iter_mut() {
                     let v = match o.output() {
@@ -452,12 +492,12 @@ impl BatchJob<'_> {
                     Some(acc) => acc.accumulate(&run_pool)?,
                 }
             }
-            self.spectral.add(t_spectral);
+            own.1.add(t_spectral);
         }
         let t_spectral = Instant::now();
         let mut out = Vec::with_capacity(pts.len());
         for ((l, &(ks, cs)), runs) in pts.iter().enumerate().zip(per_run) {
-            let all = pooled[l].as_ref().expect("runs ≥ 2").responses(self.correction)?;
+            let all = pooled[l].as_ref().expect("runs ≥ 2").responses(&self.correction)?;
             let mut runs = runs.into_iter();
             let objectives = PerObjective::try_from_fn(|o| {
                 let per_run = runs.next().expect("one series per objective").1;
@@ -470,8 +510,11 @@ impl BatchJob<'_> {
             })?;
             out.push(CellEstimate { ks, cs, objectives, coherence: all.coherence(w_max) });
         }
-        self.spectral.add(t_spectral);
-        Ok(out)
+        own.1.add(t_spectral);
+        let (simulate_s, spectral_s) = (own.0.seconds(), own.1.seconds());
+        self.simulate.add_seconds(simulate_s);
+        self.spectral.add_seconds(spectral_s);
+        Ok((out, Timing { simulate_s, decimate_s: 0.0, spectral_s }))
     }
 }
 

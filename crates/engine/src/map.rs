@@ -9,8 +9,10 @@ use ridemap_integrators::stability;
 use ridemap_model::PeakSearch;
 use ridemap_optimize::Grid;
 
-use crate::cells::{CellEstimate, Timing, cells_here};
-use crate::error::SimError;
+use rayon::prelude::*;
+
+use crate::cells::{CellEstimate, LawJob, Timing, batch_lanes};
+use crate::error::{SimError, invalid};
 use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::PerObjective;
@@ -33,8 +35,6 @@ pub struct ControllerMap {
     pub max_hz: f64,
     /// Welch bin spacing, Hz.
     pub resolution_hz: f64,
-    /// Wall time, s.
-    pub seconds: f64,
     /// Burn-in steps and recorded steps per run.
     pub steps: (u64, u64),
     /// Where the threads' time went.
@@ -79,9 +79,9 @@ impl MapResult {
 }
 
 /// Evaluates every law of `spec` over its grid, on `spec.parallelism`'s threads. Every
-/// cell's stability is checked for every law before any simulation starts.
-/// `start(total)` is called once with the lane-steps to do (burn-in included), then
-/// `progress(done)` from the worker threads as batches finish their runs.
+/// cell's stability is checked for every law, and every law's start-up transient, before
+/// any simulation starts. `start(total)` is called once with the lane-steps to do (burn-in
+/// included), then `progress(done)` from the worker threads as batches finish their runs.
 ///
 /// # Errors
 /// Invalid settings, an unstable cell (named), or a blow-up (named).
@@ -91,132 +91,299 @@ pub fn evaluate(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MapResult, SimError> {
     spec.validate()?;
-    spec.parallelism.install(|| evaluate_here(spec, start, progress))?
+    spec.parallelism.install(|| {
+        let t0 = Instant::now();
+        let plan = MapPlan::new(spec)?;
+        let units = plan.units();
+        start(plan.lane_steps(&units));
+        let results = plan.run_units(&units, progress, &|_| {})?;
+        plan.assemble(results, t0.elapsed().as_secs_f64())
+    })?
 }
 
-/// The control variate's passive companions, as law runs.
-fn companion_runs(durations: &[f64]) -> Vec<LawRun> {
-    durations.iter().map(|&duration| LawRun { law: Control::Passive, duration }).collect()
+/// One work unit of a map: a batch of cells (`batch`) of one law run (`run`, an index into
+/// [`MapPlan::runs`]). The units of a map are the same whatever the machine and the threads,
+/// and a unit's cells are the same bits whichever process computes them, so units can be
+/// checkpointed, resumed and spread over machines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct UnitId {
+    /// Index of the law run.
+    pub run: usize,
+    /// Index of the batch of cells.
+    pub batch: usize,
 }
 
-fn evaluate_here(
-    spec: &MapSpec,
-    start: impl FnOnce(u64),
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<MapResult, SimError> {
-    let t0 = Instant::now();
-    let cells = spec.grid.cells();
-    let search = PeakSearch::default();
-    let mut exact = Vec::with_capacity(cells.len());
-    for &(ks, cs) in &cells {
-        let c = spec.vehicle.at(ks, cs).build()?;
-        for run in &spec.laws {
-            stability::check(&c, run.law, spec.bounds, spec.scheme, spec.dt)?;
+/// A computed work unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnitResult {
+    /// Which unit.
+    pub id: UnitId,
+    /// Its cells' estimates, in grid order.
+    pub cells: Vec<CellEstimate>,
+    /// The threads' time it took.
+    pub timing: Timing,
+}
+
+/// A map made ready to run in units: the checks done, the exact passive values computed,
+/// every law run's burn-in pinned from the whole grid.
+#[derive(Debug)]
+pub struct MapPlan {
+    spec: MapSpec,
+    cells: Vec<(f64, f64)>,
+    runs: Vec<LawRun>,
+    /// Per run: the burn-in (s) and the start-up transient.
+    prepared: Vec<(f64, Option<Transient>)>,
+    lanes: usize,
+    exact: Vec<PerObjective<f64>>,
+}
+
+impl MapPlan {
+    /// Checks `spec` (stability of every cell and law, start-up transients) and pins every
+    /// setting a unit needs from the whole grid.
+    ///
+    /// # Errors
+    /// As [`evaluate`], before any simulation.
+    pub fn new(spec: &MapSpec) -> Result<Self, SimError> {
+        spec.validate()?;
+        let cells = spec.grid.cells();
+        let search = PeakSearch::default();
+        let mut exact = Vec::with_capacity(cells.len());
+        for &(ks, cs) in &cells {
+            let c = spec.vehicle.at(ks, cs).build()?;
+            for run in &spec.laws {
+                stability::check(&c, run.law, spec.bounds, spec.scheme, spec.dt)?;
+            }
+            exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
         }
-        exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
-    }
-    let control_variate = spec.variance_reduction == VarianceReduction::ControlVariate;
-    // Semi-active maps whose duration no passive map shares need a passive companion on
-    // the same roads for the control variate.
-    let passive_duration = spec.laws.iter().find(|r| r.law == Control::Passive).map(|r| r.duration);
-    let mut companions: Vec<f64> = Vec::new();
-    if control_variate {
-        for r in spec.laws.iter().filter(|r| r.law.is_semi_active()) {
-            if passive_duration != Some(r.duration) && !companions.contains(&r.duration) {
-                companions.push(r.duration);
+        // Semi-active maps whose duration no passive map shares need a passive companion on
+        // the same roads for the control variate.
+        let passive_duration =
+            spec.laws.iter().find(|r| r.law == Control::Passive).map(|r| r.duration);
+        let mut runs = spec.laws.clone();
+        if spec.variance_reduction == VarianceReduction::ControlVariate {
+            for r in spec.laws.iter().filter(|r| r.law.is_semi_active()) {
+                let companion = LawRun { law: Control::Passive, duration: r.duration };
+                if passive_duration != Some(r.duration)
+                    && !runs[spec.laws.len()..].contains(&companion)
+                {
+                    runs.push(companion);
+                }
             }
         }
-    }
-    // The automatic burn-in is at most 10 % of a run.
-    let total: f64 =
-        (spec.laws.iter().map(|r| r.duration).sum::<f64>() + companions.iter().sum::<f64>()) * 1.1
-            / spec.dt
-            * (cells.len() * spec.runs) as f64;
-    start(total as u64);
-    // Every law's burn-in and start-up transient, checked before any simulation.
-    let plan = spec.spectral.plan(spec.dt)?;
-    let mut checked = Vec::new();
-    for &run in spec.laws.iter().chain(&companion_runs(&companions)) {
-        let params = spec.sim_params(run);
-        let burn_in = prepare(spec.vehicle, &cells, &params)?;
-        let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
-        let field = format!("duration of {}", run.law);
-        let transient = check_transient(
-            spec.vehicle,
-            &cells,
-            &params,
-            plan.burn_steps(burn_in, spec.dt),
-            steps,
-            &field,
-        )?;
-        checked.push((run, burn_in, transient));
-    }
-    let prepared = |run: LawRun| {
-        checked.iter().find(|(r, _, _)| *r == run).map(|&(_, b, t)| (b, t)).expect("checked")
-    };
-    let run_one = |run: LawRun| -> Result<ControllerMap, SimError> {
-        let t = Instant::now();
-        let params = spec.sim_params(run);
-        let (burn_in, transient) = prepared(run);
-        let info =
-            cells_here(spec.vehicle, &cells, &params, &spec.spectral, progress, Some(burn_in))?;
-        Ok(ControllerMap {
-            control: run.law,
-            duration: run.duration,
-            burn_in: info.burn_in,
-            cells: info.cells,
-            max_hz: info.max_hz,
-            resolution_hz: info.resolution_hz,
-            seconds: t.elapsed().as_secs_f64(),
-            steps: (info.burn_steps, info.steps),
-            timing: info.timing,
-            reference: None,
-            transient,
+        let plan = spec.spectral.plan(spec.dt)?;
+        let mut prepared = Vec::with_capacity(runs.len());
+        for &run in &runs {
+            let params = spec.sim_params(run);
+            let burn_in = prepare(spec.vehicle, &cells, &params)?;
+            let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
+            let field = format!("duration of {}", run.law);
+            let burn_steps = plan.burn_steps(burn_in, spec.dt);
+            let transient =
+                check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?;
+            prepared.push((burn_in, transient));
+        }
+        Ok(Self {
+            lanes: batch_lanes(cells.len()),
+            spec: spec.clone(),
+            cells,
+            runs,
+            prepared,
+            exact,
         })
-    };
-    let mut maps = Vec::with_capacity(spec.laws.len());
-    for &run in &spec.laws {
-        maps.push(run_one(run)?);
     }
-    let mut companion_maps = Vec::with_capacity(companions.len());
-    for run in companion_runs(&companions) {
-        companion_maps.push(run_one(run)?);
+
+    /// The map's specification.
+    pub fn spec(&self) -> &MapSpec {
+        &self.spec
     }
-    if control_variate {
-        // Owned, since the semi-active maps beside them in `maps` are corrected in place.
-        let passive: Vec<ControllerMap> = maps
-            .iter()
-            .filter(|m| m.control == Control::Passive)
-            .chain(&companion_maps)
-            .cloned()
-            .collect();
-        for m in maps.iter_mut().filter(|m| m.control.is_semi_active()) {
-            let p = passive
-                .iter()
-                .find(|p| p.duration == m.duration)
-                .expect("a passive map of every semi-active duration");
-            let (burn_steps, steps) = m.steps;
-            let refs = variance::passive_references(
-                spec.vehicle,
-                &cells,
-                spec.scheme,
-                spec.dt,
-                &*spec.road,
-                burn_steps,
-                steps,
-            )?;
-            for ((semi, pc), r) in m.cells.iter_mut().zip(&p.cells).zip(&refs) {
-                variance::apply(semi, pc, r);
-            }
-            m.reference = Some(refs);
+
+    /// The law runs: the spec's laws in order, then the control variate's passive
+    /// companions.
+    pub fn runs(&self) -> &[LawRun] {
+        &self.runs
+    }
+
+    /// Every unit of the map, in order (run, then batch).
+    pub fn units(&self) -> Vec<UnitId> {
+        let batches = self.cells.len().div_ceil(self.lanes);
+        (0..self.runs.len())
+            .flat_map(|run| (0..batches).map(move |batch| UnitId { run, batch }))
+            .collect()
+    }
+
+    fn cells_of(&self, id: UnitId) -> &[(f64, f64)] {
+        let start = id.batch * self.lanes;
+        &self.cells[start..(start + self.lanes).min(self.cells.len())]
+    }
+
+    /// Lane-steps the units `ids` take (burn-in included; the burn-in's share estimated as
+    /// at most 10 % of a run).
+    pub fn lane_steps(&self, ids: &[UnitId]) -> u64 {
+        ids.iter()
+            .map(|&id| {
+                let run = self.runs[id.run];
+                (run.duration * 1.1 / self.spec.dt) as u64
+                    * (self.cells_of(id).len() * self.spec.runs) as u64
+            })
+            .sum()
+    }
+
+    /// A fingerprint of everything the units' bits depend on: units of two plans with the
+    /// same fingerprint can be put together.
+    pub fn fingerprint(&self) -> u64 {
+        let s = &self.spec;
+        let mut words: Vec<u64> =
+            vec![self.cells.len() as u64, self.lanes as u64, s.runs as u64, s.seed];
+        for &(ks, cs) in &self.cells {
+            words.extend([ks.to_bits(), cs.to_bits()]);
         }
+        for (run, (burn_in, _)) in self.runs.iter().zip(&self.prepared) {
+            words.extend([run.law as u64, run.duration.to_bits(), burn_in.to_bits()]);
+        }
+        let v = s.vehicle;
+        words.extend(
+            [v.ms, v.mu, v.kt, s.dt, s.bounds.floor(), s.bounds.ceiling()].map(f64::to_bits),
+        );
+        words.extend([s.spectral.record_hz, s.spectral.band_hz].map(f64::to_bits));
+        words.push(s.spectral.max_segment as u64);
+        words.extend([s.scheme as u64, s.variance_reduction as u64]);
+        words.push(s.road.reference_psd(s.dt).to_bits());
+        let text = format!("{}{}", s.road.name(), env!("CARGO_PKG_VERSION"));
+        words.extend(text.bytes().map(u64::from));
+        words.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &w| (h ^ w).wrapping_mul(0x1000_0000_01b3))
     }
-    Ok(MapResult {
-        spec: spec.clone(),
-        exact,
-        maps,
-        companions: companion_maps,
-        threads: rayon::current_num_threads(),
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+
+    /// Computes the units `ids` on the current threads, calling `done(result)` as each
+    /// finishes (from worker threads) and `progress(lane_steps)` as batches finish runs.
+    ///
+    /// # Errors
+    /// A blow-up (naming the point): the first in unit order.
+    pub fn run_units(
+        &self,
+        ids: &[UnitId],
+        progress: &(dyn Fn(u64) + Sync),
+        done: &(dyn Fn(&UnitResult) + Sync),
+    ) -> Result<Vec<UnitResult>, SimError> {
+        // One job per run that has units here: its decimated roads are shared by them.
+        let mut jobs: Vec<Option<LawJob>> = (0..self.runs.len()).map(|_| None).collect();
+        for &id in ids {
+            if jobs[id.run].is_none() {
+                let params = self.spec.sim_params(self.runs[id.run]);
+                let (burn_in, _) = self.prepared[id.run];
+                jobs[id.run] =
+                    Some(LawJob::new(self.spec.vehicle, &params, &self.spec.spectral, burn_in)?);
+            }
+        }
+        let results: Vec<Result<UnitResult, SimError>> = ids
+            .par_iter()
+            .map(|&id| {
+                let job = jobs[id.run].as_ref().expect("a job per run");
+                let (cells, timing) = job.run(self.cells_of(id), progress)?;
+                let r = UnitResult { id, cells, timing };
+                done(&r);
+                Ok(r)
+            })
+            .collect();
+        let mut out = Vec::with_capacity(results.len());
+        for r in results {
+            out.push(r?);
+        }
+        // The roads' decimation belongs to the run, not to a unit: charged to its first unit.
+        for (run, job) in jobs.iter().enumerate() {
+            if let (Some(job), Some(first)) = (job, out.iter_mut().find(|u| u.id.run == run)) {
+                first.timing.decimate_s = job.timing().decimate_s;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Puts every unit of the map together: each law's cells in grid order, the control
+    /// variate applied, `seconds` the wall time to report.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming the missing or repeated units.
+    pub fn assemble(
+        &self,
+        mut results: Vec<UnitResult>,
+        seconds: f64,
+    ) -> Result<MapResult, SimError> {
+        results.sort_by_key(|r| r.id);
+        let want = self.units();
+        let got: Vec<UnitId> = results.iter().map(|r| r.id).collect();
+        if got != want {
+            let missing = want.iter().filter(|u| !got.contains(u)).count();
+            return Err(invalid(
+                "units",
+                format!("{} of {} (missing {missing})", got.len(), want.len()),
+                "every unit of the map exactly once",
+            ));
+        }
+        let plan = self.spec.spectral.plan(self.spec.dt)?;
+        let mut maps: Vec<ControllerMap> = Vec::with_capacity(self.runs.len());
+        let mut results = results.into_iter().peekable();
+        for (index, (&run, &(burn_in, transient))) in
+            self.runs.iter().zip(&self.prepared).enumerate()
+        {
+            let burn_steps = plan.burn_steps(burn_in, self.spec.dt);
+            let (steps, _, segment) = plan.records(run.duration, self.spec.dt, "duration")?;
+            let mut cells = Vec::with_capacity(self.cells.len());
+            let mut timing = Timing::default();
+            while let Some(r) = results.next_if(|r| r.id.run == index) {
+                timing.simulate_s += r.timing.simulate_s;
+                timing.decimate_s += r.timing.decimate_s;
+                timing.spectral_s += r.timing.spectral_s;
+                cells.extend(r.cells);
+            }
+            maps.push(ControllerMap {
+                control: run.law,
+                duration: run.duration,
+                burn_in: burn_steps as f64 * self.spec.dt,
+                cells,
+                max_hz: plan.max_hz(),
+                resolution_hz: 1.0 / (segment as f64 * plan.dt_d),
+                steps: (burn_steps, steps),
+                timing,
+                reference: None,
+                transient,
+            });
+        }
+        let companion_maps = maps.split_off(self.spec.laws.len());
+        if self.spec.variance_reduction == VarianceReduction::ControlVariate {
+            // Owned, since the semi-active maps beside them in `maps` are corrected in place.
+            let passive: Vec<ControllerMap> = maps
+                .iter()
+                .filter(|m| m.control == Control::Passive)
+                .chain(&companion_maps)
+                .cloned()
+                .collect();
+            for m in maps.iter_mut().filter(|m| m.control.is_semi_active()) {
+                let p = passive
+                    .iter()
+                    .find(|p| p.duration == m.duration)
+                    .expect("a passive map of every semi-active duration");
+                let (burn_steps, steps) = m.steps;
+                let refs = variance::passive_references(
+                    self.spec.vehicle,
+                    &self.cells,
+                    self.spec.scheme,
+                    self.spec.dt,
+                    &*self.spec.road,
+                    burn_steps,
+                    steps,
+                )?;
+                for ((semi, pc), r) in m.cells.iter_mut().zip(&p.cells).zip(&refs) {
+                    variance::apply(semi, pc, r);
+                }
+                m.reference = Some(refs);
+            }
+        }
+        Ok(MapResult {
+            spec: self.spec.clone(),
+            exact: self.exact.clone(),
+            maps,
+            companions: companion_maps,
+            threads: rayon::current_num_threads(),
+            seconds,
+        })
+    }
 }

@@ -207,14 +207,13 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     for m in &result.maps {
         let _ = writeln!(
             md,
-            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins, {:.1} s wall; \
+            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins; \
              thread time {:.1} s simulation, {:.1} s road decimation, {:.1} s spectral ({:.0} % decimation + spectral){}",
             m.control.name(),
             m.duration,
             m.burn_in,
             m.max_hz,
             m.resolution_hz,
-            m.seconds,
             m.timing.simulate_s,
             m.timing.decimate_s,
             m.timing.spectral_s,
@@ -421,7 +420,6 @@ fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<
             "burn_in_s": m.burn_in,
             "max_hz": m.max_hz,
             "resolution_hz": m.resolution_hz,
-            "seconds": m.seconds,
             "thread_seconds": {
                 "simulate": m.timing.simulate_s,
                 "decimate": m.timing.decimate_s,
