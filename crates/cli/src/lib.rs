@@ -9,3 +9,4 @@
 pub mod format;
 pub mod map;
 pub mod target;
+pub mod units;

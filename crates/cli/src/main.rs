@@ -5,10 +5,13 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
 use ridemap::format::sig;
-use ridemap::map::{self, MapConfig};
+use ridemap::map::{self, MapConfig, Provenance};
+use ridemap::target::Target;
+use ridemap::units;
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::Scheme;
+use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
 use ridemap_engine::model::{PeakSearch, QuarterCarParams};
 use ridemap_engine::spec::study_road;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, invalid};
@@ -49,6 +52,9 @@ enum Command {
     /// 1200 s), bounds 0.5 / 1.5, every law.
     #[command(after_long_help = map_settings())]
     Map(MapArgs),
+    /// Puts the shards of one map (`map --shard I/N`) together: the same products as one
+    /// run of the map, bit for bit.
+    Merge(MergeArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
         /// Damper law.
@@ -233,6 +239,28 @@ struct MapArgs {
     /// Replace an existing output directory.
     #[arg(long)]
     force: bool,
+    /// Continue a run into the same --out that was killed: the work units it finished are
+    /// kept (in its staging directory) and only the rest computed; the output is the same
+    /// bits as one uninterrupted run.
+    #[arg(long)]
+    resume: bool,
+    /// Compute only shard I of N of the work units (I from 0; `auto/N` reads I from
+    /// SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX) into --out, for `ridemap merge`.
+    #[arg(long)]
+    shard: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The shards' output directories (every shard of one split, once each).
+    #[arg(required = true)]
+    shards: Vec<std::path::PathBuf>,
+    /// Output directory of the merged map.
+    #[arg(long)]
+    out: String,
+    /// Replace an existing output directory.
+    #[arg(long)]
+    force: bool,
 }
 
 fn main() -> ExitCode {
@@ -250,6 +278,7 @@ fn main() -> ExitCode {
                 bench(control, points, steps, integrator, record, json, parallelism)
             }
             Command::Map(args) => run_map(&args, parallelism, memory),
+            Command::Merge(args) => merge(&args, parallelism),
         }
     });
     match result {
@@ -326,8 +355,9 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     }
     let spec = cfg.to_spec(parallelism)?;
     memory.check(spec.memory_bytes()?)?;
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let out = std::path::PathBuf::from(&cfg.out);
-    let target = ridemap::target::Target::prepare(&out, args.force, false)?;
+    let target = ridemap::target::Target::prepare(&out, args.force, args.resume)?;
     let laws: Vec<String> =
         spec.laws.iter().map(|r| format!("{} ({} s per run)", r.law, r.duration)).collect();
     eprintln!(
@@ -346,21 +376,187 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
         )
         .expect("a valid template"),
     );
-    let result = ridemap_engine::evaluate(&spec, |total| bar.set_length(total), &|n| bar.inc(n));
+    let started = Provenance::now(&spec);
+    let t0 = std::time::Instant::now();
+    let computed = spec.parallelism.install(|| {
+        let plan = MapPlan::new(&spec)?;
+        let fingerprint = plan.fingerprint();
+        let wanted = match shard {
+            Some((i, n)) => units::shard_units(&plan, i, n),
+            None => plan.units(),
+        };
+        let done: Vec<UnitResult> = if args.resume {
+            units::load(&target.units(), &plan)
+                .into_iter()
+                .filter(|u| wanted.contains(&u.id))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let todo: Vec<UnitId> =
+            wanted.iter().filter(|id| !done.iter().any(|d| d.id == **id)).copied().collect();
+        if args.resume {
+            eprintln!(
+                "ridemap map: resuming, {} of {} work units already done",
+                done.len(),
+                wanted.len()
+            );
+        }
+        bar.set_length(plan.lane_steps(&todo));
+        let (dir, failed) = (target.units(), std::sync::Mutex::new(None));
+        let results = plan.run_units(&todo, &|n| bar.inc(n), &|u| {
+            if let Err(e) = units::save(&dir, fingerprint, u) {
+                failed.lock().expect("not poisoned").get_or_insert(e);
+            }
+        })?;
+        if let Some(e) = failed.into_inner().expect("not poisoned") {
+            return Err(e);
+        }
+        Ok((plan, done, results, wanted))
+    });
     bar.finish_and_clear();
-    let result = result?;
+    let (plan, mut done, results, wanted) = computed??;
+    done.extend(results);
+    let provenance = started.with_fingerprint(plan.fingerprint());
+    if let Some((index, count)) = shard {
+        return write_shard(target, &cfg, &plan, index, count, &wanted, &provenance);
+    }
+    let result = spec.parallelism.install(|| plan.assemble(done, t0.elapsed().as_secs_f64()))??;
     for m in &result.maps {
         if let Some(t) = &m.transient {
             eprintln!("warning: {}: {}", m.control, transient_text(t, m.duration));
         }
     }
-    let files = map::write(&result, &cfg, target)?;
+    let files = map::write(&result, &cfg, &provenance, target)?;
     let mut text =
         format!("wrote {} files to {} in {:.1} s:\n", files.len(), out.display(), result.seconds);
     for f in files {
         let _ = writeln!(text, "  {}", f.display());
     }
     Ok(text)
+}
+
+/// `ridemap merge`: checks that the shards are one split of one configuration, complete,
+/// then writes what one run would.
+fn merge(args: &MergeArgs, parallelism: Parallelism) -> Result<String, SimError> {
+    let shards: Vec<units::Shard> =
+        args.shards.iter().map(|d| units::read_shard(d)).collect::<Result<_, _>>()?;
+    let first = &shards[0];
+    for s in &shards[1..] {
+        if s.fingerprint != first.fingerprint || s.config != first.config || s.count != first.count
+        {
+            return Err(invalid(
+                "shard",
+                s.dir.display(),
+                format!(
+                    "a shard of the same map as {} (its configuration differs)",
+                    first.dir.display()
+                ),
+            ));
+        }
+    }
+    let n = first.count;
+    for i in 0..n {
+        let with: Vec<&units::Shard> = shards.iter().filter(|s| s.index == i).collect();
+        if with.len() != 1 {
+            return Err(invalid(
+                "shards",
+                format!("{} directories", shards.len()),
+                format!("each of the {n} shards once (shard {i} is given {} times)", with.len()),
+            ));
+        }
+    }
+    let mut cfg: MapConfig = serde_json::from_value(first.config.clone()).map_err(|e| {
+        invalid("shard", first.dir.display(), format!("a readable configuration ({e})"))
+    })?;
+    cfg.out = args.out.clone();
+    let spec = cfg.to_spec(parallelism)?;
+    let out = std::path::PathBuf::from(&args.out);
+    let target = Target::prepare(&out, args.force, false)?;
+    let t0 = std::time::Instant::now();
+    let result = spec.parallelism.install(|| {
+        let plan = MapPlan::new(&spec)?;
+        if format!("{:016x}", plan.fingerprint()) != first.fingerprint {
+            return Err(invalid(
+                "shard",
+                first.dir.display(),
+                "a shard made by this version of ridemap (its fingerprint differs)",
+            ));
+        }
+        let all: Vec<UnitResult> =
+            shards.iter().flat_map(|s| units::load(&s.dir.join("units"), &plan)).collect();
+        let provenance = Provenance::now(&spec).with_fingerprint(plan.fingerprint());
+        plan.assemble(all, t0.elapsed().as_secs_f64()).map(|r| (r, provenance))
+    })?;
+    let (result, provenance) = result?;
+    let files = map::write(&result, &cfg, &provenance, target)?;
+    Ok(format!("merged {n} shards into {} files in {}\n", files.len(), out.display()))
+}
+
+/// `--shard I/N`: shard `I` (from 0) of `N`; `auto/N` takes `I` from Slurm's
+/// `SLURM_ARRAY_TASK_ID` or Kubernetes' `JOB_COMPLETION_INDEX`.
+fn parse_shard(text: &str) -> Result<(usize, usize), SimError> {
+    let bad = |why: String| invalid("shard", text, why);
+    let (i, n) =
+        text.split_once('/').ok_or_else(|| bad("must be I/N, e.g. 0/4 or auto/4".into()))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| bad("N must be a whole number ≥ 1".into()))?;
+    let i: usize = if i.trim() == "auto" {
+        let from = ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX"]
+            .iter()
+            .find_map(|v| std::env::var(v).ok().map(|x| (*v, x)));
+        let (var, value) = from.ok_or_else(|| {
+            bad("auto needs SLURM_ARRAY_TASK_ID or JOB_COMPLETION_INDEX in the environment".into())
+        })?;
+        value.trim().parse().map_err(|_| bad(format!("{var} = {value} is not a whole number")))?
+    } else {
+        i.trim().parse().map_err(|_| bad("I must be a whole number or auto".into()))?
+    };
+    if i >= n {
+        return Err(bad(format!("I must be in [0, {n})")));
+    }
+    Ok((i, n))
+}
+
+/// A shard's products: its units, `shard.json` and a manifest, put in place of the target.
+fn write_shard(
+    target: Target,
+    cfg: &MapConfig,
+    plan: &MapPlan,
+    index: usize,
+    count: usize,
+    units_of: &[UnitId],
+    provenance: &Provenance,
+) -> Result<String, SimError> {
+    let product = target.product();
+    let io =
+        |e: std::io::Error| SimError::Io(format!("could not write {}: {e}", product.display()));
+    std::fs::rename(target.units(), product.join("units"))
+        .or_else(|_| std::fs::create_dir_all(product.join("units")))
+        .map_err(io)?;
+    // Without its output directory, which differs from shard to shard.
+    let config = serde_json::to_value(MapConfig { out: String::new(), ..cfg.clone() })
+        .expect("JSON of plain data");
+    units::save_shard(&product, &config, plan.fingerprint(), index, count, units_of)?;
+    let manifest = json!({
+        "ridemap_version": env!("CARGO_PKG_VERSION"),
+        "shard": index,
+        "shards": count,
+        "units": units_of.len(),
+        "provenance": provenance.json(),
+    });
+    std::fs::write(product.join("manifest.json"), json_text(&manifest)).map_err(io)?;
+    let out = target.path().to_path_buf();
+    target.commit()?;
+    Ok(format!(
+        "wrote shard {index} of {count} ({} work units) to {}\n",
+        units_of.len(),
+        out.display()
+    ))
 }
 
 fn bench(

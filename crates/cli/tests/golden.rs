@@ -28,25 +28,10 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// Every file of the map's value outputs, by path relative to the map's directory.
-fn value_files(dir: &Path) -> Vec<String> {
-    let mut files = vec!["map.csv".to_string(), "optimum.csv".to_string()];
-    let mut npy: Vec<String> = std::fs::read_dir(dir.join("npy"))
-        .unwrap()
-        .map(|e| format!("npy/{}", e.unwrap().file_name().to_string_lossy()))
-        .collect();
-    npy.sort();
-    files.extend(npy);
-    files
-}
+mod common;
 
 fn assert_same_values(want: &Path, got: &Path) {
-    let files = value_files(want);
-    assert_eq!(files, value_files(got), "the same files");
-    for f in files {
-        let (a, b) = (std::fs::read(want.join(&f)).unwrap(), std::fs::read(got.join(&f)).unwrap());
-        assert!(a == b, "{f} differs from {}", want.join(&f).display());
-    }
+    common::same_values(want, got);
 }
 
 fn map_into(dir: &Path, args: &[&str]) {

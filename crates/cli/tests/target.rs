@@ -7,19 +7,11 @@ use std::time::Duration;
 
 const SMALL: [&str; 6] = ["--points", "4", "--runs", "2", "--duration", "12"];
 
-fn ridemap_in(dir: &Path, args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ridemap"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("run ridemap")
-}
+mod common;
+use common::ridemap_in;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ridemap-target-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("target", name)
 }
 
 fn map_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {

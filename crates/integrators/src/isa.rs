@@ -76,3 +76,18 @@ impl<K: KernelOp> pulp::WithSimd for Simd<K> {
         self.0.run::<Fused>();
     }
 }
+
+/// The instruction set [`Isa::Detect`] runs the kernel with on this CPU, for provenance:
+/// `avx512`, `avx2+fma` or `baseline`.
+pub fn detected() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if pulp::x86::V4::try_new().is_some() {
+            return "avx512";
+        }
+        if pulp::x86::V3::try_new().is_some() {
+            return "avx2+fma";
+        }
+    }
+    "baseline"
+}

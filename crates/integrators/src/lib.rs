@@ -37,7 +37,7 @@ pub mod stationary;
 mod tests;
 
 pub use batch::{LANES, LaneBatch, Mode, Plant};
-pub use isa::Isa;
+pub use isa::{Isa, detected as detected_isa};
 pub use kernel::RoadRow;
 pub use outputs::{N_OUTPUTS, OUTPUTS, QuadraticOutput};
 pub use scheme::Scheme;

@@ -3,7 +3,9 @@
 
 mod config;
 pub mod figures;
+mod provenance;
 mod write;
 
 pub use config::MapConfig;
+pub use provenance::Provenance;
 pub use write::write;

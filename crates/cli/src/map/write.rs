@@ -15,8 +15,8 @@ use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
 
 use crate::format::sig;
-use crate::map::MapConfig;
 use crate::map::figures::{self, Figure};
+use crate::map::{MapConfig, Provenance};
 use crate::target::Target;
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
@@ -32,20 +32,26 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
 pub fn write(
     result: &MapResult,
     config: &MapConfig,
+    provenance: &Provenance,
     target: Target,
 ) -> Result<Vec<PathBuf>, SimError> {
-    let written = write_all(result, config, &target.product())?;
+    let written = write_all(result, config, provenance, &target.product())?;
     let out = target.path().to_path_buf();
     target.commit()?;
     Ok(written.iter().map(|f| out.join(f)).collect())
 }
 
-fn write_all(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_all(
+    result: &MapResult,
+    config: &MapConfig,
+    provenance: &Provenance,
+    dir: &Path,
+) -> Result<Vec<String>, SimError> {
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
     files.extend(write_optimum(result, dir)?);
     files.extend(write_figures(result, dir)?);
-    files.push(write_manifest(result, config, dir)?);
+    files.push(write_manifest(result, config, provenance, dir)?);
     Ok(files)
 }
 
@@ -393,7 +399,12 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     Ok(files)
 }
 
-fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<String, SimError> {
+fn write_manifest(
+    result: &MapResult,
+    config: &MapConfig,
+    provenance: &Provenance,
+    dir: &Path,
+) -> Result<String, SimError> {
     let mut units = serde_json::Map::new();
     units.insert("k_s".into(), json!("N/m"));
     units.insert("c_s".into(), json!("N·s/m"));
@@ -407,6 +418,7 @@ fn write_manifest(result: &MapResult, config: &MapConfig, dir: &Path) -> Result<
     units.insert("*_exact".into(), json!("analytic, passive"));
     let manifest = json!({
         "ridemap_version": env!("CARGO_PKG_VERSION"),
+        "provenance": provenance.json(),
         "config": config,
         "seed": result.spec.seed,
         "threads": result.threads,

@@ -1,0 +1,246 @@
+//! Work units on disk: the checkpoints a long map keeps as it goes (for `--resume`) and the
+//! products of a shard (for `ridemap merge`).
+//!
+//! A unit is one JSON file, `r<run>-b<batch>.json`, written to a temporary name and renamed,
+//! so a file that exists is complete. Every number is stored as the bits of its `f64`
+//! (`u64`), so a unit read back is the unit computed, bit for bit; the plan's fingerprint
+//! in each file keeps units of another configuration out.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use ridemap_engine::cells::{CellEstimate, Timing};
+use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
+use ridemap_engine::objectives::PerObjective;
+use ridemap_engine::{ObjectiveEstimate, SimError, invalid};
+use serde_json::{Value, json};
+
+fn bits(v: f64) -> Value {
+    json!(v.to_bits())
+}
+
+fn float(v: &Value) -> Option<f64> {
+    v.as_u64().map(f64::from_bits)
+}
+
+fn file_name(id: UnitId) -> String {
+    format!("r{}-b{}.json", id.run, id.batch)
+}
+
+/// The unit as JSON, with the plan's fingerprint.
+fn to_json(fingerprint: u64, u: &UnitResult) -> Value {
+    let cells: Vec<Value> = u
+        .cells
+        .iter()
+        .map(|c| {
+            let objectives: Vec<Value> = c
+                .objectives
+                .iter()
+                .map(|(o, e)| {
+                    json!({
+                        "name": o.name,
+                        "value": bits(e.value),
+                        "se": bits(e.se),
+                        "per_run": e.per_run.iter().map(|&v| v.to_bits()).collect::<Vec<_>>(),
+                    })
+                })
+                .collect();
+            json!({
+                "ks": bits(c.ks),
+                "cs": bits(c.cs),
+                "coherence": bits(c.coherence),
+                "objectives": objectives,
+            })
+        })
+        .collect();
+    json!({
+        "fingerprint": format!("{fingerprint:016x}"),
+        "run": u.id.run,
+        "batch": u.id.batch,
+        "timing": [bits(u.timing.simulate_s), bits(u.timing.decimate_s), bits(u.timing.spectral_s)],
+        "cells": cells,
+    })
+}
+
+/// The unit a JSON value holds, if it is one of `fingerprint`'s.
+fn from_json(fingerprint: u64, v: &Value) -> Option<UnitResult> {
+    if v["fingerprint"].as_str()? != format!("{fingerprint:016x}") {
+        return None;
+    }
+    let id = UnitId { run: v["run"].as_u64()? as usize, batch: v["batch"].as_u64()? as usize };
+    let t = v["timing"].as_array()?;
+    let timing = Timing {
+        simulate_s: float(t.first()?)?,
+        decimate_s: float(t.get(1)?)?,
+        spectral_s: float(t.get(2)?)?,
+    };
+    let mut cells = Vec::new();
+    for c in v["cells"].as_array()? {
+        let objectives = c["objectives"].as_array()?;
+        let estimates = PerObjective::try_from_fn(|o| {
+            let e = objectives.iter().find(|e| e["name"].as_str() == Some(o.name)).ok_or(())?;
+            let per_run = e["per_run"]
+                .as_array()
+                .ok_or(())?
+                .iter()
+                .map(|r| float(r).ok_or(()))
+                .collect::<Result<Vec<f64>, ()>>()?;
+            Ok::<_, ()>(ObjectiveEstimate {
+                value: float(&e["value"]).ok_or(())?,
+                se: float(&e["se"]).ok_or(())?,
+                per_run,
+            })
+        })
+        .ok()?;
+        cells.push(CellEstimate {
+            ks: float(&c["ks"])?,
+            cs: float(&c["cs"])?,
+            objectives: estimates,
+            coherence: float(&c["coherence"])?,
+        });
+    }
+    Some(UnitResult { id, cells, timing })
+}
+
+/// Writes `unit` into `dir` (complete or not at all: a temporary file renamed).
+///
+/// # Errors
+/// [`SimError::Io`] when the file cannot be written.
+pub fn save(dir: &Path, fingerprint: u64, unit: &UnitResult) -> Result<(), SimError> {
+    fs::create_dir_all(dir)
+        .map_err(|e| SimError::Io(format!("could not create {}: {e}", dir.display())))?;
+    let name = file_name(unit.id);
+    let tmp = dir.join(format!(".{name}.tmp"));
+    let text = serde_json::to_string(&to_json(fingerprint, unit)).expect("JSON of plain data");
+    fs::write(&tmp, text)
+        .and_then(|()| fs::rename(&tmp, dir.join(&name)))
+        .map_err(|e| SimError::Io(format!("could not write {}: {e}", dir.join(&name).display())))
+}
+
+/// Every unit of `plan` stored in `dir` (files of another configuration are ignored).
+pub fn load(dir: &Path, plan: &MapPlan) -> Vec<UnitResult> {
+    let fingerprint = plan.fingerprint();
+    let wanted = plan.units();
+    let Ok(entries) = fs::read_dir(dir) else { return Vec::new() };
+    let mut out: Vec<UnitResult> = entries
+        .filter_map(|e| {
+            let path = e.ok()?.path();
+            if path.extension()? != "json" {
+                return None;
+            }
+            let v: Value = serde_json::from_str(&fs::read_to_string(path).ok()?).ok()?;
+            from_json(fingerprint, &v).filter(|u| wanted.contains(&u.id))
+        })
+        .collect();
+    out.sort_by_key(|u| u.id);
+    out.dedup_by_key(|u| u.id);
+    out
+}
+
+/// What a shard's directory holds besides its units: the configuration it ran, its place in
+/// the split, and the plan's fingerprint.
+pub const SHARD_FILE: &str = "shard.json";
+
+/// Writes a shard's description into `dir`.
+///
+/// # Errors
+/// [`SimError::Io`] when the file cannot be written.
+pub fn save_shard(
+    dir: &Path,
+    config: &Value,
+    fingerprint: u64,
+    index: usize,
+    count: usize,
+    units: &[UnitId],
+) -> Result<(), SimError> {
+    let v = json!({
+        "ridemap_version": env!("CARGO_PKG_VERSION"),
+        "fingerprint": format!("{fingerprint:016x}"),
+        "shard": index,
+        "shards": count,
+        "units": units.iter().map(|u| [u.run, u.batch]).collect::<Vec<_>>(),
+        "config": config,
+    });
+    let path = dir.join(SHARD_FILE);
+    fs::write(&path, serde_json::to_string_pretty(&v).expect("JSON of plain data"))
+        .map_err(|e| SimError::Io(format!("could not write {}: {e}", path.display())))
+}
+
+/// A shard directory as `ridemap merge` reads it.
+#[derive(Debug, Clone)]
+pub struct Shard {
+    /// Where it is.
+    pub dir: PathBuf,
+    /// Its index and the number of shards.
+    pub index: usize,
+    /// The number of shards of the split.
+    pub count: usize,
+    /// The plan's fingerprint, hex.
+    pub fingerprint: String,
+    /// The configuration it ran (the map's settings).
+    pub config: Value,
+}
+
+/// Reads `dir/shard.json`.
+///
+/// # Errors
+/// [`SimError::InvalidSetting`] naming the directory when it is not a shard's.
+pub fn read_shard(dir: &Path) -> Result<Shard, SimError> {
+    let bad =
+        |why: &str| invalid("shard", dir.display(), format!("a shard's output directory ({why})"));
+    let text = fs::read_to_string(dir.join(SHARD_FILE))
+        .map_err(|e| bad(&format!("no {SHARD_FILE}: {e}")))?;
+    let v: Value =
+        serde_json::from_str(&text).map_err(|e| bad(&format!("{SHARD_FILE} unreadable: {e}")))?;
+    let field = |k: &str| {
+        v[k].as_u64().map(|x| x as usize).ok_or_else(|| bad(&format!("no `{k}` in {SHARD_FILE}")))
+    };
+    Ok(Shard {
+        dir: dir.to_path_buf(),
+        index: field("shard")?,
+        count: field("shards")?,
+        fingerprint: v["fingerprint"].as_str().ok_or_else(|| bad("no fingerprint"))?.to_string(),
+        config: v["config"].clone(),
+    })
+}
+
+/// The units of shard `index` of `count`: every `count`-th unit of the plan, from the
+/// `index`-th, so shards have equal shares of every law.
+pub fn shard_units(plan: &MapPlan, index: usize, count: usize) -> Vec<UnitId> {
+    plan.units()
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % count == index)
+        .map(|(_, u)| u)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit read back is the unit written, bit for bit, and files of another fingerprint
+    /// are not read.
+    #[test]
+    fn units_round_trip_bit_for_bit() {
+        let cell = CellEstimate {
+            ks: 1e3,
+            cs: 0.1 + 0.2,
+            objectives: PerObjective::from_fn(|o| ObjectiveEstimate {
+                value: 1.0 / 3.0 + o.name.len() as f64,
+                se: f64::MIN_POSITIVE,
+                per_run: vec![std::f64::consts::PI, -0.0, 1e-300],
+            }),
+            coherence: 0.999_999_999_999_9,
+        };
+        let unit = UnitResult {
+            id: UnitId { run: 2, batch: 7 },
+            cells: vec![cell.clone(), cell],
+            timing: Timing { simulate_s: 1.5, decimate_s: 0.25, spectral_s: 0.125 },
+        };
+        let v = to_json(42, &unit);
+        let back: Value = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+        assert_eq!(from_json(42, &back), Some(unit));
+        assert_eq!(from_json(43, &back), None);
+    }
+}

@@ -1,0 +1,40 @@
+//! Helpers the CLI's integration tests share.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// `ridemap ARGS` run in `dir`.
+pub fn ridemap_in(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ridemap"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run ridemap")
+}
+
+/// A fresh, empty scratch directory for one test.
+pub fn scratch(kind: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ridemap-{kind}-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// map.csv, optimum.csv and every npy grid of the map in `b` equal `a`'s, byte for byte.
+pub fn same_values(a: &Path, b: &Path) {
+    let list = |d: &Path| {
+        let mut npy: Vec<String> = std::fs::read_dir(d.join("npy"))
+            .unwrap()
+            .map(|e| format!("npy/{}", e.unwrap().file_name().to_string_lossy()))
+            .collect();
+        npy.sort();
+        [vec!["map.csv".to_string(), "optimum.csv".to_string()], npy].concat()
+    };
+    let files = list(a);
+    assert_eq!(files, list(b), "the same files");
+    for f in files {
+        let (x, y) = (std::fs::read(a.join(&f)).unwrap(), std::fs::read(b.join(&f)).unwrap());
+        assert!(x == y, "{f} of {} differs from {}", b.display(), a.display());
+    }
+}
