@@ -22,7 +22,7 @@ use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use ridemap_engine::{SimError, invalid};
+use ridemap_engine::SimError;
 
 /// The staging directory's subdirectory for the finished products.
 const PRODUCT: &str = "product";
@@ -40,8 +40,12 @@ pub struct Target {
     _lock: File,
 }
 
-fn bad(out: &Path, allowed: impl Into<String>) -> SimError {
-    invalid("out", out.display(), allowed)
+fn bad(out: &Path, need: impl Into<String>) -> SimError {
+    SimError::Unusable {
+        field: "out".into(),
+        value: out.display().to_string(),
+        reason: format!("it must be {}", need.into()),
+    }
 }
 
 fn io_failure(what: &str, path: &Path, e: std::io::Error) -> SimError {

@@ -21,6 +21,17 @@ pub enum SimError {
         /// The allowed range.
         allowed: String,
     },
+    /// A path or resource given cannot be used (it exists as the wrong kind, is busy, or
+    /// cannot be made).
+    #[error("`{field}` = {value} cannot be used: {reason}")]
+    Unusable {
+        /// The setting's name.
+        field: String,
+        /// The value given.
+        value: String,
+        /// Why, and what would do.
+        reason: String,
+    },
     /// A model parameter is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),

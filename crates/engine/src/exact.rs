@@ -90,7 +90,12 @@ impl<'a> PassiveSolution<'a> {
             })
             .collect();
         let rows: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
-        let p = linalg::continuous_guarded(&a, &q, &rows)?;
+        let p = match linalg::continuous_guarded(&a, &q, &rows) {
+            Err(ModelError::SingularLyapunov) => {
+                return Err(self.car.inaccurate("x_s", f64::INFINITY, f64::INFINITY));
+            }
+            other => other?,
+        };
         Ok(cell.get_or_init(|| p))
     }
 

@@ -2,6 +2,9 @@
 
 use crate::error::{SimError, invalid};
 
+/// The most threads a pool is given.
+pub const MAX_THREADS: usize = 1024;
+
 /// How work is spread over threads. Results are the same bits either way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Parallelism {
@@ -20,7 +23,9 @@ impl Parallelism {
     /// [`SimError::InvalidSetting`] naming `threads` for zero threads.
     pub fn validate(self) -> Result<(), SimError> {
         match self {
-            Parallelism::Threads(0) => Err(invalid("threads", 0, "must be ≥ 1")),
+            Parallelism::Threads(n) if !(1..=MAX_THREADS).contains(&n) => {
+                Err(invalid("threads", n, format!("must be in [1, {MAX_THREADS}]")))
+            }
             _ => Ok(()),
         }
     }

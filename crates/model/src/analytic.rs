@@ -169,7 +169,9 @@ impl QuarterCar {
         Err(self.inaccurate(output, bound, sol.kappa))
     }
 
-    fn inaccurate(&self, output: &'static str, bound: f64, kappa: f64) -> ModelError {
+    /// The error for an exact `output` of this car that would carry `bound` of relative
+    /// error (infinite where the system could not be solved).
+    pub fn inaccurate(&self, output: &'static str, bound: f64, kappa: f64) -> ModelError {
         let p = self.params();
         ModelError::Inaccurate {
             output,
