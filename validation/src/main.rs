@@ -158,6 +158,7 @@ fn run() -> Result<bool> {
             );
             let at = |o: &ridemap_engine::objectives::Objective| {
                 expected[o.output().and_then(|q| q.index()).expect("an accumulated output")]
+                    .expect("stationary on the white road")
             };
             for (quantity, ex, sch, e, se) in [
                 ("ms_disp", exact.0, at(&MS_DISP), disp.value, disp.se),

@@ -77,7 +77,8 @@ pub fn run(quick: bool, out_dir: &Path, parallelism: Parallelism) -> Result<bool
         let qc = car.at(c.ks, c.cs).build()?;
         let (rms_exact, _) = qc.mean_squares()?;
         let sums = scheme_expectation(&qc, scheme, params.dt, &*params.road, burn_steps, steps)?;
-        let ms_expected = sums[MS_DISP.output().and_then(|o| o.index()).expect("accumulated")];
+        let ms_expected = sums[MS_DISP.output().and_then(|o| o.index()).expect("accumulated")]
+            .expect("x_s is stationary on the white road");
         let (ms, rms, road) = (c.get(&MS_DISP), c.get(&RMS_H1), c.get(&ROADHOLD));
         let reference = SchemeReference::new(&qc, scheme, params.dt, info.max_hz)?;
         let band = reference.band_rms_h1;

@@ -43,14 +43,16 @@ impl SchemeReference {
     /// The scheme's exact answer for objective `o` as the map estimates it, with `sums`
     /// the exact expectations of the time-domain estimators
     /// (`ridemap_engine::exact::scheme_expectation`); `None` where none is computed here.
-    pub fn value(&self, o: &Objective, sums: &[f64; N_OUTPUTS]) -> Option<f64> {
+    pub fn value(&self, o: &Objective, sums: &[Option<f64>; N_OUTPUTS]) -> Option<f64> {
         let peak = |r: Response| if r.on_wheel() { self.roadhold } else { self.peak_h1 };
         match o.estimand {
             Estimand::BandIntegralSq { response: Response::H1, .. } => Some(self.band_rms_h1),
             Estimand::BandIntegralSq { .. } => None,
             Estimand::PeakValue { response, .. } => Some(peak(response).value),
             Estimand::PeakHz { response, .. } => Some(peak(response).hz),
-            Estimand::MeanSquare(out) => out.index().map(|k| sums[k]),
+            Estimand::MeanSquare(out) => out.index().and_then(|k| sums[k]),
+            // The physical ride study's objectives are not the study's.
+            _ => None,
         }
     }
 }

@@ -13,7 +13,7 @@ use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
 use ridemap_engine::model::{PeakSearch, QuarterCarParams};
-use ridemap_engine::spec::study_road;
+use ridemap_engine::objectives::ACC_W_RMS;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, invalid};
 use serde_json::json;
 
@@ -41,6 +41,8 @@ enum Command {
     Analytic {
         #[command(flatten)]
         car: CarArgs,
+        #[command(flatten)]
+        road: RoadArgs,
         /// Print one JSON object instead of a table.
         #[arg(long)]
         json: bool,
@@ -109,10 +111,74 @@ impl CarArgs {
     }
 }
 
+/// The road of `analytic` and `simulate`.
+#[derive(Debug, Args)]
+struct RoadArgs {
+    /// Road model: white (the study's), iso8608:A … iso8608:H (ISO 8608 classes at
+    /// --speed), or iso8608 with --gd0 (a measured road).
+    #[arg(long, default_value = "white")]
+    road: String,
+    /// Vehicle speed on an ISO 8608 road: 80km/h, 22.2m/s or a number of m/s (default
+    /// 80km/h).
+    #[arg(long)]
+    speed: Option<String>,
+    /// Low-frequency cut-off of an ISO 8608 road, cycle/m; 0 for the pure velocity-white
+    /// road (default 0.011).
+    #[arg(long, allow_negative_numbers = true)]
+    cutoff: Option<f64>,
+    /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
+    #[arg(long, allow_negative_numbers = true)]
+    gd0: Option<f64>,
+}
+
+impl RoadArgs {
+    /// The road, through the map's settings (the same names, ranges and errors).
+    fn road(&self) -> Result<std::sync::Arc<dyn ridemap_engine::roads::RoadModel>, SimError> {
+        let mut cfg = MapConfig::default();
+        self.apply(&mut cfg.road)?;
+        let road = cfg.road_at(0)?;
+        if !road.physical() {
+            for (field, value) in [
+                ("speed", self.speed.clone()),
+                ("cutoff", self.cutoff.map(|v| v.to_string())),
+                ("gd0", self.gd0.map(|v| v.to_string())),
+            ] {
+                if let Some(value) = value {
+                    return Err(invalid(
+                        field,
+                        value,
+                        format!(
+                            "applies to a physical road only (road = {}): choose one such as \
+                             --road iso8608:C",
+                            self.road
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(road)
+    }
+
+    fn apply(&self, road: &mut map::RoadConfig) -> Result<(), SimError> {
+        road.model = self.road.clone();
+        if let Some(s) = &self.speed {
+            if s.contains(',') {
+                return Err(invalid("speed", s, "must be one speed here (a sweep is for `map`)"));
+            }
+            road.speed = Some(map::Speeds::One(map::SpeedText::Text(s.clone())));
+        }
+        road.cutoff = self.cutoff.or(road.cutoff);
+        road.gd0 = self.gd0.or(road.gd0);
+        Ok(())
+    }
+}
+
 #[derive(Debug, Args)]
 struct SimulateArgs {
     #[command(flatten)]
     car: CarArgs,
+    #[command(flatten)]
+    road: RoadArgs,
     /// Damper law.
     #[arg(long, default_value = "passive", help = law_help())]
     control: Control,
@@ -233,6 +299,30 @@ struct MapArgs {
     /// Semi-active variance reduction: none or control-variate (default none).
     #[arg(long)]
     variance_reduction: Option<String>,
+    /// Road model: white (the study's, the default), iso8608:A … iso8608:H (ISO 8608
+    /// classes at --speed), or iso8608 with --gd0 (a measured road).
+    #[arg(long)]
+    road: Option<String>,
+    /// Vehicle speed on an ISO 8608 road: 80km/h, 22.2m/s or a number of m/s; a
+    /// comma-separated list maps each speed (a sweep) (default 80km/h).
+    #[arg(long, value_delimiter = ',')]
+    speed: Option<Vec<String>>,
+    /// Low-frequency cut-off of an ISO 8608 road, cycle/m; 0 for the pure velocity-white
+    /// road (default 0.011).
+    #[arg(long, allow_negative_numbers = true)]
+    cutoff: Option<f64>,
+    /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
+    #[arg(long, allow_negative_numbers = true)]
+    gd0: Option<f64>,
+    /// Most static deflection M_s g / k_s, m: constrained optima beside the others.
+    #[arg(long, allow_negative_numbers = true)]
+    max_sag: Option<f64>,
+    /// Working space, m: 3 × travel_rms must fit it (constrained optima).
+    #[arg(long, allow_negative_numbers = true)]
+    max_travel: Option<f64>,
+    /// Most Gaussian probability that the tyre lifts off (constrained optima).
+    #[arg(long, allow_negative_numbers = true)]
+    max_lift_off: Option<f64>,
     /// Output directory (default ridemap-out); an existing one is refused without --force.
     #[arg(long)]
     out: Option<String>,
@@ -269,7 +359,7 @@ fn main() -> ExitCode {
     let result = parallelism.validate().and_then(|()| {
         let memory = Memory::from_flag(cli.max_memory.as_deref())?;
         match cli.command {
-            Command::Analytic { car, json } => analytic(&car, json),
+            Command::Analytic { car, road, json } => analytic(&car, &road, json),
             Command::Simulate(args) => simulate(&args, parallelism, memory),
             Command::Bench { control, points, steps, integrator, record, json } => {
                 if points <= ridemap_engine::bench::MAX_POINTS {
@@ -353,6 +443,35 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     if let Some(v) = &args.variance_reduction {
         cfg.variance_reduction = v.clone();
     }
+    if let Some(v) = &args.road {
+        cfg.road.model = v.clone();
+    }
+    if let Some(v) = &args.speed {
+        let list: Vec<map::SpeedText> = v.iter().map(|s| map::SpeedText::Text(s.clone())).collect();
+        cfg.road.speed = Some(if list.len() == 1 {
+            map::Speeds::One(list[0].clone())
+        } else {
+            map::Speeds::Many(list)
+        });
+    }
+    if let Some(v) = args.cutoff {
+        cfg.road.cutoff = Some(v);
+    }
+    if let Some(v) = args.gd0 {
+        cfg.road.gd0 = Some(v);
+    }
+    if let Some(v) = args.max_sag {
+        cfg.max_sag = Some(v);
+    }
+    if let Some(v) = args.max_travel {
+        cfg.max_travel = Some(v);
+    }
+    if let Some(v) = args.max_lift_off {
+        cfg.max_lift_off = Some(v);
+    }
+    if cfg.is_sweep() {
+        return run_sweep(args, &cfg, parallelism, memory);
+    }
     let spec = cfg.to_spec(parallelism)?;
     memory.check(spec.memory_bytes()?)?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -369,13 +488,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
         cfg.integrator,
         cfg.dt
     );
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{elapsed_precise} [{wide_bar}] {percent:>3}% lane-steps, ETA {eta}",
-        )
-        .expect("a valid template"),
-    );
+    let bar = progress_bar();
     let started = Provenance::now(&spec);
     let t0 = std::time::Instant::now();
     let computed = spec.parallelism.install(|| {
@@ -434,6 +547,114 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
         let _ = writeln!(text, "  {}", f.display());
     }
     Ok(text)
+}
+
+/// `ridemap map` over several speeds: one map per speed into its own directory of the
+/// target, from the same seeds, and each law's optimum against speed beside them; the
+/// target is put in place once, with everything.
+fn run_sweep(
+    args: &MapArgs,
+    cfg: &MapConfig,
+    parallelism: Parallelism,
+    memory: Memory,
+) -> Result<String, SimError> {
+    if args.resume || args.shard.is_some() {
+        return Err(invalid(
+            if args.resume { "resume" } else { "shard" },
+            args.shard.clone().unwrap_or_else(|| "true".into()),
+            "applies to one map: run a speed sweep's speeds one at a time (--speed V) to \
+             resume or shard them",
+        ));
+    }
+    let speeds = cfg.speeds()?;
+    let mut specs = Vec::with_capacity(speeds.len());
+    for i in 0..speeds.len() {
+        let spec = cfg.to_spec_at(parallelism, i)?;
+        memory.check(spec.memory_bytes()?)?;
+        specs.push(spec);
+    }
+    let out = std::path::PathBuf::from(&cfg.out);
+    let target = Target::prepare(&out, args.force, false)?;
+    let product = target.product();
+    let t0 = std::time::Instant::now();
+    let mut maps = Vec::with_capacity(specs.len());
+    let mut files = Vec::new();
+    for (spec, (mps, label)) in specs.iter().zip(&speeds) {
+        eprintln!(
+            "ridemap map: {} at {label} ({} m/s): {} × {} cells, {} runs, {}",
+            spec.road.name(),
+            sig(*mps, 4),
+            cfg.points,
+            cfg.points,
+            cfg.runs,
+            spec.laws
+                .iter()
+                .map(|r| format!("{} ({} s per run)", r.law, r.duration))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        let started = Provenance::now(spec);
+        let t = std::time::Instant::now();
+        let bar = progress_bar();
+        let result = spec.parallelism.install(|| {
+            let plan = MapPlan::new(spec)?;
+            let units = plan.units();
+            bar.set_length(plan.lane_steps(&units));
+            let results = plan.run_units(&units, &|n| bar.inc(n), &|_| {})?;
+            let provenance = started.with_fingerprint(plan.fingerprint());
+            plan.assemble(results, t.elapsed().as_secs_f64()).map(|r| (r, provenance))
+        })?;
+        bar.finish_and_clear();
+        let (result, provenance) = result?;
+        for m in &result.maps {
+            if let Some(tr) = &m.transient {
+                eprintln!("warning: {label}: {}: {}", m.control, transient_text(tr, m.duration));
+            }
+        }
+        let dir = format!("speed-{}", label.replace(['/', '.'], "_"));
+        let one = MapConfig {
+            road: map::RoadConfig {
+                speed: Some(map::Speeds::One(map::SpeedText::Mps(*mps))),
+                ..cfg.road.clone()
+            },
+            ..cfg.clone()
+        };
+        let sub = product.join(&dir);
+        std::fs::create_dir_all(&sub)
+            .map_err(|e| SimError::Io(format!("could not create {}: {e}", sub.display())))?;
+        for f in map::write_all(&result, &one, &provenance, &sub)? {
+            files.push(format!("{dir}/{f}"));
+        }
+        maps.push(map::sweep::SpeedMap { mps: *mps, label: label.clone(), dir, result });
+    }
+    let provenance = Provenance::now(&specs[0]);
+    files.extend(map::sweep::write_sweep(&maps, cfg, &provenance, &product)?);
+    target.commit()?;
+    let mut text = format!(
+        "wrote {} files for {} speeds to {} in {:.1} s; each law's optimum against speed in \
+         {}:\n",
+        files.len(),
+        maps.len(),
+        out.display(),
+        t0.elapsed().as_secs_f64(),
+        out.join("summary.md").display()
+    );
+    for f in files.iter().filter(|f| !f.contains('/') || f.starts_with("figures/")) {
+        let _ = writeln!(text, "  {}", out.join(f).display());
+    }
+    Ok(text)
+}
+
+/// The map's progress bar (on stderr), empty until its length is set.
+fn progress_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{wide_bar}] {percent:>3}% lane-steps, ETA {eta}",
+        )
+        .expect("a valid template"),
+    );
+    bar
 }
 
 /// `ridemap merge`: checks that the shards are one split of one configuration, complete,
@@ -605,9 +826,9 @@ fn bench(
     }
 }
 
-fn analytic(args: &CarArgs, json: bool) -> Result<String, SimError> {
+fn analytic(args: &CarArgs, road_args: &RoadArgs, json: bool) -> Result<String, SimError> {
     let car = args.params().build()?;
-    let road = study_road();
+    let road = road_args.road()?;
     let search = PeakSearch::default();
     let values = PassiveSolution::new(car, &*road, &search).values()?;
     let modes = car.modes()?;
@@ -628,17 +849,38 @@ fn analytic(args: &CarArgs, json: bool) -> Result<String, SimError> {
             v.insert(o.name.into(), json!(x));
         }
         v.insert("modes".into(), json!(modes));
+        v.insert("road".into(), json!(road.name()));
+        v.insert("road_description".into(), json!(road.describe()));
+        if road.physical() {
+            v.insert("comfort".into(), json!(map::comfort(values[&ACC_W_RMS])));
+        }
         return Ok(json_text(&v));
     }
     let mut text = format!(
         "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)\n",
         args.ks, args.cs, args.ms, args.mu, args.kt
     );
-    text.push_str(
-        "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n\n",
-    );
-    let rows: Vec<Vec<String>> =
-        values.iter().map(|(o, &x)| output::row(o.name, x, o.unit, o.meaning)).collect();
+    if road.physical() {
+        text.push_str(&format!(
+            "Road: {}.\nExact (state space of the car, the road filter and the Wk filter + \
+             Lyapunov); RMS values in SI units.\n\n",
+            road.describe()
+        ));
+    } else {
+        text.push_str(
+            "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n\n",
+        );
+    }
+    let rows: Vec<Vec<String>> = values
+        .iter()
+        .map(|(o, &x)| {
+            let mut meaning = o.meaning.to_string();
+            if o.name == ACC_W_RMS.name {
+                meaning = format!("{meaning}; ISO 2631-1 Annex C: {}", map::comfort(x));
+            }
+            output::row(o.name, x, o.unit, &meaning)
+        })
+        .collect();
     text.push_str(&output::table(&["quantity", "value", "unit", "meaning"], &rows));
     text.push_str("\nModes (eigenvalues of A):\n");
     let rows: Vec<Vec<String>> = modes
@@ -678,8 +920,8 @@ fn simulate(
         burn_in,
         runs: args.runs,
         seed: args.seed,
+        road: args.road.road()?,
         parallelism,
-        ..SimParams::default()
     };
     let car = args.car.params().build()?;
     params.validate()?;
@@ -722,9 +964,16 @@ fn simulate(
         info.burn_in,
         args.seed
     );
-    text.push_str(
-        "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n\n",
-    );
+    if params.road.physical() {
+        text.push_str(&format!(
+            "Road: {}.\nRMS values in SI units, ± one standard error over runs.\n\n",
+            params.road.describe()
+        ));
+    } else {
+        text.push_str(
+            "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n\n",
+        );
+    }
     let mut rows = Vec::new();
     for &(o, e) in &estimates {
         rows.push(vec![

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use ridemap_engine::cells::{CellEstimate, Timing};
 use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
-use ridemap_engine::objectives::PerObjective;
+use ridemap_engine::objectives::{ObjectiveSet, PerObjective, for_road};
 use ridemap_engine::{ObjectiveEstimate, SimError, invalid};
 use serde_json::{Value, json};
 
@@ -48,7 +48,7 @@ fn to_json(fingerprint: u64, u: &UnitResult) -> Value {
             json!({
                 "ks": bits(c.ks),
                 "cs": bits(c.cs),
-                "coherence": bits(c.coherence),
+                "coherence": c.coherence.map(bits),
                 "objectives": objectives,
             })
         })
@@ -62,8 +62,9 @@ fn to_json(fingerprint: u64, u: &UnitResult) -> Value {
     })
 }
 
-/// The unit a JSON value holds, if it is one of `fingerprint`'s.
-fn from_json(fingerprint: u64, v: &Value) -> Option<UnitResult> {
+/// The unit a JSON value holds, if it is one of `fingerprint`'s, with the objectives of
+/// `set`.
+fn from_json(fingerprint: u64, set: ObjectiveSet, v: &Value) -> Option<UnitResult> {
     if v["fingerprint"].as_str()? != format!("{fingerprint:016x}") {
         return None;
     }
@@ -77,7 +78,7 @@ fn from_json(fingerprint: u64, v: &Value) -> Option<UnitResult> {
     let mut cells = Vec::new();
     for c in v["cells"].as_array()? {
         let objectives = c["objectives"].as_array()?;
-        let estimates = PerObjective::try_from_fn(|o| {
+        let estimates = PerObjective::try_from_fn(set, |o| {
             let e = objectives.iter().find(|e| e["name"].as_str() == Some(o.name)).ok_or(())?;
             let per_run = e["per_run"]
                 .as_array()
@@ -96,7 +97,10 @@ fn from_json(fingerprint: u64, v: &Value) -> Option<UnitResult> {
             ks: float(&c["ks"])?,
             cs: float(&c["cs"])?,
             objectives: estimates,
-            coherence: float(&c["coherence"])?,
+            coherence: match &c["coherence"] {
+                Value::Null => None,
+                x => Some(float(x)?),
+            },
         });
     }
     Some(UnitResult { id, cells, timing })
@@ -120,6 +124,7 @@ pub fn save(dir: &Path, fingerprint: u64, unit: &UnitResult) -> Result<(), SimEr
 /// Every unit of `plan` stored in `dir` (files of another configuration are ignored).
 pub fn load(dir: &Path, plan: &MapPlan) -> Vec<UnitResult> {
     let fingerprint = plan.fingerprint();
+    let set = for_road(&*plan.spec().road);
     let wanted = plan.units();
     let Ok(entries) = fs::read_dir(dir) else { return Vec::new() };
     let mut out: Vec<UnitResult> = entries
@@ -129,7 +134,7 @@ pub fn load(dir: &Path, plan: &MapPlan) -> Vec<UnitResult> {
                 return None;
             }
             let v: Value = serde_json::from_str(&fs::read_to_string(path).ok()?).ok()?;
-            from_json(fingerprint, &v).filter(|u| wanted.contains(&u.id))
+            from_json(fingerprint, set, &v).filter(|u| wanted.contains(&u.id))
         })
         .collect();
     out.sort_by_key(|u| u.id);
@@ -218,6 +223,7 @@ pub fn shard_units(plan: &MapPlan, index: usize, count: usize) -> Vec<UnitId> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ridemap_engine::objectives::{PHYSICAL, STUDY};
 
     /// A unit read back is the unit written, bit for bit, and files of another fingerprint
     /// are not read.
@@ -226,21 +232,35 @@ mod tests {
         let cell = CellEstimate {
             ks: 1e3,
             cs: 0.1 + 0.2,
-            objectives: PerObjective::from_fn(|o| ObjectiveEstimate {
+            objectives: PerObjective::from_fn(&STUDY, |o| ObjectiveEstimate {
                 value: 1.0 / 3.0 + o.name.len() as f64,
                 se: f64::MIN_POSITIVE,
                 per_run: vec![std::f64::consts::PI, -0.0, 1e-300],
             }),
-            coherence: 0.999_999_999_999_9,
+            coherence: Some(0.999_999_999_999_9),
         };
-        let unit = UnitResult {
-            id: UnitId { run: 2, batch: 7 },
-            cells: vec![cell.clone(), cell],
-            timing: Timing { simulate_s: 1.5, decimate_s: 0.25, spectral_s: 0.125 },
+        // A physical cell has no coherence.
+        let physical = CellEstimate {
+            objectives: PerObjective::from_fn(&PHYSICAL, |o| ObjectiveEstimate {
+                value: o.name.len() as f64 / 7.0,
+                se: 0.1,
+                per_run: vec![1.0 / 3.0, 2.0],
+            }),
+            coherence: None,
+            ..cell.clone()
         };
-        let v = to_json(42, &unit);
-        let back: Value = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
-        assert_eq!(from_json(42, &back), Some(unit));
-        assert_eq!(from_json(43, &back), None);
+        for (set, cells) in
+            [(&STUDY[..], vec![cell.clone(), cell]), (&PHYSICAL[..], vec![physical])]
+        {
+            let unit = UnitResult {
+                id: UnitId { run: 2, batch: 7 },
+                cells,
+                timing: Timing { simulate_s: 1.5, decimate_s: 0.25, spectral_s: 0.125 },
+            };
+            let v = to_json(42, &unit);
+            let back: Value = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
+            assert_eq!(from_json(42, set, &back), Some(unit));
+            assert_eq!(from_json(43, set, &back), None);
+        }
     }
 }

@@ -1,7 +1,8 @@
 //! Same values: `ridemap map` reproduces, byte for byte, the map.csv, optimum.csv and npy
 //! grids that the code before the engine moved into its own crate wrote (committed under
-//! `tests/golden/`, made by `ridemap map` at commit 2c3ea5b); and its results do not depend
-//! on the thread count.
+//! `tests/golden/`, made by `ridemap map` at commit 2c3ea5b; optimum.csv has since gained a
+//! last column, `constrained`, appended to the golden files as `false`); and its results
+//! do not depend on the thread count.
 //!
 //! The numbers are the fused-multiply-add path's (AVX2 + FMA or AVX-512, which agree bit
 //! for bit); on a CPU without FMA the kernel rounds differently (by a tested bound), so

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::Duration;
 
 const SMALL: [&str; 6] = ["--points", "4", "--runs", "2", "--duration", "12"];
 
@@ -112,7 +111,10 @@ fn kill_during_force_leaves_a_complete_old_or_new_output() {
     let (old_args, new_args) =
         (map_args("out", &["--seed", "1"]), map_args("ref", &["--seed", "2"]));
     assert!(ridemap_in(&d, &old_args).status.success());
+    let t0 = std::time::Instant::now();
     assert!(ridemap_in(&d, &new_args).status.success());
+    // How long a whole run takes here: the kills are spread over it.
+    let run = t0.elapsed();
     let (old_csv, new_csv) = (
         std::fs::read(d.join("out/map.csv")).unwrap(),
         std::fs::read(d.join("ref/map.csv")).unwrap(),
@@ -122,9 +124,9 @@ fn kill_during_force_leaves_a_complete_old_or_new_output() {
     assert_eq!(want, files(&d.join("ref")));
     let (mut saw_old, mut saw_new) = (0, 0);
     for i in 0..40u64 {
-        // Delays spread over a run's length (about 0.15 s on the dev machine), in a
-        // scrambled order, so that compute, write and swap are all hit.
-        let delay = Duration::from_micros((i * 37 % 40) * 6_000);
+        // Delays spread over 1.2 runs' length (measured above), in a scrambled order, so
+        // that compute, write and swap are all hit, and some runs finish.
+        let delay = run.mul_f64(1.2 * (i * 37 % 40) as f64 / 40.0);
         let mut child = Command::new(env!("CARGO_BIN_EXE_ridemap"))
             .current_dir(&d)
             .args(map_args("out", &["--seed", "2", "--force"]))

@@ -25,7 +25,7 @@ use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferE
 
 use crate::drive::{SharedRoad, drive, for_each_block};
 use crate::error::SimError;
-use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate};
+use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
 use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
 use crate::spec::{SimParams, SpectralPlan, SpectralSpec, Vehicle};
 
@@ -36,10 +36,11 @@ pub struct CellEstimate {
     pub ks: f64,
     /// Nominal damping, N·s/m.
     pub cs: f64,
-    /// Every registered objective.
+    /// Every objective of the road's family.
     pub objectives: PerObjective<ObjectiveEstimate>,
-    /// Mean coherence z → x_s over the band (1 for a linear system).
-    pub coherence: f64,
+    /// Mean coherence z → x_s over the band (1 for a linear system), where transfer
+    /// functions were estimated (the study's objectives).
+    pub coherence: Option<f64>,
 }
 
 impl CellEstimate {
@@ -448,8 +449,9 @@ impl LawJob {
         let dt_d = self.plan.dt_d;
         let w_max = self.plan.w_max();
         let mut pooled: Vec<Option<RunSpectra>> = (0..pts.len()).map(|_| None).collect();
-        let mut per_run: Vec<PerObjective<Vec<f64>>> =
-            (0..pts.len()).map(|_| PerObjective::from_fn(|_| Vec::with_capacity(p.runs))).collect();
+        let mut per_run: Vec<PerObjective<Vec<f64>>> = (0..pts.len())
+            .map(|_| PerObjective::from_fn(&STUDY, |_| Vec::with_capacity(p.runs)))
+            .collect();
         let norm = 1.0 / (self.steps as f64 * p.road.reference_psd(p.dt));
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
@@ -499,7 +501,7 @@ impl LawJob {
         for ((l, &(ks, cs)), runs) in pts.iter().enumerate().zip(per_run) {
             let all = pooled[l].as_ref().expect("runs ≥ 2").responses(&self.correction)?;
             let mut runs = runs.into_iter();
-            let objectives = PerObjective::try_from_fn(|o| {
+            let objectives = PerObjective::try_from_fn(&STUDY, |o| {
                 let per_run = runs.next().expect("one series per objective").1;
                 Ok::<_, SimError>(if o.is_spectral() {
                     let value = spectral_value(o, &all, w_max, ks, cs)?;
@@ -508,7 +510,7 @@ impl LawJob {
                     ObjectiveEstimate::mean_of(per_run)
                 })
             })?;
-            out.push(CellEstimate { ks, cs, objectives, coherence: all.coherence(w_max) });
+            out.push(CellEstimate { ks, cs, objectives, coherence: Some(all.coherence(w_max)) });
         }
         own.1.add(t_spectral);
         let (simulate_s, spectral_s) = (own.0.seconds(), own.1.seconds());

@@ -8,46 +8,150 @@
 use std::cell::OnceCell;
 
 use faer::Mat;
-use ridemap_integrators::outputs::{N_OUTPUTS, OUTPUTS, QuadraticOutput};
+use ridemap_integrators::outputs::{N_OUTPUTS, OUTPUTS, OutputSet, QuadraticOutput};
 use ridemap_integrators::{Scheme, stationary};
-use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar, linalg};
+use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar, StateSpace, linalg};
 use ridemap_roads::{RoadModel, ShapingFilter};
+use ridemap_spectral::Weighting;
 
 use crate::error::{SimError, invalid};
-use crate::objectives::{Estimand, Objective, PerObjective, Response};
+use crate::objectives::{
+    Estimand, Family, Objective, PerObjective, Response, TYRE_LOAD_RMS, for_road, lift_off, sag,
+};
 
-/// `[[A, b C_r], [0, A_r]]` and `[b D_r; B_r]`: the 4-state car `x' = A x + b z` (or
-/// `x_{n+1} = A x_n + b z_n`) driven by the filter's output `z`. A filter without states
-/// leaves `A` as it is and scales `b` by `D`.
-fn augment(a: &Mat<f64>, b: &[f64; 4], f: &ShapingFilter) -> (Mat<f64>, Vec<f64>) {
-    let (r, n) = (f.states(), 4 + f.states());
-    let aug = Mat::from_fn(n, n, |i, j| match (i < 4, j < 4) {
-        (true, true) => a[(i, j)],
-        (true, false) => b[i] * f.c[j - 4],
-        (false, true) => 0.0,
-        (false, false) => f.a[(i - 4) * r + (j - 4)],
-    });
-    let input = (0..n).map(|i| if i < 4 { b[i] * f.d } else { f.b[i - 4] }).collect();
-    (aug, input)
+/// The car (continuous `x' = A x + b z`, or a scheme's `x_{n+1} = A x_n + b z_n`) driven by
+/// a road filter's output `z`, as one linear system driven by the filter's white noise `ε`.
+///
+/// In **absolute** coordinates the state is `[x, ξ]`: `[[A, b C_r], [0, A_r]]` with input
+/// `[b D_r; B_r]` (a filter without states leaves `A` and scales `b` by `D_r`). A road
+/// whose sample is a filter state (`D_r = 0`, the ISO 8608 road) is composed in
+/// **relative** coordinates instead, positions measured from the road, `p = x − e z` with
+/// `e = [1, 1, 0, 0]`: since a level road displaced by `z` leaves the car at rest at
+/// `x = e z` (`A e + b = 0`, and `Φ e + Γ = e` for a consistent scheme), `p' = A p − e ż`
+/// and `p_{n+1} = Φ p_n − e (z_{n+1} − z_n)`. Road states that `ż` (or `z_{n+1} − z_n`)
+/// does not read are dropped: on the velocity-white road (cut-off 0) `z` wanders without
+/// bound, yet every output that is a difference of positions (travel, tyre deflection,
+/// acceleration) is stationary and computed from the car's states alone.
+#[derive(Debug, Clone)]
+struct Composite {
+    a: Mat<f64>,
+    b: Vec<f64>,
+    noise: f64,
+    /// Relative coordinates.
+    relative: bool,
+    /// The road filter's `C_r` over its kept states (after the car's four), if kept.
+    c_road: Option<Vec<f64>>,
+    /// The road's feed-through `D_r` (absolute coordinates only).
+    d_road: f64,
 }
 
-/// `noise · c M cᵀ` for the output `y = c x + d z` on the augmented state (`c` extended by
-/// `d C_r` on the filter's states).
-fn quadratic(c4: [f64; 4], d: f64, f: &ShapingFilter, m: &Mat<f64>) -> f64 {
-    let c: Vec<f64> = c4.iter().copied().chain(f.c.iter().map(|&cr| d * cr)).collect();
-    f.noise * linalg::quadratic_form(&c, m)
+const E: [f64; 4] = [1.0, 1.0, 0.0, 0.0];
+
+impl Composite {
+    /// `a`, `b` (the car's, continuous or discrete) with the filter `f`; `discrete` says
+    /// whether the increment is `z_{n+1} − z_n` (else `ż`).
+    fn new(a: &Mat<f64>, b: &[f64; 4], f: &ShapingFilter, discrete: bool) -> Self {
+        let r = f.states();
+        if f.d != 0.0 || r == 0 {
+            let n = 4 + r;
+            let aug = Mat::from_fn(n, n, |i, j| match (i < 4, j < 4) {
+                (true, true) => a[(i, j)],
+                (true, false) => b[i] * f.c[j - 4],
+                (false, true) => 0.0,
+                (false, false) => f.a[(i - 4) * r + (j - 4)],
+            });
+            let input = (0..n).map(|i| if i < 4 { b[i] * f.d } else { f.b[i - 4] }).collect();
+            return Self {
+                a: aug,
+                b: input,
+                noise: f.noise,
+                relative: false,
+                c_road: (r > 0).then(|| f.c.clone()),
+                d_road: f.d,
+            };
+        }
+        // The road's increment reads the filter through `C (A_r − δ I)` (δ = 1 for a step,
+        // 0 for a derivative) and the noise through `C B_r`.
+        let delta = if discrete { 1.0 } else { 0.0 };
+        let ca: Vec<f64> = (0..r)
+            .map(|j| (0..r).map(|k| f.c[k] * f.a[k * r + j]).sum::<f64>() - delta * f.c[j])
+            .collect();
+        let cb: f64 = (0..r).map(|k| f.c[k] * f.b[k]).sum();
+        let keep = ca.iter().any(|&v| v != 0.0);
+        let n = if keep { 4 + r } else { 4 };
+        let aug = Mat::from_fn(n, n, |i, j| match (i < 4, j < 4) {
+            (true, true) => a[(i, j)],
+            (true, false) => -E[i] * ca[j - 4],
+            (false, true) => 0.0,
+            (false, false) => f.a[(i - 4) * r + (j - 4)],
+        });
+        let input = (0..n).map(|i| if i < 4 { -E[i] * cb } else { f.b[i - 4] }).collect();
+        Self {
+            a: aug,
+            b: input,
+            noise: f.noise,
+            relative: true,
+            c_road: keep.then(|| f.c.clone()),
+            d_road: 0.0,
+        }
+    }
+
+    fn states(&self) -> usize {
+        self.b.len()
+    }
+
+    /// `B Bᵀ`.
+    fn q(&self) -> Mat<f64> {
+        let b = &self.b;
+        Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j])
+    }
+
+    /// The row of `y = c · x + d z` on the composite state and the variance `d D_r` feeds
+    /// straight through (absolute coordinates); `None` where `y` reads a road state that
+    /// was dropped (it wanders: no stationary value).
+    fn row(&self, c: [f64; 4], d: f64) -> Option<(Vec<f64>, f64)> {
+        let on_road = if self.relative { c[0] + c[1] + d } else { d };
+        let mut row: Vec<f64> = c.to_vec();
+        match &self.c_road {
+            Some(cr) => row.extend(cr.iter().map(|&v| on_road * v)),
+            None if self.relative && on_road != 0.0 => return None,
+            None => {}
+        }
+        row.resize(self.states(), 0.0);
+        Some((row, d * self.d_road))
+    }
+
+    /// The continuous system with a weighting filter `x_w' = A_w x_w + B_w a_s` appended,
+    /// and the row of its output `a_w = C_w x_w + D_w a_s`.
+    fn weighted(&self, ss: &StateSpace, w: &Weighting) -> (Self, Vec<f64>) {
+        let f = w.state_space();
+        let (n, m) = (self.states(), f.b.len());
+        let (acc, _) = self.row(ss.c_acc, 0.0).expect("acceleration reads no road state");
+        let a = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
+            (true, true) => self.a[(i, j)],
+            (true, false) => 0.0,
+            (false, true) => f.b[i - n] * acc[j],
+            (false, false) => f.a[(i - n) * m + (j - n)],
+        });
+        let mut b = self.b.clone();
+        b.resize(n + m, 0.0);
+        let row = (0..n + m).map(|j| if j < n { f.d * acc[j] } else { f.c[j - n] }).collect();
+        (Self { a, b, ..self.clone() }, row)
+    }
 }
 
 /// The exact passive answers at one point, computed on demand and kept: one Lyapunov
 /// solve per input (unit white for the transfer-function integrals, the road model for
-/// the mean squares) and one peak search per response.
+/// the mean squares, the road model with the Wk filter for the weighted acceleration) and
+/// one peak search per response.
 #[derive(Debug)]
 pub struct PassiveSolution<'a> {
     car: QuarterCar,
     road: &'a dyn RoadModel,
     search: &'a PeakSearch,
-    white: OnceCell<linalg::Solution>,
-    driven: OnceCell<linalg::Solution>,
+    white: OnceCell<(Composite, linalg::Solution)>,
+    driven: OnceCell<(Composite, linalg::Solution)>,
+    weighted: OnceCell<f64>,
     peaks: [OnceCell<Peak>; 2],
 }
 
@@ -65,6 +169,7 @@ impl<'a> PassiveSolution<'a> {
             search,
             white: OnceCell::new(),
             driven: OnceCell::new(),
+            weighted: OnceCell::new(),
             peaks: Default::default(),
         }
     }
@@ -73,37 +178,43 @@ impl<'a> PassiveSolution<'a> {
     /// outputs need it (see `linalg::continuous_guarded`).
     fn covariance<'s>(
         &'s self,
-        cell: &'s OnceCell<linalg::Solution>,
+        cell: &'s OnceCell<(Composite, linalg::Solution)>,
         filter: &ShapingFilter,
-    ) -> Result<&'s linalg::Solution, ModelError> {
+    ) -> Result<&'s (Composite, linalg::Solution), ModelError> {
         if let Some(p) = cell.get() {
             return Ok(p);
         }
         let ss = self.car.state_space();
-        let (a, b) = augment(&ss.a, &ss.b, filter);
-        let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
+        let sys = Composite::new(&ss.a, &ss.b, filter, false);
+        // The rows the guard checks: the road family's kernel outputs (the study's x_s and
+        // a_s on the white road, so that its values keep their bits).
+        let set = Family::of(self.road).outputs();
         let rows: Vec<Vec<f64>> = OUTPUTS
             .iter()
-            .map(|o| {
+            .enumerate()
+            .filter(|&(k, _)| set.has(k))
+            .filter_map(|(_, o)| {
                 let (c, d) = o.physical(&ss);
-                c.iter().copied().chain(filter.c.iter().map(|&cr| d * cr)).collect()
+                sys.row(c, d).filter(|(_, feed)| *feed == 0.0).map(|(r, _)| r)
             })
             .collect();
         let rows: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
-        let p = match linalg::continuous_guarded(&a, &q, &rows) {
+        let p = match linalg::continuous_guarded(&sys.a, &sys.q(), &rows) {
             Err(ModelError::SingularLyapunov) => {
                 return Err(self.car.inaccurate("x_s", f64::INFINITY, f64::INFINITY));
             }
             other => other?,
         };
-        Ok(cell.get_or_init(|| p))
+        Ok(cell.get_or_init(|| (sys, p)))
     }
 
-    /// The mean square of `out` per unit reference PSD on the road; `None` where it is
-    /// infinite (an output that the road's white noise reaches directly, `d D ≠ 0`).
+    /// The mean square of `out` per unit reference PSD on the road (absolute on a
+    /// physical road, whose reference PSD is 1); `None` where it is infinite (an output
+    /// that the road's white noise reaches directly, `d D ≠ 0`) or not stationary (one that
+    /// reads a wandering road, such as `x_s` on the velocity-white road).
     ///
     /// # Errors
-    /// When the Lyapunov equation cannot be solved.
+    /// When the Lyapunov equation cannot be solved accurately.
     pub fn mean_square(&self, out: &QuadraticOutput) -> Result<Option<f64>, ModelError> {
         self.continuous_mean_square(out, &self.driven, &self.road.continuous())
     }
@@ -120,17 +231,35 @@ impl<'a> PassiveSolution<'a> {
     fn continuous_mean_square(
         &self,
         out: &QuadraticOutput,
-        cell: &OnceCell<linalg::Solution>,
+        cell: &OnceCell<(Composite, linalg::Solution)>,
         filter: &ShapingFilter,
     ) -> Result<Option<f64>, ModelError> {
+        let (sys, sol) = self.covariance(cell, filter)?;
         let (c, d) = out.physical(&self.car.state_space());
-        if d * filter.d != 0.0 {
+        let Some((row, feed)) = sys.row(c, d) else { return Ok(None) };
+        if feed != 0.0 {
             return Ok(None);
         }
-        let sol = self.covariance(cell, filter)?;
-        let row: Vec<f64> = c.iter().copied().chain(filter.c.iter().map(|&cr| d * cr)).collect();
         self.car.check(sol, out.name(), &row)?;
-        Ok(Some(quadratic(c, d, filter, &sol.p)))
+        Ok(Some(sys.noise * linalg::quadratic_form(&row, &sol.p)))
+    }
+
+    /// The mean square of the Wk-weighted body acceleration (ISO 2631-1), m²/s⁴ on a
+    /// physical road: the Lyapunov equation of the car, the road filter and the Wk filter
+    /// together.
+    ///
+    /// # Errors
+    /// When the Lyapunov equation cannot be solved accurately.
+    pub fn weighted_mean_square(&self) -> Result<f64, ModelError> {
+        if let Some(&v) = self.weighted.get() {
+            return Ok(v);
+        }
+        let ss = self.car.state_space();
+        let sys = Composite::new(&ss.a, &ss.b, &self.road.continuous(), false);
+        let (big, row) = sys.weighted(&ss, &Weighting::wk());
+        let sol = self.car.lyapunov(&big.a, &big.q(), &[("a_w", &row)])?;
+        let v = big.noise * linalg::quadratic_form(&row, &sol.p);
+        Ok(*self.weighted.get_or_init(|| v))
     }
 
     /// The peak of `|R|`.
@@ -155,21 +284,61 @@ impl<'a> PassiveSolution<'a> {
             Estimand::PeakValue { response, .. } => self.peak(response).value,
             Estimand::PeakHz { response, .. } => self.peak(response).hz,
             Estimand::MeanSquare(out) => self.mean_square(&out)?.ok_or_else(infinite)?,
+            Estimand::Rms { output, scale } => {
+                scale.factor(&self.car) * self.mean_square(&output)?.ok_or_else(infinite)?.sqrt()
+            }
+            Estimand::WeightedRms => self.weighted_mean_square()?.sqrt(),
+            Estimand::LiftOff => lift_off(self.value(&TYRE_LOAD_RMS)?),
+            Estimand::Sag => sag(&self.car),
         })
     }
 
-    /// Every objective's exact value.
+    /// Every objective's exact value, for the objectives of maps on this road.
     ///
     /// # Errors
     /// As [`PassiveSolution::value`].
     pub fn values(&self) -> Result<PerObjective<f64>, SimError> {
-        PerObjective::try_from_fn(|o| self.value(o))
+        PerObjective::try_from_fn(for_road(self.road), |o| self.value(o))
     }
 }
 
-/// The exact expectation of the time-domain estimator of every kernel output (per unit
-/// reference PSD) for the passive `car` simulated by `scheme` at `dt` on `road` from rest,
-/// skipping `burn_steps` steps and averaging `steps`: what the estimates converge to.
+/// The scheme and the road's discrete filter composed, with `B Bᵀ`.
+fn scheme_system(
+    car: &QuarterCar,
+    scheme: Scheme,
+    dt: f64,
+    road: &dyn RoadModel,
+) -> (Composite, Mat<f64>) {
+    let (phi, gamma) = scheme.step_matrices(car, dt);
+    let sys = Composite::new(&phi, &gamma, &road.discrete(dt), true);
+    let q = sys.q();
+    (sys, q)
+}
+
+/// `c M cᵀ` (with the straight-through noise) of every output of `set` that has a
+/// stationary value on this composite, `None` for the others.
+fn outputs_of(
+    car: &QuarterCar,
+    sys: &Composite,
+    set: OutputSet,
+    m: &Mat<f64>,
+) -> [Option<f64>; N_OUTPUTS] {
+    let ss = car.state_space();
+    std::array::from_fn(|k| {
+        if !set.has(k) {
+            return None;
+        }
+        let (c, d) = OUTPUTS[k].physical(&ss);
+        // The feed-through `d D ε_n` is the step's own noise, independent of the state at
+        // its start: it adds `noise (d D)²`.
+        sys.row(c, d).map(|(row, feed)| sys.noise * (linalg::quadratic_form(&row, m) + feed * feed))
+    })
+}
+
+/// The exact expectation of the time-domain estimator of every kernel output of the
+/// road's family (per unit reference PSD; `None` for the others and for outputs without a
+/// stationary value) for the passive `car` simulated by `scheme` at `dt` on `road` from
+/// rest, skipping `burn_steps` steps and averaging `steps`: what the estimates converge to.
 ///
 /// # Errors
 /// When a Stein equation cannot be solved.
@@ -180,25 +349,15 @@ pub fn scheme_expectation(
     road: &dyn RoadModel,
     burn_steps: u64,
     steps: u64,
-) -> Result<[f64; N_OUTPUTS], ModelError> {
-    let (phi, gamma) = scheme.step_matrices(car, dt);
-    let filter = road.discrete(dt);
-    let (phi, b) = augment(&phi, &gamma, &filter);
-    let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
-    let m = stationary::window_mean_covariance(&phi, &q, burn_steps, steps)?;
-    let ss = car.state_space();
-    // The feed-through `d D ε_n` is the step's own noise, independent of the state at its
-    // start: it adds `noise (d D)²`.
-    Ok(std::array::from_fn(|k| {
-        let (c, d) = OUTPUTS[k].physical(&ss);
-        let q = quadratic(c, d, &filter, &m);
-        if d == 0.0 { q } else { q + filter.noise * (d * filter.d).powi(2) }
-    }))
+) -> Result<[Option<f64>; N_OUTPUTS], ModelError> {
+    let (sys, q) = scheme_system(car, scheme, dt, road);
+    let m = stationary::window_mean_covariance(&sys.a, &q, burn_steps, steps)?;
+    Ok(outputs_of(car, &sys, Family::of(road).outputs(), &m))
 }
 
-/// The long-run mean square of every kernel output (per unit reference PSD) of the passive
-/// `car` simulated by `scheme` at `dt` on `road`: the stationary covariance of the scheme
-/// and the road's discrete filter together.
+/// The long-run mean square of every kernel output of the road's family (per unit
+/// reference PSD) of the passive `car` simulated by `scheme` at `dt` on `road`: the
+/// stationary covariance of the scheme and the road's discrete filter together.
 ///
 /// # Errors
 /// When the Stein equation cannot be solved.
@@ -207,18 +366,10 @@ pub fn scheme_stationary(
     scheme: Scheme,
     dt: f64,
     road: &dyn RoadModel,
-) -> Result<[f64; N_OUTPUTS], ModelError> {
-    let (phi, gamma) = scheme.step_matrices(car, dt);
-    let filter = road.discrete(dt);
-    let (phi, b) = augment(&phi, &gamma, &filter);
-    let q = Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j]);
-    let p = linalg::discrete(&phi, &q)?;
-    let ss = car.state_space();
-    Ok(std::array::from_fn(|k| {
-        let (c, d) = OUTPUTS[k].physical(&ss);
-        let q = quadratic(c, d, &filter, &p);
-        if d == 0.0 { q } else { q + filter.noise * (d * filter.d).powi(2) }
-    }))
+) -> Result<[Option<f64>; N_OUTPUTS], ModelError> {
+    let (sys, q) = scheme_system(car, scheme, dt, road);
+    let p = linalg::discrete(&sys.a, &q)?;
+    Ok(outputs_of(car, &sys, Family::of(road).outputs(), &p))
 }
 
 /// How far a run's time-domain estimates sit from the long-run values because the car
@@ -232,7 +383,7 @@ pub struct Transient {
     pub ks: f64,
     /// The point, N·s/m.
     pub cs: f64,
-    /// The output, `x_s` or `a_s`.
+    /// The output, such as `x_s` or `a_s`.
     pub output: &'static str,
     /// `E[estimate] / stationary − 1`.
     pub bias: f64,
@@ -263,7 +414,7 @@ pub fn worst_transient(
             let stationary = scheme_stationary(&car, scheme, dt, road)?;
             Ok::<_, SimError>(
                 (0..N_OUTPUTS)
-                    .map(|k| (ks, cs, k, expected[k] / stationary[k] - 1.0))
+                    .filter_map(|k| Some((ks, cs, k, expected[k]? / stationary[k]? - 1.0)))
                     .max_by(|a, b| a.3.abs().total_cmp(&b.3.abs())),
             )
         })
@@ -281,8 +432,123 @@ pub fn worst_transient(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objectives::{MS_ACC, MS_DISP, OBJECTIVES, PEAK_HZ, RMS_H1, ROADHOLD};
-    use ridemap_roads::WhiteRoad;
+    use crate::objectives::{
+        ACC_RMS, ACC_W_RMS, LIFT_OFF, MS_ACC, MS_DISP, PEAK_HZ, PHYSICAL, RMS_H1, ROADHOLD, SAG,
+        STUDY, TRAVEL_RMS,
+    };
+    use ridemap_model::QuarterCarParams;
+    use ridemap_roads::{Iso8608Road, WhiteRoad};
+    use std::f64::consts::PI;
+
+    /// Cars across the passenger-car range (and the study's), `(k_s, c_s, M_s, M_u, k_t)`.
+    const CARS: [(f64, f64, f64, f64, f64); 5] = [
+        (2e4, 1500.0, 250.0, 25.0, 1e5),
+        (1e3, 1e3, 250.0, 25.0, 1e5),
+        (1e5, 100.0, 250.0, 25.0, 1e5),
+        (3.5e4, 3000.0, 400.0, 45.0, 2.5e5),
+        (1.5e4, 900.0, 150.0, 20.0, 1.8e5),
+    ];
+
+    fn car((ks, cs, ms, mu, kt): (f64, f64, f64, f64, f64)) -> QuarterCar {
+        QuarterCarParams { ms, mu, kt, ks, cs }.build().unwrap()
+    }
+
+    /// MISSION §10's closed forms on the velocity-white road (no cut-off), to 1e-9:
+    /// `σ²(z̈_s) = q (c_s² k_t + k_s² (m_s + m_u)) / (2 c_s m_s²)` and
+    /// `σ²(x_s − x_u) = q (m_s + m_u) / (2 c_s)`; the sag is `m_s g / k_s`.
+    #[test]
+    fn velocity_white_road_gives_the_closed_forms() {
+        let search = PeakSearch::default();
+        for class in ['A', 'C', 'H'] {
+            let road = Iso8608Road::class(class, 80.0 / 3.6, 0.0).unwrap();
+            let q = road.velocity_intensity();
+            for p in CARS {
+                let (ks, cs, ms, mu, kt) = p;
+                let sol = PassiveSolution::new(car(p), &road, &search);
+                let acc = q * (cs * cs * kt + ks * ks * (ms + mu)) / (2.0 * cs * ms * ms);
+                let travel = q * (ms + mu) / (2.0 * cs);
+                let got_acc = sol.value(&ACC_RMS).unwrap().powi(2);
+                let got_travel = sol.value(&TRAVEL_RMS).unwrap().powi(2);
+                assert!((got_acc / acc - 1.0).abs() < 1e-9, "{class} {p:?}: {got_acc} vs {acc}");
+                assert!((got_travel / travel - 1.0).abs() < 1e-9, "{class} {p:?}");
+                assert_eq!(sol.value(&SAG).unwrap(), ms * 9.81 / ks);
+                // x_s itself wanders with the road: no stationary value.
+                assert_eq!(
+                    sol.mean_square(&ridemap_integrators::outputs::BODY_DISPLACEMENT).unwrap(),
+                    None
+                );
+            }
+        }
+    }
+
+    /// The cut-off's effect vanishes as it goes to zero: every physical objective at
+    /// `n_c` = 1e-2 … 1e-6 cycle/m approaches its value without a cut-off, the distance
+    /// shrinking with `n_c` (at least fivefold per decade; first order in `α = 2π n_c V`).
+    #[test]
+    fn the_cut_off_effect_vanishes_with_it() {
+        let search = PeakSearch::default();
+        let p = CARS[0];
+        let at = |nc: f64| {
+            let road = Iso8608Road::class('C', 80.0 / 3.6, nc).unwrap();
+            PassiveSolution::new(car(p), &road, &search).values().unwrap()
+        };
+        let none = at(0.0);
+        for o in PHYSICAL.iter().filter(|o| o.name != SAG.name) {
+            let d: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6]
+                .iter()
+                .map(|&nc| (at(nc)[o] / none[o] - 1.0).abs())
+                .collect();
+            for w in d.windows(2) {
+                assert!(w[1] < w[0] / 5.0, "{}: {d:?}", o.name);
+            }
+            assert!(d[4] < 1e-5, "{}: {d:?}", o.name);
+        }
+    }
+
+    /// The Lyapunov values of the weighted acceleration and the tyre load with the cut-off
+    /// against an independent quadrature of their spectra: the road velocity's two-sided
+    /// PSD in Hz is `q ω² / (ω² + α²)`, the responses to it are `jω H1` (acceleration,
+    /// through `Wk`) and `(H2 − 1) / (jω)` (tyre deflection); Simpson's rule in ln f.
+    #[test]
+    fn weighted_acceleration_and_tyre_load_match_quadrature() {
+        let search = PeakSearch::default();
+        let road = Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap();
+        let (q, alpha) = (road.velocity_intensity(), road.alpha());
+        let wk = Weighting::wk();
+        for p in CARS {
+            let c = car(p);
+            let sol = PassiveSolution::new(c, &road, &search);
+            let velocity = |w: f64| q * w * w / (w * w + alpha * alpha);
+            let integrate = |f: &dyn Fn(f64) -> f64| {
+                let (u0, u1, n) = ((1e-5f64).ln(), (1e5f64).ln(), 400_000);
+                let h = (u1 - u0) / n as f64;
+                let g = |u: f64| {
+                    let hz = u.exp();
+                    2.0 * f(hz) * hz
+                };
+                let inner: f64 =
+                    (1..n).map(|i| g(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+                (g(u0) + g(u1) + inner) * h / 3.0
+            };
+            let aw = integrate(&|hz| {
+                let w = 2.0 * PI * hz;
+                wk.magnitude(hz).powi(2) * (w * c.h1(w)).norm_sqr() * velocity(w)
+            });
+            // Above 1e5 Hz |H2 − 1| = 1 and the velocity is white: the tail is
+            // ∫ 2 q / (2π f)² df = 2 q / (4π² · 1e5).
+            let tyre = integrate(&|hz| {
+                let w = 2.0 * PI * hz;
+                (c.h2(w) - 1.0).norm_sqr() / (w * w) * velocity(w)
+            }) + 2.0 * q / (4.0 * PI * PI * 1e5);
+            let got_aw = sol.value(&ACC_W_RMS).unwrap().powi(2);
+            let scale = c.kt() / ((c.ms() + c.mu()) * 9.81);
+            let got_tyre = (sol.value(&crate::objectives::TYRE_LOAD_RMS).unwrap() / scale).powi(2);
+            assert!((got_aw / aw - 1.0).abs() < 1e-6, "{p:?}: a_w² {got_aw} vs {aw}");
+            assert!((got_tyre / tyre - 1.0).abs() < 1e-6, "{p:?}: tyre {got_tyre} vs {tyre}");
+            let r = sol.value(&crate::objectives::TYRE_LOAD_RMS).unwrap();
+            assert_eq!(sol.value(&LIFT_OFF).unwrap(), crate::objectives::lift_off(r));
+        }
+    }
 
     /// On the white road every exact value is the model's own, bit for bit: the road's
     /// filter adds no state and scales by one.
@@ -300,7 +566,7 @@ mod tests {
             assert_eq!(v[&MS_ACC], acc);
             assert_eq!(v[&ROADHOLD], car.roadhold(&search).value);
             assert_eq!(v[&PEAK_HZ], car.peak_h1(&search).hz);
-            assert_eq!(v.iter().count(), OBJECTIVES.len());
+            assert_eq!(v.iter().count(), STUDY.len());
         }
         assert!(
             (PassiveSolution::new(QuarterCar::new(1e3, 1e3).unwrap(), &road, &search)
@@ -395,7 +661,8 @@ mod tests {
         let m = stationary::window_mean_covariance(&phi, &q, n0, n).unwrap();
         let ss = car.state_space();
         let norm = std::f64::consts::PI / dt;
-        assert_eq!(got[0], norm * linalg::quadratic_form(&ss.c_disp, &m));
-        assert_eq!(got[1], norm * linalg::quadratic_form(&ss.c_acc, &m));
+        assert_eq!(got[0], Some(norm * linalg::quadratic_form(&ss.c_disp, &m)));
+        assert_eq!(got[1], Some(norm * linalg::quadratic_form(&ss.c_acc, &m)));
+        assert_eq!(got[2..], [None, None], "outputs the study's set leaves out");
     }
 }

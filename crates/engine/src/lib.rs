@@ -36,6 +36,7 @@ pub mod map;
 pub mod objectives;
 pub mod optima;
 mod parallel;
+pub mod physical;
 pub mod simulate;
 pub mod spec;
 pub mod study;

@@ -15,7 +15,8 @@ use crate::cells::{CellEstimate, LawJob, Timing, batch_lanes};
 use crate::error::{SimError, invalid};
 use crate::exact::PassiveSolution;
 use crate::exact::Transient;
-use crate::objectives::PerObjective;
+use crate::objectives::{ObjectiveSet, PerObjective, for_road};
+use crate::physical::{self, PhysicalJob};
 use crate::simulate::{check_transient, prepare};
 use crate::spec::{LawRun, MapSpec, VarianceReduction};
 use crate::variance::{self, PassiveReference};
@@ -31,10 +32,10 @@ pub struct ControllerMap {
     pub burn_in: f64,
     /// One estimate per cell, in grid order.
     pub cells: Vec<CellEstimate>,
-    /// Highest frequency of the spectral objectives, Hz.
-    pub max_hz: f64,
-    /// Welch bin spacing, Hz.
-    pub resolution_hz: f64,
+    /// Highest frequency of the spectral objectives, Hz (the study's objectives only).
+    pub max_hz: Option<f64>,
+    /// Welch bin spacing, Hz (the study's objectives only).
+    pub resolution_hz: Option<f64>,
     /// Burn-in steps and recorded steps per run.
     pub steps: (u64, u64),
     /// Where the threads' time went.
@@ -71,6 +72,11 @@ impl MapResult {
         &self.spec.grid
     }
 
+    /// The objectives of the map, in column order (those of its road's family).
+    pub fn objectives(&self) -> ObjectiveSet {
+        for_road(&*self.spec.road)
+    }
+
     /// The passive maps a law's map is compared with: the mapped passive one and the
     /// control variate's companions.
     pub fn passive_maps(&self) -> impl Iterator<Item = &ControllerMap> {
@@ -99,6 +105,45 @@ pub fn evaluate(
         let results = plan.run_units(&units, progress, &|_| {})?;
         plan.assemble(results, t0.elapsed().as_secs_f64())
     })?
+}
+
+/// Burn-in steps and accumulated steps per run of `run` with a burn-in of `burn_in` s: in
+/// whole decimation blocks of the spectral records (the study's objectives) or of the
+/// weighted acceleration's records (a physical road).
+///
+/// # Errors
+/// When a run is too short for its records.
+fn run_steps(spec: &MapSpec, run: LawRun, burn_in: f64) -> Result<(u64, u64), SimError> {
+    if spec.road.physical() {
+        let f = physical::record_factor(spec.dt)?;
+        return Ok((
+            physical::burn_steps(burn_in, spec.dt, f),
+            physical::run_steps(run.duration, spec.dt, f),
+        ));
+    }
+    let plan = spec.spectral.plan(spec.dt)?;
+    let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
+    Ok((plan.burn_steps(burn_in, spec.dt), steps))
+}
+
+/// The work of one law run: spectral estimation with the study's objectives, or the
+/// physical ride study's.
+enum Job {
+    Spectral(LawJob),
+    Physical(PhysicalJob),
+}
+
+impl Job {
+    fn run(
+        &self,
+        pts: &[(f64, f64)],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        match self {
+            Job::Spectral(j) => j.run(pts, progress),
+            Job::Physical(j) => j.run(pts, progress),
+        }
+    }
 }
 
 /// One work unit of a map: a batch of cells (`batch`) of one law run (`run`, an index into
@@ -170,14 +215,12 @@ impl MapPlan {
                 }
             }
         }
-        let plan = spec.spectral.plan(spec.dt)?;
         let mut prepared = Vec::with_capacity(runs.len());
         for &run in &runs {
             let params = spec.sim_params(run);
             let burn_in = prepare(spec.vehicle, &cells, &params)?;
-            let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
+            let (burn_steps, steps) = run_steps(spec, run, burn_in)?;
             let field = format!("duration of {}", run.law);
-            let burn_steps = plan.burn_steps(burn_in, spec.dt);
             let transient =
                 check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?;
             prepared.push((burn_in, transient));
@@ -248,6 +291,11 @@ impl MapPlan {
         words.push(s.spectral.max_segment as u64);
         words.extend([s.scheme as u64, s.variance_reduction as u64]);
         words.push(s.road.reference_psd(s.dt).to_bits());
+        // The road's parameters (speed, cut-off, Gd(n0)) through its filters' bits.
+        for f in [s.road.continuous(), s.road.discrete(s.dt)] {
+            words.extend(f.a.iter().chain(&f.b).chain(&f.c).map(|v| v.to_bits()));
+            words.extend([f.d.to_bits(), f.noise.to_bits()]);
+        }
         let text = format!("{}{}", s.road.name(), env!("CARGO_PKG_VERSION"));
         words.extend(text.bytes().map(u64::from));
         words.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &w| (h ^ w).wrapping_mul(0x1000_0000_01b3))
@@ -265,13 +313,17 @@ impl MapPlan {
         done: &(dyn Fn(&UnitResult) + Sync),
     ) -> Result<Vec<UnitResult>, SimError> {
         // One job per run that has units here: its decimated roads are shared by them.
-        let mut jobs: Vec<Option<LawJob>> = (0..self.runs.len()).map(|_| None).collect();
+        let mut jobs: Vec<Option<Job>> = (0..self.runs.len()).map(|_| None).collect();
         for &id in ids {
             if jobs[id.run].is_none() {
                 let params = self.spec.sim_params(self.runs[id.run]);
                 let (burn_in, _) = self.prepared[id.run];
-                jobs[id.run] =
-                    Some(LawJob::new(self.spec.vehicle, &params, &self.spec.spectral, burn_in)?);
+                let v = self.spec.vehicle;
+                jobs[id.run] = Some(if self.spec.road.physical() {
+                    Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
+                } else {
+                    Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?)
+                });
             }
         }
         let results: Vec<Result<UnitResult, SimError>> = ids
@@ -290,7 +342,9 @@ impl MapPlan {
         }
         // The roads' decimation belongs to the run, not to a unit: charged to its first unit.
         for (run, job) in jobs.iter().enumerate() {
-            if let (Some(job), Some(first)) = (job, out.iter_mut().find(|u| u.id.run == run)) {
+            if let (Some(Job::Spectral(job)), Some(first)) =
+                (job, out.iter_mut().find(|u| u.id.run == run))
+            {
                 first.timing.decimate_s = job.timing().decimate_s;
             }
         }
@@ -318,14 +372,19 @@ impl MapPlan {
                 "every unit of the map exactly once",
             ));
         }
-        let plan = self.spec.spectral.plan(self.spec.dt)?;
         let mut maps: Vec<ControllerMap> = Vec::with_capacity(self.runs.len());
         let mut results = results.into_iter().peekable();
         for (index, (&run, &(burn_in, transient))) in
             self.runs.iter().zip(&self.prepared).enumerate()
         {
-            let burn_steps = plan.burn_steps(burn_in, self.spec.dt);
-            let (steps, _, segment) = plan.records(run.duration, self.spec.dt, "duration")?;
+            let (burn_steps, steps) = run_steps(&self.spec, run, burn_in)?;
+            let (max_hz, resolution_hz) = if self.spec.road.physical() {
+                (None, None)
+            } else {
+                let plan = self.spec.spectral.plan(self.spec.dt)?;
+                let (_, _, segment) = plan.records(run.duration, self.spec.dt, "duration")?;
+                (Some(plan.max_hz()), Some(1.0 / (segment as f64 * plan.dt_d)))
+            };
             let mut cells = Vec::with_capacity(self.cells.len());
             let mut timing = Timing::default();
             while let Some(r) = results.next_if(|r| r.id.run == index) {
@@ -339,8 +398,8 @@ impl MapPlan {
                 duration: run.duration,
                 burn_in: burn_steps as f64 * self.spec.dt,
                 cells,
-                max_hz: plan.max_hz(),
-                resolution_hz: 1.0 / (segment as f64 * plan.dt_d),
+                max_hz,
+                resolution_hz,
                 steps: (burn_steps, steps),
                 timing,
                 reference: None,

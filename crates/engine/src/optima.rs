@@ -1,13 +1,92 @@
 //! The study's two summary tables (MISSION §7): for each law, the value at the minimum of
 //! each minimised objective as a percentage of the passive value at the same
-//! `(k_s, c_s)` (a paired comparison over the common roads), and where each minimum lies.
+//! `(k_s, c_s)` (a paired comparison over the common roads), and where each minimum lies;
+//! on a physical road also the minima over the cells that meet the design's
+//! [`Constraints`] (MISSION §10: sag, working space, lift-off).
 
 use ridemap_control::Control;
 use ridemap_optimize::Optimum;
 
+use crate::cells::CellEstimate;
+use crate::error::{SimError, invalid};
 use crate::map::MapResult;
-use crate::objectives::{OBJECTIVES, Objective};
+use crate::objectives::{LIFT_OFF, Objective, ObjectiveSet, PerObjective, SAG, TRAVEL_RMS};
 use crate::simulate::{Estimate, mean_se};
+
+/// Design constraints on a physical road's cells (MISSION §10). A cell is feasible when
+/// every set constraint holds for its estimates (or, for the exact passive map, its exact
+/// values).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Constraints {
+    /// Most static deflection `M_s g / k_s`, m.
+    pub max_sag: Option<f64>,
+    /// Working space, m: `3 · travel_rms` must fit it.
+    pub max_travel: Option<f64>,
+    /// Most Gaussian lift-off probability.
+    pub max_lift_off: Option<f64>,
+}
+
+/// How many RMS values of travel the working space must hold.
+pub const TRAVEL_SIGMAS: f64 = 3.0;
+
+impl Constraints {
+    /// Whether no constraint is set.
+    pub fn is_empty(&self) -> bool {
+        self.max_sag.is_none() && self.max_travel.is_none() && self.max_lift_off.is_none()
+    }
+
+    /// Checks the limits, naming the first bad one.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `max_sag`, `max_travel` or `max_lift_off`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (field, v) in [("max_sag", self.max_sag), ("max_travel", self.max_travel)] {
+            if let Some(v) = v
+                && !(v.is_finite() && v > 0.0)
+            {
+                return Err(invalid(field, v, "must be finite and > 0 m"));
+            }
+        }
+        if let Some(p) = self.max_lift_off
+            && !(p > 0.0 && p < 1.0)
+        {
+            return Err(invalid("max_lift_off", p, "must be a probability in (0, 1)"));
+        }
+        Ok(())
+    }
+
+    /// Whether values (per objective of a physical set) meet every constraint.
+    pub fn admits(&self, value: impl Fn(&Objective) -> f64) -> bool {
+        self.max_sag.is_none_or(|m| value(&SAG) <= m)
+            && self.max_travel.is_none_or(|m| TRAVEL_SIGMAS * value(&TRAVEL_RMS) <= m)
+            && self.max_lift_off.is_none_or(|p| value(&LIFT_OFF) <= p)
+    }
+
+    /// Whether a cell's estimates meet every constraint.
+    pub fn feasible(&self, cell: &CellEstimate) -> bool {
+        self.admits(|o| cell.get(o).value)
+    }
+
+    /// Whether exact values meet every constraint.
+    pub fn feasible_exact(&self, exact: &PerObjective<f64>) -> bool {
+        self.admits(|o| exact[o])
+    }
+
+    /// The constraints in words, e.g. `3 × travel_rms ≤ 0.06 m, sag ≤ 0.1 m`.
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(m) = self.max_sag {
+            parts.push(format!("sag ≤ {m} m"));
+        }
+        if let Some(m) = self.max_travel {
+            parts.push(format!("{TRAVEL_SIGMAS} × travel_rms ≤ {m} m"));
+        }
+        if let Some(p) = self.max_lift_off {
+            parts.push(format!("lift_off ≤ {p}"));
+        }
+        parts.join(", ")
+    }
+}
 
 /// One optimum: where a law's objective is smallest, and how it compares with the
 /// passive damper at the same (k_s, c_s).
@@ -29,6 +108,8 @@ pub struct OptimumRow {
     /// passive map (Groundhook's longer runs against the passive 600 s ones by default:
     /// then the pairing covers the first 600 s of each road only).
     pub passive: Option<Estimate>,
+    /// Whether the minimum is over the cells that meet the map's constraints only.
+    pub constrained: bool,
     /// `100 · value / passive` and its standard error from the per-run ratios: run `r` of
     /// both saw the same road, so the ratio is a paired comparison. For a map corrected by
     /// the control variate, `100 · value / exact passive` (the scheme's exact answer the
@@ -36,13 +117,23 @@ pub struct OptimumRow {
     pub percent: Option<Estimate>,
 }
 
-/// The minimised objectives, in column order.
-pub fn minimised() -> impl Iterator<Item = &'static Objective> {
-    OBJECTIVES.iter().copied().filter(|o| o.minimised)
+/// The minimised objectives of `set`, in column order.
+pub fn minimised(set: ObjectiveSet) -> impl Iterator<Item = &'static Objective> {
+    set.iter().copied().filter(|o| o.minimised)
 }
 
-/// Every law × minimised objective.
+/// Every law × minimised objective: the unconstrained minima, then (where the map has
+/// constraints) the minima over each law's feasible cells.
 pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
+    let mut rows = optima_where(result, false);
+    if !result.spec.constraints.is_empty() {
+        rows.extend(optima_where(result, true));
+    }
+    rows
+}
+
+fn optima_where(result: &MapResult, constrained: bool) -> Vec<OptimumRow> {
+    let constraints = result.spec.constraints;
     let passive_maps: Vec<_> = result.passive_maps().collect();
     let mut rows = Vec::new();
     for m in &result.maps {
@@ -51,9 +142,10 @@ pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
             .find(|p| p.duration == m.duration)
             .or(passive_maps.first())
             .copied();
-        for o in minimised() {
+        for o in minimised(result.objectives()) {
             let values: Vec<f64> = m.cells.iter().map(|c| c.get(o).value).collect();
-            let Ok(Some(opt)) = result.grid().argmin(&values) else { continue };
+            let admitted = |i: usize| !constrained || constraints.feasible(&m.cells[i]);
+            let Ok(Some(opt)) = result.grid().argmin_where(&values, admitted) else { continue };
             let cell = m.cells[opt.index].get(o);
             let value = cell.estimate();
             let p = passive.map(|p| p.cells[opt.index].get(o));
@@ -74,6 +166,7 @@ pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
                 c_s: opt.cs,
                 value,
                 passive: p.map(|p| p.estimate()),
+                constrained,
                 percent,
             });
         }
@@ -81,12 +174,15 @@ pub fn optima(result: &MapResult) -> Vec<OptimumRow> {
     rows
 }
 
-/// Where each minimised objective's exact passive map is smallest.
-pub fn exact_optima(result: &MapResult) -> Vec<(&'static Objective, Optimum)> {
-    minimised()
+/// Where each minimised objective's exact passive map is smallest: over every cell, or
+/// (`constrained`) over the cells whose exact values meet the map's constraints.
+pub fn exact_optima(result: &MapResult, constrained: bool) -> Vec<(&'static Objective, Optimum)> {
+    let c = result.spec.constraints;
+    minimised(result.objectives())
         .filter_map(|o| {
             let values: Vec<f64> = result.exact.iter().map(|e| e[o]).collect();
-            result.grid().argmin(&values).ok().flatten().map(|opt| (o, opt))
+            let admitted = |i: usize| !constrained || c.feasible_exact(&result.exact[i]);
+            result.grid().argmin_where(&values, admitted).ok().flatten().map(|opt| (o, opt))
         })
         .collect()
 }

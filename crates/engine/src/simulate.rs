@@ -8,7 +8,8 @@ use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, st
 use crate::drive::{SharedRoad, drive};
 use crate::error::{SimError, invalid};
 use crate::exact::Transient;
-use crate::objectives::{Objective, PerObjective};
+use crate::objectives::{Objective, PerObjective, STUDY};
+use crate::physical::{MIN_DURATION, PhysicalJob};
 use crate::spec::{BurnIn, SimParams, Vehicle};
 
 /// A value and its standard error.
@@ -137,7 +138,8 @@ const BATCH_LANES: usize = 8 * LANES;
 
 /// Checks the settings and every point's stability (before any work) and returns the
 /// burn-in in seconds: the fixed one, or for [`BurnIn::Auto`] the longest settling time
-/// over the points (covariance within 1e-3 of stationary), at most 10 % of the duration.
+/// over the points (covariance within 1e-3 of stationary; on a physical road also the
+/// road filter's and the Wk filter's own), at most 10 % of the duration.
 ///
 /// # Errors
 /// Invalid settings or parameters; an unstable scheme at a point.
@@ -155,10 +157,27 @@ pub fn prepare(
             settle = settle.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
         }
     }
+    if params.burn_in == BurnIn::Auto && params.road.physical() {
+        let road = road_settling(&*params.road, 1e-3);
+        let weighting = crate::physical::weighting_settling(1e-3);
+        settle = settle.max(road).max(weighting).min(0.1 * params.duration);
+    }
     Ok(match params.burn_in {
         BurnIn::Seconds(b) => b,
         BurnIn::Auto => settle,
     })
+}
+
+/// How long a road's shaping filter takes from rest to a stationary covariance within
+/// `rel_tol`, s: `ln(1/tol) / (2α)` for a first-order filter `ξ' = −α ξ + ε` (0 for a
+/// filter without states, or a pure integrator, which in the car's relative coordinates
+/// needs no settling).
+pub fn road_settling(road: &dyn ridemap_roads::RoadModel, rel_tol: f64) -> f64 {
+    let f = road.continuous();
+    match f.a.as_slice() {
+        [a] if *a < 0.0 => (1.0 / rel_tol).ln() / (2.0 * -a),
+        _ => 0.0,
+    }
 }
 
 /// Simulates every point `(k_s, c_s)` of `vehicle` over `params.runs` roads and returns
@@ -173,6 +192,9 @@ pub fn simulate(
     params: &SimParams,
 ) -> Result<SimInfo, SimError> {
     let burn_in = prepare(vehicle, points, params)?;
+    if params.road.physical() {
+        return simulate_physical(vehicle, points, params, burn_in);
+    }
     let burn_steps = (burn_in / params.dt).round() as u64;
     let steps = (params.duration / params.dt).round() as u64;
     let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
@@ -202,12 +224,53 @@ pub fn simulate(
             if runs.iter().any(|lanes| !lanes[l].1) {
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
-            let estimates = PerObjective::from_fn(|o| {
+            let estimates = PerObjective::from_fn(&STUDY, |o| {
                 let k = o.output()?.index().expect("an accumulated output");
                 let per_run = runs.iter().map(|lanes| lanes[l].0[k] * norm).collect();
                 Some(ObjectiveEstimate::mean_of(per_run))
             });
             out.push(PointEstimate { ks, cs, estimates });
+        }
+    }
+    Ok(SimInfo {
+        points: out,
+        burn_in: burn_steps as f64 * params.dt,
+        burn_steps,
+        steps,
+        transient,
+    })
+}
+
+/// [`simulate`] on a physical road: every physical objective, runs × batches in parallel.
+fn simulate_physical(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    burn_in: f64,
+) -> Result<SimInfo, SimError> {
+    if params.duration < MIN_DURATION {
+        return Err(invalid(
+            "duration",
+            params.duration,
+            format!("must be ≥ {MIN_DURATION} s on a physical road"),
+        ));
+    }
+    let job = PhysicalJob::new(vehicle, params, burn_in)?;
+    let (burn_steps, steps) = job.steps();
+    let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+    let batches: Vec<&[(f64, f64)]> = points.chunks(BATCH_LANES).collect();
+    let tasks: Vec<(usize, usize)> =
+        (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+    let done: Vec<Result<Vec<[f64; 4]>, SimError>> = params.parallelism.install(|| {
+        tasks.par_iter().map(|&(b, r)| job.run_one(batches[b], r).map(|(ms, _)| ms)).collect()
+    })?;
+    let done: Vec<Vec<[f64; 4]>> = done.into_iter().collect::<Result<_, _>>()?;
+    let mut out = Vec::with_capacity(points.len());
+    for (b, pts) in batches.iter().enumerate() {
+        let runs = &done[b * params.runs..(b + 1) * params.runs];
+        for c in job.cells(pts, runs)? {
+            let estimates = PerObjective::from_fn(c.objectives.set(), |o| Some(c.get(o).clone()));
+            out.push(PointEstimate { ks: c.ks, cs: c.cs, estimates });
         }
     }
     Ok(SimInfo {
@@ -225,7 +288,18 @@ pub fn memory_bytes(points: usize, params: &SimParams) -> f64 {
     // Per task and lane its sums and a flag (kept), per point and run its values.
     let lanes = points.div_ceil(LANES) * LANES;
     let per_run = lanes as f64 * (8.0 * N_OUTPUTS as f64 + 8.0) + points as f64 * 8.0 * 4.0;
-    params.runs as f64 * per_run + lanes.min(BATCH_LANES) as f64 * 300.0 * 4.0
+    let mut bytes = params.runs as f64 * per_run + lanes.min(BATCH_LANES) as f64 * 300.0 * 4.0;
+    if params.road.physical() {
+        // Per task (one per thread at a time), one chunk's records of its lanes, twice
+        // (the batch's and the lanes' copies).
+        let records = crate::physical::CHUNK as f64 / 2.0;
+        bytes += rayon::current_num_threads() as f64
+            * lanes.min(BATCH_LANES) as f64
+            * 4.0
+            * records
+            * 8.0;
+    }
+    bytes
 }
 
 /// Mean and standard error of the mean (sample standard deviation / √n); NaN standard

@@ -389,6 +389,8 @@ pub struct MapSpec {
     pub seed: u64,
     /// Variance reduction of the semi-active maps. By default, none.
     pub variance_reduction: VarianceReduction,
+    /// Design constraints of the constrained optima (a physical road's). By default, none.
+    pub constraints: crate::optima::Constraints,
     /// Threads. By default, rayon's global pool.
     pub parallelism: Parallelism,
 }
@@ -418,6 +420,7 @@ impl Default for MapSpec {
             spectral: SpectralSpec::default(),
             seed: 1,
             variance_reduction: VarianceReduction::None,
+            constraints: crate::optima::Constraints::default(),
             parallelism: Parallelism::Global,
         }
     }
@@ -443,7 +446,25 @@ impl MapSpec {
                 "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
             ));
         }
-        let plan = self.spectral.plan(self.dt)?;
+        let physical = self.road.physical();
+        self.constraints.validate()?;
+        if !physical && !self.constraints.is_empty() {
+            return Err(invalid(
+                "constraints",
+                self.constraints.describe(),
+                format!(
+                    "apply to a physical road (such as iso8608:C), whose objectives are in \
+                     physical units; the {} road's are per unit road PSD",
+                    self.road.name()
+                ),
+            ));
+        }
+        let plan = if physical {
+            crate::physical::record_factor(self.dt)?;
+            None
+        } else {
+            Some(self.spectral.plan(self.dt)?)
+        };
         for (i, run) in self.laws.iter().enumerate() {
             if self.laws[..i].iter().any(|r| r.law == run.law) {
                 return Err(invalid("controllers", run.law, "must name each law at most once"));
@@ -459,7 +480,25 @@ impl MapSpec {
                 }
                 other => other,
             })?;
-            plan.records(run.duration, self.dt, &field)?;
+            match &plan {
+                Some(plan) => {
+                    plan.records(run.duration, self.dt, &field)?;
+                }
+                None => {
+                    // The weighted acceleration needs a few seconds of records after its
+                    // filter's start-up: at least 10 s per run.
+                    if run.duration < crate::physical::MIN_DURATION {
+                        return Err(invalid(
+                            field,
+                            run.duration,
+                            format!(
+                                "must be ≥ {} s on a physical road",
+                                crate::physical::MIN_DURATION
+                            ),
+                        ));
+                    }
+                }
+            }
         }
         self.vehicle.validate()?;
         Ok(())
@@ -472,13 +511,20 @@ impl MapSpec {
     /// # Errors
     /// As [`SpectralSpec::plan`] and [`SpectralPlan::records`].
     pub fn memory_bytes(&self) -> Result<f64, SimError> {
-        let plan = self.spectral.plan(self.dt)?;
         let cells = (self.grid.ks.len() * self.grid.cs.len()) as f64;
         let threads = match self.parallelism {
             Parallelism::Threads(n) => n,
             Parallelism::Global => rayon::current_num_threads(),
         } as f64;
         let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
+        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
+        if self.road.physical() {
+            // Per thread, one chunk's records of a batch, taken into per-lane vectors.
+            let f = crate::physical::record_factor(self.dt)? as f64;
+            let records = 2.0 * lanes * 2.0 * (crate::physical::CHUNK as f64 / f + 1.0) * 8.0;
+            return Ok(threads * records + values);
+        }
+        let plan = self.spectral.plan(self.dt)?;
         let mut peak: f64 = 0.0;
         for run in &self.laws {
             let (_, samples, segment) = plan.records(run.duration, self.dt, "duration")?;
@@ -488,7 +534,6 @@ impl MapSpec {
             let roads = self.runs as f64 * samples * 8.0;
             peak = peak.max(threads * (records + spectra) + roads);
         }
-        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
         Ok(peak + values)
     }
 

@@ -4,7 +4,10 @@
 //! objective over the cell's runs (the runs of both saw the same roads). The exact
 //! passive answers `e` are the *scheme's* (what the passive estimates converge to, so `y`
 //! stays unbiased for the semi-active car as simulated): the exact expectations of the
-//! time-domain estimators, start-up included ([`crate::exact::scheme_expectation`]).
+//! time-domain estimators, start-up included ([`crate::exact::scheme_expectation`]). An RMS
+//! objective (the physical ride study's) is corrected on its squares, the mean squares
+//! whose expectation is exact, and its lift-off probability follows the corrected tyre
+//! load.
 //!
 //! The spectral objectives are left as estimated: the convergence study and a 9 × 9 map
 //! measured no gain for them (median standard-error ratio 1.00–1.05 once the fitted β's
@@ -19,12 +22,15 @@ use ridemap_roads::RoadModel;
 use crate::cells::CellEstimate;
 use crate::error::SimError;
 use crate::exact::scheme_expectation;
-use crate::objectives::PerObjective;
+use crate::objectives::{
+    Estimand, LIFT_OFF, PerObjective, TYRE_LOAD_RMS, for_road, lift_off_estimate,
+};
 use crate::simulate::mean_se;
 use crate::spec::Vehicle;
 
 /// The passive scheme's exact answers at one cell for the estimators of a map of one
-/// duration: `Some` for every objective the control variate corrects.
+/// duration, in the objectives' own units (an RMS objective's is the RMS of the exact
+/// mean square): `Some` for every objective the control variate corrects.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveReference(pub PerObjective<Option<f64>>);
 
@@ -47,10 +53,13 @@ pub fn passive_references(
         .map(|&(ks, cs)| {
             let c = vehicle.at(ks, cs).build()?;
             let sums = scheme_expectation(&c, scheme, dt, road, burn_steps, steps)?;
-            Ok(PassiveReference(PerObjective::from_fn(|o| {
-                o.output()
-                    .filter(|_| o.control_variate())
-                    .map(|q| sums[q.index().expect("accumulated")])
+            Ok(PassiveReference(PerObjective::from_fn(for_road(road), |o| {
+                let q = o.output().filter(|_| o.control_variate())?;
+                let ms = sums[q.index().expect("accumulated")]?;
+                Some(match o.estimand {
+                    Estimand::Rms { scale, .. } => scale.factor(&c) * ms.sqrt(),
+                    _ => ms,
+                })
             })))
         })
         .collect()
@@ -58,23 +67,40 @@ pub fn passive_references(
 
 /// Corrects `semi` by `passive` (the same cell, the same roads) with the control variate
 /// for every objective `reference` has a value for. Each per-run value is corrected too,
-/// and the standard errors come from the corrected per-run spread.
+/// and the standard errors come from the corrected per-run spread. An RMS objective is
+/// corrected on its squares and its standard error is the delta method's.
 pub fn apply(semi: &mut CellEstimate, passive: &CellEstimate, reference: &PassiveReference) {
     for (o, e) in reference.0.iter() {
         let Some(e) = *e else { continue };
         let pc = passive.get(o);
         let est = semi.objectives.get_mut(o);
         let n = est.per_run.len().min(pc.per_run.len());
+        // β was fitted on these runs: the residuals have n − 2 degrees of freedom.
+        let dof = if n > 2 { ((n - 1) as f64 / (n - 2) as f64).sqrt() } else { 1.0 };
+        if o.is_rms() {
+            let sq = |v: &[f64]| -> Vec<f64> { v.iter().map(|r| r * r).collect() };
+            let (x, p, e) = (sq(&est.per_run[..n]), sq(&pc.per_run[..n]), e * e);
+            let beta = slope(&x, &p);
+            let corrected: Vec<f64> = x.iter().zip(&p).map(|(a, b)| a - beta * (b - e)).collect();
+            let (ms, se) = mean_se(corrected.iter().copied());
+            let ms = ms.max(0.0);
+            est.value = ms.sqrt();
+            est.se = if ms > 0.0 { se * dof / (2.0 * ms.sqrt()) } else { 0.0 };
+            est.per_run = corrected.iter().map(|v| v.max(0.0).sqrt()).collect();
+            continue;
+        }
         let (x, p) = (&est.per_run[..n], &pc.per_run[..n]);
         let beta = slope(x, p);
         let (_, se) = mean_se(x.iter().zip(p).map(|(a, b)| a - beta * b));
-        // β was fitted on these runs: the residuals have n − 2 degrees of freedom.
-        let dof = if n > 2 { ((n - 1) as f64 / (n - 2) as f64).sqrt() } else { 1.0 };
         est.value -= beta * (pc.value - e);
         est.se = se * dof;
         for (r, pv) in est.per_run[..n].iter_mut().zip(&pc.per_run[..n]) {
             *r -= beta * (pv - e);
         }
+    }
+    if semi.objectives.get(&LIFT_OFF).is_some() {
+        let derived = lift_off_estimate(semi.get(&TYRE_LOAD_RMS));
+        *semi.objectives.get_mut(&LIFT_OFF) = derived;
     }
 }
 
@@ -90,15 +116,17 @@ fn slope(x: &[f64], p: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objectives::{MS_ACC, MS_DISP, OBJECTIVES};
+    use crate::objectives::{MS_ACC, MS_DISP, STUDY};
     use crate::simulate::ObjectiveEstimate;
 
     fn cell(per_run: Vec<f64>) -> CellEstimate {
         CellEstimate {
             ks: 1e4,
             cs: 1e3,
-            objectives: PerObjective::from_fn(|_| ObjectiveEstimate::mean_of(per_run.clone())),
-            coherence: 1.0,
+            objectives: PerObjective::from_fn(&STUDY, |_| {
+                ObjectiveEstimate::mean_of(per_run.clone())
+            }),
+            coherence: Some(1.0),
         }
     }
 
@@ -115,7 +143,7 @@ mod tests {
         let semi = cell(x.clone());
         let passive = cell(p.to_vec());
         let reference =
-            PassiveReference(PerObjective::from_fn(|o| o.control_variate().then_some(0.9)));
+            PassiveReference(PerObjective::from_fn(&STUDY, |o| o.control_variate().then_some(0.9)));
         let mut corrected = semi.clone();
         apply(&mut corrected, &passive, &reference);
         assert!((slope(&x, &p) - 0.5).abs() < 1e-12);
@@ -128,7 +156,7 @@ mod tests {
             assert!((est.per_run[0] - (x[0] - 0.5 * (0.8 - 0.9))).abs() < 1e-12);
         }
         // The spectral objectives untouched.
-        for o in OBJECTIVES.iter().filter(|o| o.is_spectral()) {
+        for o in STUDY.iter().filter(|o| o.is_spectral()) {
             assert_eq!(corrected.get(o), semi.get(o), "{}", o.name);
         }
     }

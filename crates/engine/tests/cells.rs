@@ -57,7 +57,7 @@ fn passive_spectral_objectives_match_the_exact_solution() {
                 road_scheme.value,
                 road.value,
                 c.get(&ROADHOLD_HZ).value,
-                c.coherence
+                c.coherence.unwrap()
             );
             // The Hann window's spectral kernel has variance Δf²/3: a resonance of
             // half-power width W loses β = (4/3)(Δf/W)² of its peak and of its share of

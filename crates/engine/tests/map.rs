@@ -2,7 +2,7 @@
 //! passive map is asked for, the paired tables, and the same bits on other thread counts.
 
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::{MS_ACC, MS_DISP, OBJECTIVES, RMS_H1};
+use ridemap_engine::objectives::{MS_ACC, MS_DISP, RMS_H1, STUDY};
 use ridemap_engine::optima::optima;
 use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::{LawRun, MapResult, MapSpec, Parallelism, VarianceReduction, evaluate};
@@ -41,7 +41,7 @@ fn control_variate_runs_a_passive_companion() {
     assert!(plain.companions.is_empty());
     let (a, b) = (&cv.maps[0].cells, &plain.maps[0].cells);
     for (c, p) in a.iter().zip(b) {
-        for o in OBJECTIVES {
+        for o in STUDY {
             if o.control_variate() {
                 assert_ne!(c.get(o).value, p.get(o).value, "{} corrected", o.name);
             } else {

@@ -47,7 +47,7 @@ fn passive_estimates_match_the_exact_expectation() {
                 info.steps,
             )
             .unwrap();
-            let at = |o: &Objective| sums[o.output().unwrap().index().unwrap()];
+            let at = |o: &Objective| sums[o.output().unwrap().index().unwrap()].unwrap();
             let (d, a) = (at(&MS_DISP), at(&MS_ACC));
             let (disp, acc) = (est.get(&MS_DISP).unwrap(), est.get(&MS_ACC).unwrap());
             let zd = (disp.value - d) / disp.se;

@@ -7,7 +7,7 @@ use ridemap_control::{Bounds, Coefficients, DamperLaw};
 use crate::Scheme;
 use crate::isa::{Isa, dispatch};
 use crate::kernel::{Chunk, RoadRow, Scaled, Step, store};
-use crate::outputs::{N_OUTPUTS, OUTPUTS};
+use crate::outputs::{N_OUTPUTS, OUTPUTS, OutputSet};
 use crate::record::ChunkRecord;
 
 /// Lanes per chunk. Lanes are stored and advanced in chunks of this many, so that a
@@ -61,6 +61,7 @@ pub struct LaneBatch {
     records: Vec<ChunkRecord>,
     record_every: usize,
     isa: Isa,
+    outputs: OutputSet,
     len: usize,
     accumulated: u64,
 }
@@ -91,6 +92,7 @@ impl LaneBatch {
             records,
             record_every: 0,
             isa: Isa::Detect,
+            outputs: OutputSet::Study,
             len: points.len(),
             accumulated: 0,
         }
@@ -100,6 +102,16 @@ impl LaneBatch {
     /// default, [`Isa::Detect`].
     pub fn set_isa(&mut self, isa: Isa) {
         self.isa = isa;
+    }
+
+    /// Chooses which [`OUTPUTS`] later advances accumulate. By default, [`OutputSet::Study`].
+    pub fn set_outputs(&mut self, outputs: OutputSet) {
+        self.outputs = outputs;
+    }
+
+    /// The outputs accumulated.
+    pub fn outputs(&self) -> OutputSet {
+        self.outputs
     }
 
     /// Records triangular averages of `x_s` and `x_u` (see [`Self::take_records`]) once every
@@ -185,7 +197,7 @@ impl LaneBatch {
     }
 
     /// Accumulated `Σ y²` of lane `i` for every [`OUTPUTS`] form, in its physical unit
-    /// squared (`Σ x_s²`, `Σ a_s²`, …).
+    /// squared (`Σ x_s²`, `Σ a_s²`, …); zero for the forms its [`OutputSet`] leaves out.
     pub fn sums(&self, i: usize) -> [f64; N_OUTPUTS] {
         let (c, l) = (&self.chunks[i / LANES], i % LANES);
         std::array::from_fn(|k| c.sums[k][l] / self.dt.powi(2 * OUTPUTS[k].order()))
@@ -203,8 +215,8 @@ impl LaneBatch {
     /// steps are accumulated and recorded.
     pub fn advance<L: DamperLaw, R: RoadRow>(&mut self, scheme: Scheme, road: &[R], mode: Mode) {
         macro_rules! step {
-            ($rec:literal) => {
-                Step::<L, R, $rec> {
+            ($rec:literal, $mask:expr) => {
+                Step::<L, R, $rec, { $mask }> {
                     chunks: &mut self.chunks,
                     records: &mut self.records,
                     every: self.record_every.max(1),
@@ -216,10 +228,13 @@ impl LaneBatch {
                 }
             };
         }
-        if mode.record {
-            dispatch(self.isa, step!(true));
-        } else {
-            dispatch(self.isa, step!(false));
+        const STUDY: u8 = OutputSet::Study.mask();
+        const PHYSICAL: u8 = OutputSet::Physical.mask();
+        match (mode.record, self.outputs) {
+            (true, OutputSet::Study) => dispatch(self.isa, step!(true, STUDY)),
+            (false, OutputSet::Study) => dispatch(self.isa, step!(false, STUDY)),
+            (true, OutputSet::Physical) => dispatch(self.isa, step!(true, PHYSICAL)),
+            (false, OutputSet::Physical) => dispatch(self.isa, step!(false, PHYSICAL)),
         }
         if mode.accumulate {
             self.accumulated += road.len() as u64;

@@ -115,9 +115,9 @@ pub(crate) fn store(ch: &mut Chunk, ([xs, xu, ws, wu], sums): Locals) {
 }
 
 /// One step of every lane of a chunk with `step`, accumulating the squares of the
-/// [`OUTPUTS`] forms at the step's start.
+/// [`OUTPUTS`] forms of the set `MASK` (see `OutputSet::mask`) at the step's start.
 #[inline(always)]
-fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
+fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const MASK: u8>(
     ch: &Chunk,
     z: &R,
     st: &mut Locals,
@@ -135,7 +135,7 @@ fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
             macro_rules! slots {
                 ($($k:literal)*) => {
                     const _: () = assert!(N_OUTPUTS <= [$($k),*].len(), "add output slots");
-                    $(if let Some(sum) = sums.get_mut($k) {
+                    $(if MASK & (1 << $k) != 0 && let Some(sum) = sums.get_mut($k) {
                         const W: [f64; 6] = weights_of($k);
                         let y = eval::<M>(W, vars);
                         sum[l] = M::madd(y, y, sum[l]);
@@ -151,7 +151,7 @@ fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
 /// The chunk's state and sums live in locals for the block; each step records, then
 /// advances every lane.
 #[inline(always)]
-fn kernel<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const REC: bool>(
+fn kernel<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const REC: bool, const MASK: u8>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
     every: usize,
@@ -162,7 +162,7 @@ fn kernel<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const REC: bool>(
     let mut sums = rec.sums;
     for z in road {
         record::<M, REC>(&mut sums, rec, every, &st.0[0], &st.0[1]);
-        lanes::<M, R, S, ACC>(ch, z, &mut st, step);
+        lanes::<M, R, S, ACC, MASK>(ch, z, &mut st, step);
     }
     store(ch, st);
     rec.sums = sums;
@@ -170,7 +170,7 @@ fn kernel<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const REC: bool>(
 
 /// [`kernel`] over two chunks at once, without recording.
 #[inline(always)]
-fn kernel_pair<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
+fn kernel_pair<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const MASK: u8>(
     a: &mut Chunk,
     b: &mut Chunk,
     road: &[R],
@@ -178,8 +178,8 @@ fn kernel_pair<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
 ) {
     let (mut sa, mut sb) = (load(a), load(b));
     for z in road {
-        lanes::<M, R, S, ACC>(a, z, &mut sa, step);
-        lanes::<M, R, S, ACC>(b, z, &mut sb, step);
+        lanes::<M, R, S, ACC, MASK>(a, z, &mut sa, step);
+        lanes::<M, R, S, ACC, MASK>(b, z, &mut sb, step);
     }
     store(a, sa);
     store(b, sb);
@@ -187,7 +187,7 @@ fn kernel_pair<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool>(
 
 /// One call of the kernel over every chunk of a batch, compiled once per instruction set
 /// (see [`crate::isa::dispatch`]).
-pub(crate) struct Step<'a, L, R, const REC: bool> {
+pub(crate) struct Step<'a, L, R, const REC: bool, const MASK: u8> {
     pub(crate) chunks: &'a mut [Chunk],
     pub(crate) records: &'a mut [ChunkRecord],
     pub(crate) every: usize,
@@ -198,7 +198,9 @@ pub(crate) struct Step<'a, L, R, const REC: bool> {
     pub(crate) law: PhantomData<L>,
 }
 
-impl<L: DamperLaw, R: RoadRow, const REC: bool> KernelOp for Step<'_, L, R, REC> {
+impl<L: DamperLaw, R: RoadRow, const REC: bool, const MASK: u8> KernelOp
+    for Step<'_, L, R, REC, MASK>
+{
     #[inline(always)]
     fn run<M: Madd>(self) {
         let p = self.scaled;
@@ -209,7 +211,7 @@ impl<L: DamperLaw, R: RoadRow, const REC: bool> KernelOp for Step<'_, L, R, REC>
     }
 }
 
-impl<L: DamperLaw, R: RoadRow, const REC: bool> Step<'_, L, R, REC> {
+impl<L: DamperLaw, R: RoadRow, const REC: bool, const MASK: u8> Step<'_, L, R, REC, MASK> {
     #[inline(always)]
     fn with<M: Madd, S: LaneStep>(self, step: S) {
         let (every, road) = (self.every, self.road);
@@ -220,22 +222,22 @@ impl<L: DamperLaw, R: RoadRow, const REC: bool> Step<'_, L, R, REC> {
             for pair in &mut pairs {
                 let [a, b] = pair else { unreachable!("pairs") };
                 match self.accumulate {
-                    true => kernel_pair::<M, R, S, true>(a, b, road, step),
-                    false => kernel_pair::<M, R, S, false>(a, b, road, step),
+                    true => kernel_pair::<M, R, S, true, MASK>(a, b, road, step),
+                    false => kernel_pair::<M, R, S, false, MASK>(a, b, road, step),
                 }
             }
             if let ([ch], Some(rec)) = (pairs.into_remainder(), self.records.last_mut()) {
                 match self.accumulate {
-                    true => kernel::<M, R, S, true, false>(ch, rec, every, road, step),
-                    false => kernel::<M, R, S, false, false>(ch, rec, every, road, step),
+                    true => kernel::<M, R, S, true, false, MASK>(ch, rec, every, road, step),
+                    false => kernel::<M, R, S, false, false, MASK>(ch, rec, every, road, step),
                 }
             }
             return;
         }
         for (ch, rec) in self.chunks.iter_mut().zip(self.records.iter_mut()) {
             match self.accumulate {
-                true => kernel::<M, R, S, true, REC>(ch, rec, every, road, step),
-                false => kernel::<M, R, S, false, REC>(ch, rec, every, road, step),
+                true => kernel::<M, R, S, true, REC, MASK>(ch, rec, every, road, step),
+                false => kernel::<M, R, S, false, REC, MASK>(ch, rec, every, road, step),
             }
         }
     }

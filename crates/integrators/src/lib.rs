@@ -8,8 +8,9 @@
 //!   schemes: RK4 evaluates all four stages with the same `z_n`.
 //! - The damper law is evaluated at every stage from that stage's velocities.
 //! - The kernel accumulates the squares of the linear forms [`OUTPUTS`] (data, not code:
-//!   `x_s` and the body acceleration `a_s` today) of the step variables (state, force, road
-//!   sample) at the *start* of each step.
+//!   `x_s`, the body acceleration `a_s`, travel and tyre deflection) of the step variables
+//!   (state, force, road sample) at the *start* of each step, those of the batch's
+//!   [`OutputSet`] only (the study's, or the physical ride study's).
 //! - For the passive damper the scheme is the linear map `x_{n+1} = Φ x_n + Γ z_n`;
 //!   [`Scheme::step_matrices`] returns it, [`stability`] checks its spectral radius and
 //!   [`stationary`] gives the exact covariances *of the scheme* under a white input, which
@@ -39,6 +40,6 @@ mod tests;
 pub use batch::{LANES, LaneBatch, Mode, Plant};
 pub use isa::{Isa, detected as detected_isa};
 pub use kernel::RoadRow;
-pub use outputs::{N_OUTPUTS, OUTPUTS, QuadraticOutput};
+pub use outputs::{N_OUTPUTS, OUTPUTS, OutputSet, QuadraticOutput};
 pub use scheme::Scheme;
 pub use stability::IntegratorError;

@@ -1,8 +1,9 @@
 //! What the kernel accumulates, declared as data: the squares of linear forms of the step's
-//! variables. A new quadratic objective is one more [`QuadraticOutput`] in [`OUTPUTS`]; the
-//! kernel evaluates every form with its weights known at compile time (zero weights cost
-//! nothing, unit weights no multiply), so the study's two outputs compile to the same
-//! instructions as hand-written sums.
+//! variables. A new quadratic objective is one more [`QuadraticOutput`] in [`OUTPUTS`] (and
+//! in the [`OutputSet`]s that accumulate it); the kernel evaluates every form of its set
+//! with its weights known at compile time (zero weights cost nothing, unit weights no
+//! multiply), so the study's two outputs compile to the same instructions as hand-written
+//! sums, and the forms a set leaves out cost nothing.
 
 use ridemap_model::StateSpace;
 
@@ -31,11 +32,52 @@ pub const BODY_DISPLACEMENT: QuadraticOutput =
 pub const BODY_ACCELERATION: QuadraticOutput =
     QuadraticOutput::new("a_s", [0.0, 0.0, 0.0, 0.0, -1.0, 0.0]);
 
-/// Every output the kernel accumulates, in the order of [`crate::LaneBatch::sums`].
-pub const OUTPUTS: [QuadraticOutput; 2] = [BODY_DISPLACEMENT, BODY_ACCELERATION];
+/// Suspension travel `x_s − x_u`, m.
+pub const TRAVEL: QuadraticOutput =
+    QuadraticOutput::new("x_s - x_u", [1.0, -1.0, 0.0, 0.0, 0.0, 0.0]);
 
-/// How many outputs the kernel accumulates.
+/// Tyre deflection `x_u − z`, m (the dynamic tyre force is `k_t` times it).
+pub const TYRE_DEFLECTION: QuadraticOutput =
+    QuadraticOutput::new("x_u - z", [0.0, 1.0, 0.0, 0.0, 0.0, -1.0]);
+
+/// Every output the kernel can accumulate, in the order of [`crate::LaneBatch::sums`].
+pub const OUTPUTS: [QuadraticOutput; 4] =
+    [BODY_DISPLACEMENT, BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION];
+
+/// How many outputs the kernel can accumulate.
 pub const N_OUTPUTS: usize = OUTPUTS.len();
+
+/// Which of the [`OUTPUTS`] a batch accumulates: each set is its own compiled kernel, so a
+/// set pays only for its own forms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OutputSet {
+    /// The study's: `x_s` and `a_s` (white displacement road).
+    #[default]
+    Study,
+    /// The physical ride study's: `a_s`, travel and tyre deflection (every output that is
+    /// stationary on a velocity-white road, where `x_s` itself wanders).
+    Physical,
+}
+
+impl OutputSet {
+    /// The bit mask of the outputs accumulated (bit `k` for `OUTPUTS[k]`).
+    pub const fn mask(self) -> u8 {
+        match self {
+            OutputSet::Study => 0b0011,
+            OutputSet::Physical => 0b1110,
+        }
+    }
+
+    /// Whether the set accumulates `OUTPUTS[k]`.
+    pub const fn has(self, k: usize) -> bool {
+        self.mask() & (1 << k) != 0
+    }
+
+    /// Whether the set accumulates `out`.
+    pub fn contains(self, out: &QuadraticOutput) -> bool {
+        out.index().is_some_and(|k| self.has(k))
+    }
+}
 
 impl QuadraticOutput {
     /// The form `Σ wᵢ varᵢ` called `name`, its order derived from the weights.
@@ -135,12 +177,19 @@ mod tests {
         assert_eq!(BODY_DISPLACEMENT.physical(&ss), (ss.c_disp, 0.0));
         assert_eq!(BODY_ACCELERATION.physical(&ss), (ss.c_acc, 0.0));
         assert_eq!(BODY_ACCELERATION.index(), Some(1));
+        // Travel and tyre deflection are differences of the state and the road.
+        assert_eq!(TRAVEL.physical(&ss), ([1.0, -1.0, 0.0, 0.0], 0.0));
+        assert_eq!(TYRE_DEFLECTION.physical(&ss), ([0.0, 1.0, 0.0, 0.0], -1.0));
+        assert!(OutputSet::Study.contains(&BODY_DISPLACEMENT));
+        assert!(!OutputSet::Study.contains(&TRAVEL));
+        assert!(OutputSet::Physical.contains(&TYRE_DEFLECTION));
+        assert!(!OutputSet::Physical.contains(&BODY_DISPLACEMENT));
     }
 
     #[test]
     fn forms_evaluate_their_weights() {
         let v = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
-        let travel = QuadraticOutput::new("travel", [1.0, -1.0, 0.0, 0.0, 0.0, 0.0]);
+        let travel = TRAVEL;
         assert_eq!(eval::<crate::isa::Separate>(travel.weights, v), -1.0);
         assert_eq!(eval::<crate::isa::Separate>(BODY_ACCELERATION.weights, v), -5.0);
         let scaled = QuadraticOutput::new("dv", [0.0, 0.0, 2.0, 0.5, 0.0, 0.0]);

@@ -115,29 +115,40 @@ fn per_lane_roads_equal_shared_roads_column_by_column() {
 }
 
 /// The sums are the squares of the [`OUTPUTS`] forms of the state and force at the start
-/// of each accumulated step, in physical units: `Σ x_s²` and `Σ a_s²` with `a_s` from the
-/// state space, computed here step by step from the lane's state.
+/// of each accumulated step, in physical units (`Σ x_s²`, `Σ a_s²` with `a_s` from the
+/// state space, `Σ (x_s − x_u)²`, `Σ (x_u − z)²`), computed here step by step from the
+/// lane's state: each output set's own forms, zero for the others.
 #[test]
 fn sums_are_the_outputs_squared() {
     let (pts, dt) = ([(1e4, 1e3), (2e3, 300.0)], 1e-3);
     let road: Vec<f64> = (0..400).map(|i| ((i * 7919) % 1000) as f64 * 1e-5 - 5e-3).collect();
-    let mut b = LaneBatch::new(plant(), &pts, Bounds::default(), dt);
-    let mut want = [[0.0; N_OUTPUTS]; 2];
-    for &z in &road {
-        for (i, &(ks, cs)) in pts.iter().enumerate() {
-            let ss = ridemap_model::QuarterCar::new(ks, cs).unwrap().state_space();
-            let x = b.state(i);
-            for (k, out) in OUTPUTS.iter().enumerate() {
-                let (c, d) = out.physical(&ss);
-                let y: f64 = (0..4).map(|j| c[j] * x[j]).sum::<f64>() + d * z;
-                want[i][k] += y * y;
+    for set in [OutputSet::Study, OutputSet::Physical] {
+        let mut b = LaneBatch::new(plant(), &pts, Bounds::default(), dt);
+        b.set_outputs(set);
+        let mut want = [[0.0; N_OUTPUTS]; 2];
+        for &z in &road {
+            for (i, &(ks, cs)) in pts.iter().enumerate() {
+                let ss = ridemap_model::QuarterCar::new(ks, cs).unwrap().state_space();
+                let x = b.state(i);
+                for (k, out) in OUTPUTS.iter().enumerate() {
+                    let (c, d) = out.physical(&ss);
+                    let y: f64 = (0..4).map(|j| c[j] * x[j]).sum::<f64>() + d * z;
+                    want[i][k] += y * y;
+                }
             }
+            b.advance::<Passive, _>(Scheme::Euler, &[z], Mode::ACCUMULATE);
         }
-        b.advance::<Passive, _>(Scheme::Euler, &[z], Mode::ACCUMULATE);
-    }
-    for i in 0..2 {
-        for (k, (got, want)) in b.sums(i).into_iter().zip(want[i]).enumerate() {
-            assert!((got / want - 1.0).abs() < 1e-9, "lane {i} output {k}: {got:e} vs {want:e}");
+        for i in 0..2 {
+            for (k, (got, want)) in b.sums(i).into_iter().zip(want[i]).enumerate() {
+                if set.has(k) {
+                    assert!(
+                        (got / want - 1.0).abs() < 1e-9,
+                        "{set:?} lane {i} output {k}: {got:e} vs {want:e}"
+                    );
+                } else {
+                    assert_eq!(got, 0.0, "{set:?} lane {i} output {k}");
+                }
+            }
         }
     }
 }

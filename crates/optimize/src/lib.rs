@@ -130,6 +130,20 @@ impl Grid {
     /// [`GridError::Shape`] if `map` does not have one value per cell. Returns `Ok(None)`
     /// when no value is finite.
     pub fn argmin(&self, map: &[f64]) -> Result<Option<Optimum>, GridError> {
+        self.argmin_where(map, |_| true)
+    }
+
+    /// The minimum of `map` over the cells `feasible(index)` admits (a constrained
+    /// optimum); the first cell wins a tie.
+    ///
+    /// # Errors
+    /// [`GridError::Shape`] if `map` does not have one value per cell. Returns `Ok(None)`
+    /// when no admitted value is finite.
+    pub fn argmin_where(
+        &self,
+        map: &[f64],
+        feasible: impl Fn(usize) -> bool,
+    ) -> Result<Option<Optimum>, GridError> {
         let want = self.ks.len() * self.cs.len();
         if map.len() != want {
             return Err(GridError::Shape { got: map.len(), want });
@@ -137,7 +151,7 @@ impl Grid {
         let best = map
             .iter()
             .enumerate()
-            .filter(|(_, v)| v.is_finite())
+            .filter(|&(i, v)| v.is_finite() && feasible(i))
             .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(&b.0)));
         Ok(best.map(|(index, &value)| {
             let (i, j) = (index / self.cs.len(), index % self.cs.len());
@@ -185,5 +199,13 @@ mod tests {
         assert_eq!(o.ks, nearest(&g.ks, 1.0));
         assert_eq!(o.cs, nearest(&g.cs, 2.0));
         assert!(g.argmin(&[1.0]).is_err());
+        // Only cells with k ≥ 5 admitted: the minimum moves to the k = 5 edge (the bowl's
+        // axis is separable), at the same c.
+        let c = g.argmin_where(&map, |i| g.cells()[i].0 >= 5.0 - 1e-12).unwrap().unwrap();
+        assert_eq!(
+            (c.ks, c.cs),
+            (g.ks.values()[g.ks.values().iter().position(|&k| k >= 5.0 - 1e-12).unwrap()], o.cs)
+        );
+        assert_eq!(g.argmin_where(&map, |_| false).unwrap(), None);
     }
 }

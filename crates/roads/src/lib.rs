@@ -9,7 +9,9 @@
 //!   `run · 2^128` steps, so runs never overlap and a run's road does not depend on which
 //!   thread draws it.
 //! - Objectives "per unit road PSD" are divided by the model's
-//!   [`RoadModel::reference_psd`] (the white road's flat level).
+//!   [`RoadModel::reference_psd`] (the white road's flat level). A physical road
+//!   ([`RoadModel::physical`], the ISO 8608 road) has reference PSD 1: its objectives are
+//!   absolute, in physical units.
 //! - A [`ShapingFilter`] describes the road as the output of a linear filter driven by
 //!   white noise, in continuous time (for the exact values of the continuous car) and in
 //!   discrete time (what the stream does, for the exact expectation of a scheme); its
@@ -17,10 +19,13 @@
 //!   already normalised.
 //!
 //! # Adding a road model
-//! One file with a type implementing [`RoadModel`] (and its stream), its `mod`/`pub use`
-//! here, and one entry in the registry `ROADS` (read by [`by_name`] and [`names`]); a model
-//! with parameters of its own adds them to [`RoadSettings`]. The white road ([`WhiteRoad`],
-//! MISSION §4) is the first.
+//! One file with a type implementing [`RoadModel`] (and its stream; its
+//! [`RoadModel::describe`], and [`RoadModel::physical`] if its objectives are absolute), its
+//! `mod`/`pub use` here, and its entries in the registry `ROADS` (read by [`by_name`] and
+//! [`names`]; one per name, as the ISO 8608 classes have one each); a model with
+//! parameters of its own adds them to [`RoadSettings`] with their defaults. The white road
+//! ([`WhiteRoad`], MISSION §4) is the first; the ISO 8608 road classes at a vehicle speed
+//! ([`Iso8608Road`], MISSION §10) the second.
 //!
 //! The crate knows nothing about suspensions.
 
@@ -31,8 +36,10 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use thiserror::Error;
 
+mod iso8608;
 mod white;
 
+pub use iso8608::{Iso8608Road, Iso8608Stream};
 pub use white::{WhiteRoad, WhiteStream};
 
 /// Why a road could not be built.
@@ -48,6 +55,24 @@ pub enum RoadError {
         /// Its unit.
         unit: &'static str,
     },
+    /// A parameter is outside the range the model can take.
+    #[error("`{field}` = {value} is out of range: {allowed}")]
+    OutOfRange {
+        /// The parameter's name.
+        field: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// What it may be, with its unit.
+        allowed: String,
+    },
+    /// A parameter the model needs has no value.
+    #[error("`{field}` is not set: {needed}")]
+    Missing {
+        /// The parameter's name.
+        field: &'static str,
+        /// Which model needs it, its unit, and the alternatives.
+        needed: &'static str,
+    },
     /// No road model has this name.
     #[error("`road` = {0} is out of range: {allowed}", allowed = allowed())]
     Unknown(String),
@@ -57,38 +82,85 @@ fn allowed() -> String {
     format!("expected one of {}", names().join(", "))
 }
 
-/// The settings a road model may read, with the study's defaults.
+/// The settings a road model may read, with the study's defaults. Each model reads only
+/// its own: `sigma` the white road; `speed`, `cutoff` and `waviness` the ISO 8608 roads;
+/// `gd0` only `iso8608` (a class `iso8608:A` … `iso8608:H` has its own `Gd(n0)`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoadSettings {
     /// Standard deviation of the white road's samples, m. By default, 0.01 m.
     pub sigma: f64,
+    /// Vehicle speed over an ISO 8608 road, m/s. By default, 80 km/h (200/9 m/s).
+    pub speed: f64,
+    /// An ISO 8608 road's low-frequency cut-off `n_c`, cycle/m (0: none, a random walk).
+    /// By default, 0.011 cycle/m: the lower end of ISO 8608's classification range
+    /// (0.011 … 2.83 cycle/m), so the road keeps the standard's spectrum wherever the
+    /// standard defines it and is stationary.
+    pub cutoff: f64,
+    /// `Gd(n0)` of the custom ISO 8608 road `iso8608`, m³. By default, none (required by
+    /// `iso8608`).
+    pub gd0: Option<f64>,
+    /// ISO 8608 waviness `w`. By default, 2, the only value the ISO roads can take.
+    pub waviness: f64,
 }
 
 impl Default for RoadSettings {
     fn default() -> Self {
-        Self { sigma: 0.01 }
+        Self { sigma: 0.01, speed: 200.0 / 9.0, cutoff: 0.011, gd0: None, waviness: 2.0 }
     }
 }
 
 /// A road model's constructor from the settings.
 type Build = fn(&RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError>;
 
-/// The road models by name, in the order `--help` lists them: the registry.
-const ROADS: [(&str, Build); 1] = [("white", |s| Ok(Arc::new(WhiteRoad::new(s.sigma)?)))];
+/// The ISO 8608 class `Iso8608Road::CLASSES[I]` from the settings.
+fn iso_class<const I: usize>(s: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
+    let letter = Iso8608Road::CLASSES[I].0;
+    Ok(Arc::new(Iso8608Road::build(Some(letter), None, s.waviness, s.speed, s.cutoff)?))
+}
 
-/// Every road model's name, as [`by_name`] takes it.
+/// The custom ISO 8608 road `iso8608`, of the settings' `gd0`.
+fn iso_custom(s: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
+    let gd0 = s.gd0.ok_or(RoadError::Missing {
+        field: "gd0",
+        needed: "road `iso8608` needs Gd(n0) (m³), or choose a class iso8608:A … iso8608:H",
+    })?;
+    Ok(Arc::new(Iso8608Road::custom(gd0, s.waviness, s.speed, s.cutoff)?))
+}
+
+/// The road models by name, in the order `--help` lists them: the registry.
+const ROADS: [(&str, Build); 10] = [
+    ("white", |s| Ok(Arc::new(WhiteRoad::new(s.sigma)?))),
+    ("iso8608:A", iso_class::<0>),
+    ("iso8608:B", iso_class::<1>),
+    ("iso8608:C", iso_class::<2>),
+    ("iso8608:D", iso_class::<3>),
+    ("iso8608:E", iso_class::<4>),
+    ("iso8608:F", iso_class::<5>),
+    ("iso8608:G", iso_class::<6>),
+    ("iso8608:H", iso_class::<7>),
+    ("iso8608", iso_custom),
+];
+
+/// Every road model's name, as [`by_name`] takes it: `white`, `iso8608:A` … `iso8608:H`,
+/// `iso8608`.
 pub fn names() -> Vec<&'static str> {
     ROADS.iter().map(|(n, _)| *n).collect()
 }
 
-/// The road model called `name` (one of [`names`]) with `settings`.
+/// The road model called `name` (one of [`names`]; an ISO 8608 class letter in either
+/// case) with `settings`.
 ///
 /// # Errors
-/// [`RoadError::Unknown`] for another name, or the model's own parameter errors.
+/// [`RoadError::Unknown`] for another name, [`RoadError::Missing`] naming `gd0` for
+/// `iso8608` without it, or the model's own parameter errors.
 pub fn by_name(name: &str, settings: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
+    let key = match name.split_once(':') {
+        Some(("iso8608", letter)) => format!("iso8608:{}", letter.to_ascii_uppercase()),
+        _ => name.to_string(),
+    };
     let (_, build) = ROADS
         .iter()
-        .find(|(n, _)| *n == name)
+        .find(|(n, _)| *n == key)
         .ok_or_else(|| RoadError::Unknown(name.to_string()))?;
     build(settings)
 }
@@ -97,6 +169,20 @@ pub fn by_name(name: &str, settings: &RoadSettings) -> Result<Arc<dyn RoadModel>
 pub trait RoadModel: Debug + Send + Sync {
     /// The model's name, as [`by_name`] takes it.
     fn name(&self) -> String;
+
+    /// A one-line human description with units, e.g. "ISO 8608 class C, Gd(n0) = 2.56e-4
+    /// m³ at n0 = 0.1 cycle/m, w = 2, at 22.22 m/s (80.0 km/h), cut-off 0.011 cycle/m: road
+    /// velocity white, q = 1.12e-3 m²/s". By default, the name.
+    fn describe(&self) -> String {
+        self.name()
+    }
+
+    /// Whether the model is a physical road whose reference PSD is 1: its objectives are
+    /// then absolute, in physical units, and the study's per-unit-PSD objectives do not
+    /// apply. By default, false (the white road: objectives per unit reference PSD).
+    fn physical(&self) -> bool {
+        false
+    }
 
     /// Checks that the model can be sampled every `dt` seconds.
     ///
@@ -177,8 +263,48 @@ mod tests {
         let w = by_name("white", &RoadSettings::default()).unwrap();
         assert_eq!(w.name(), "white");
         let e = by_name("cobbles", &RoadSettings::default()).unwrap_err().to_string();
-        assert_eq!(e, "`road` = cobbles is out of range: expected one of white");
-        assert_eq!(names(), ["white"]);
-        assert!(by_name("white", &RoadSettings { sigma: 0.0 }).is_err());
+        assert_eq!(
+            e,
+            "`road` = cobbles is out of range: expected one of white, iso8608:A, iso8608:B, \
+             iso8608:C, iso8608:D, iso8608:E, iso8608:F, iso8608:G, iso8608:H, iso8608"
+        );
+        let mut want = vec!["white".to_string()];
+        want.extend(Iso8608Road::CLASSES.iter().map(|(c, _)| format!("iso8608:{c}")));
+        want.push("iso8608".into());
+        assert_eq!(names(), want);
+        let bad = RoadSettings { sigma: 0.0, ..RoadSettings::default() };
+        assert!(by_name("white", &bad).is_err());
+        assert!(!w.physical());
+    }
+
+    /// Every class by its name (either case) is the class of the settings' speed and
+    /// cut-off; `iso8608` needs `gd0`; the waviness is checked for a class too.
+    #[test]
+    fn iso_roads_by_name() {
+        let s = RoadSettings::default();
+        for (c, gd0) in Iso8608Road::CLASSES {
+            for name in [format!("iso8608:{c}"), format!("iso8608:{}", c.to_ascii_lowercase())] {
+                let r = by_name(&name, &s).unwrap();
+                assert_eq!(r.name(), format!("iso8608:{c}"));
+                let want = Iso8608Road::class(c, 200.0 / 9.0, 0.011).unwrap();
+                assert_eq!(r.continuous(), want.continuous());
+                assert_eq!(r.describe(), want.describe());
+                assert!(r.describe().contains(&format!("{gd0:.2e} m³")));
+                assert!(r.physical());
+            }
+        }
+        let e = by_name("iso8608", &s).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "`gd0` is not set: road `iso8608` needs Gd(n0) (m³), or choose a class \
+             iso8608:A … iso8608:H"
+        );
+        let r = by_name("iso8608", &RoadSettings { gd0: Some(1e-4), ..s }).unwrap();
+        assert_eq!(r.name(), "iso8608");
+        let e = by_name("iso8608:c", &RoadSettings { waviness: 2.5, ..s }).unwrap_err();
+        assert!(e.to_string().starts_with("`waviness` = 2.5 is out of range: must be 2"), "{e}");
+        let e = by_name("iso8608:Z", &s).unwrap_err().to_string();
+        assert!(e.starts_with("`road` = iso8608:Z is out of range: expected one of"), "{e}");
+        assert!(by_name("ISO8608:C", &s).is_err());
     }
 }

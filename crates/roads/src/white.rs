@@ -59,6 +59,11 @@ impl RoadModel for WhiteRoad {
         positive("dt", dt, "s")
     }
 
+    fn describe(&self) -> String {
+        let study = if self.sigma == 0.01 { " (the study's)" } else { "" };
+        format!("white displacement, {} m per sample{study}", self.sigma)
+    }
+
     fn stream(&self, seed: u64, run: u64, _dt: f64) -> Box<dyn SampleStream> {
         Box::new(self.white_stream(seed, run))
     }

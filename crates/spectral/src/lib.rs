@@ -23,6 +23,7 @@
 //! - [`real_pair_dft`]: the unnormalised DFTs of two real records from one complex FFT.
 //! - [`DecimatorDesign`], [`Decimator`]: anti-alias filtering and downsampling by an
 //!   integer factor, streaming, bit-identical whatever the block size and instruction set.
+//! - [`Weighting`], [`DigitalWeighting`]: ISO 2631-1 `Wk`, continuous and as streaming biquads.
 //!
 //! The crate knows nothing about suspensions.
 
@@ -36,6 +37,7 @@ mod spectrum;
 #[cfg(test)]
 mod testsignal;
 mod transfer;
+mod weighting;
 mod welch;
 
 pub use decimate::{Decimator, DecimatorDesign, MAX_FACTOR};
@@ -44,4 +46,5 @@ pub use fft::real_pair_dft;
 pub use paper::{PaperEstimate, Smoothed};
 pub use spectrum::Spectrum;
 pub use transfer::{Transfer, TransferEstimate};
+pub use weighting::{DigitalWeighting, Weighting, WeightingState, WeightingStateSpace};
 pub use welch::{Welch, Window};

@@ -7,8 +7,9 @@ use std::collections::BTreeMap;
 use ridemap_engine::control::{Bounds, Control, ControlError};
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::ModelError;
+use ridemap_engine::optima::Constraints;
 use ridemap_engine::optimize::{Grid, LogAxis};
-use ridemap_engine::roads::{RoadSettings, by_name};
+use ridemap_engine::roads::{RoadError, RoadModel, RoadSettings, by_name};
 use ridemap_engine::spec::STUDY_DURATION;
 use ridemap_engine::{
     LawRun, MapSpec, Parallelism, SimError, SpectralSpec, VarianceReduction, Vehicle, invalid,
@@ -65,8 +66,114 @@ pub struct MapConfig {
     /// passive scheme's exact answers (measured against the paired ratio in
     /// validation/README.md). By default, `none`.
     pub variance_reduction: String,
+    /// The road: `[road]` with `model` (`white`, `iso8608:A` … `iso8608:H`, `iso8608`),
+    /// `speed`, `cutoff`, `gd0` and `waviness`. By default, the study's white road.
+    pub road: RoadConfig,
+    /// Most static deflection M_s g / k_s, m (a physical road's constraint). By default,
+    /// none.
+    pub max_sag: Option<f64>,
+    /// Working space, m: 3 × `travel_rms` must fit it (a physical road's constraint). By
+    /// default, none.
+    pub max_travel: Option<f64>,
+    /// Most Gaussian lift-off probability `lift_off` (a physical road's constraint). By
+    /// default, none.
+    pub max_lift_off: Option<f64>,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
+}
+
+/// The `[road]` table of a map's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoadConfig {
+    /// The road model. By default, `white` (the study's).
+    pub model: String,
+    /// Vehicle speed over an ISO 8608 road: `80km/h`, `22.2m/s` or a number of m/s; a
+    /// list maps each speed (a speed sweep). By default, 80 km/h.
+    pub speed: Option<Speeds>,
+    /// Low-frequency cut-off of an ISO 8608 road, cycle/m (0: the pure velocity-white
+    /// road). By default, 0.011.
+    pub cutoff: Option<f64>,
+    /// Gd(n0) of the road `iso8608` (a measured road), m³.
+    pub gd0: Option<f64>,
+    /// ISO 8608 waviness w. By default, 2 (the only value generated).
+    pub waviness: Option<f64>,
+}
+
+impl Default for RoadConfig {
+    fn default() -> Self {
+        Self { model: "white".into(), speed: None, cutoff: None, gd0: None, waviness: None }
+    }
+}
+
+/// One speed or a list of them, as written: text with a unit (`80km/h`, `22.2m/s`) or a
+/// number of m/s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Speeds {
+    /// One speed.
+    One(SpeedText),
+    /// A sweep.
+    Many(Vec<SpeedText>),
+}
+
+/// A speed as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SpeedText {
+    /// With a unit, `80km/h` or `22.2m/s`.
+    Text(String),
+    /// m/s.
+    Mps(f64),
+}
+
+/// The fastest vehicle speed a road is mapped at, m/s (540 km/h).
+pub const MAX_SPEED: f64 = 150.0;
+
+impl SpeedText {
+    /// The speed in m/s and a label for file names (`80kmh`, `22.2ms`).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `speed`.
+    pub fn parse(&self) -> Result<(f64, String), SimError> {
+        let (text, number, scale, unit) = match self {
+            SpeedText::Mps(v) => (v.to_string(), *v, 1.0, "ms"),
+            SpeedText::Text(t) => {
+                let t = t.trim();
+                let lower = t.to_ascii_lowercase();
+                let (num, scale, unit) = if let Some(n) = lower.strip_suffix("km/h") {
+                    (n.to_string(), 1.0 / 3.6, "kmh")
+                } else if let Some(n) = lower.strip_suffix("m/s") {
+                    (n.to_string(), 1.0, "ms")
+                } else {
+                    (lower.clone(), 1.0, "ms")
+                };
+                let v = num.trim().parse::<f64>().unwrap_or(f64::NAN);
+                (t.to_string(), v, scale, unit)
+            }
+        };
+        let mps = number * scale;
+        if !(mps.is_finite() && mps > 0.0 && mps <= MAX_SPEED) {
+            return Err(invalid(
+                "speed",
+                text,
+                format!(
+                    "must be a speed in (0, {MAX_SPEED}] m/s, written as 80km/h, 22.2m/s or a                      number of m/s"
+                ),
+            ));
+        }
+        Ok((mps, format!("{number}{unit}")))
+    }
+}
+
+impl Speeds {
+    /// Every speed as written.
+    pub fn list(&self) -> Vec<SpeedText> {
+        match self {
+            Speeds::One(s) => vec![s.clone()],
+            Speeds::Many(v) => v.clone(),
+        }
+    }
 }
 
 impl Default for MapConfig {
@@ -92,6 +199,10 @@ impl Default for MapConfig {
             mu: spec.vehicle.mu,
             kt: spec.vehicle.kt,
             variance_reduction: "none".into(),
+            road: RoadConfig::default(),
+            max_sag: None,
+            max_travel: None,
+            max_lift_off: None,
             out: "ridemap-out".into(),
         }
     }
@@ -128,6 +239,9 @@ impl MapConfig {
                     value.to_string(),
                     format!("it must be finite and > 0 ({unit})"),
                 ),
+                SimError::Road(RoadError::OutOfRange { field, value, allowed }) => {
+                    (field.to_string(), value.to_string(), allowed)
+                }
                 other => return other,
             };
             let key = field.rsplit('.').next().unwrap_or(&field).replace('-', "_");
@@ -213,8 +327,14 @@ impl MapConfig {
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.1) {
             return Err(invalid("dt", self.dt, "must be in (0, 0.1] s"));
         }
-        // A map's records must hold the spectral band at this step (dt ≤ 0.02 s).
-        SpectralSpec::default().plan(self.dt)?;
+        let road = self.road_at(0)?;
+        if road.physical() {
+            // The weighted acceleration's records (dt ≤ 2.5e-3 s).
+            ridemap_engine::physical::record_factor(self.dt)?;
+        } else {
+            // A map's records must hold the spectral band at this step (dt ≤ 0.02 s).
+            SpectralSpec::default().plan(self.dt)?;
+        }
         if self.integrator.parse::<Scheme>().is_err() {
             return Err(invalid("integrator", &self.integrator, "must be `euler` or `rk4`"));
         }
@@ -243,7 +363,94 @@ impl MapConfig {
         }
         Bounds::new(self.floor, self.ceiling)?;
         Vehicle { ms: self.ms, mu: self.mu, kt: self.kt }.validate()?;
+        let speeds = self.speeds()?;
+        for (i, (v, label)) in speeds.iter().enumerate() {
+            if speeds[..i].iter().any(|(w, _)| w == v) {
+                return Err(invalid("speed", label, "must name each speed at most once"));
+            }
+        }
+        let constraints = self.constraints();
+        constraints.validate()?;
+        if !road.physical() {
+            let speed = self.road.speed.as_ref().map(|s| match &s.list()[..] {
+                [SpeedText::Text(t)] => t.clone(),
+                [SpeedText::Mps(v)] => v.to_string(),
+                list => format!("{} speeds", list.len()),
+            });
+            let number = |v: Option<f64>| v.map(|v| v.to_string());
+            let set: Vec<(&str, String)> = [
+                ("speed", speed),
+                ("cutoff", number(self.road.cutoff)),
+                ("gd0", number(self.road.gd0)),
+                ("waviness", number(self.road.waviness)),
+                ("max_sag", number(self.max_sag)),
+                ("max_travel", number(self.max_travel)),
+                ("max_lift_off", number(self.max_lift_off)),
+            ]
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k, v)))
+            .collect();
+            if let Some((field, value)) = set.first() {
+                return Err(invalid(
+                    *field,
+                    value,
+                    format!(
+                        "applies to a physical road only (road = {}): choose one such as \
+                         --road iso8608:C (the white road's objectives are per unit road PSD)",
+                        self.road.model
+                    ),
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The speeds mapped, m/s, with their labels: the road's `speed` (a list for a sweep),
+    /// 80 km/h by default.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `speed`.
+    pub fn speeds(&self) -> Result<Vec<(f64, String)>, SimError> {
+        let list = match &self.road.speed {
+            Some(s) => s.list(),
+            None => vec![SpeedText::Text("80km/h".into())],
+        };
+        if list.is_empty() {
+            return Err(invalid("speed", "[]", "must name at least one speed"));
+        }
+        list.iter().map(SpeedText::parse).collect()
+    }
+
+    /// Whether the settings map more than one speed.
+    pub fn is_sweep(&self) -> bool {
+        matches!(&self.road.speed, Some(Speeds::Many(v)) if v.len() > 1)
+    }
+
+    /// The road at the `i`-th speed.
+    ///
+    /// # Errors
+    /// The road model's own errors, naming the setting.
+    pub fn road_at(&self, i: usize) -> Result<std::sync::Arc<dyn RoadModel>, SimError> {
+        let mut settings = RoadSettings::default();
+        let speeds = self.speeds()?;
+        settings.speed = speeds.get(i).map_or(settings.speed, |s| s.0);
+        if let Some(c) = self.road.cutoff {
+            settings.cutoff = c;
+        }
+        settings.gd0 = self.road.gd0;
+        if let Some(w) = self.road.waviness {
+            settings.waviness = w;
+        }
+        Ok(by_name(&self.road.model, &settings)?)
+    }
+
+    /// The design constraints.
+    pub fn constraints(&self) -> Constraints {
+        Constraints {
+            max_sag: self.max_sag,
+            max_travel: self.max_travel,
+            max_lift_off: self.max_lift_off,
+        }
     }
 
     /// The engine's typed specification of these settings, to run on `parallelism`.
@@ -251,6 +458,14 @@ impl MapConfig {
     /// # Errors
     /// As [`MapConfig::validate`], and the engine's own checks.
     pub fn to_spec(&self, parallelism: Parallelism) -> Result<MapSpec, SimError> {
+        self.to_spec_at(parallelism, 0)
+    }
+
+    /// The engine's typed specification at the `i`-th speed of a sweep.
+    ///
+    /// # Errors
+    /// As [`MapConfig::to_spec`].
+    pub fn to_spec_at(&self, parallelism: Parallelism, i: usize) -> Result<MapSpec, SimError> {
         self.validate()?;
         let axis = |lo: f64, hi: f64, field: &str| {
             LogAxis::new(lo, hi, self.points).map_err(|e| invalid(field, lo, e.to_string()))
@@ -274,7 +489,7 @@ impl MapConfig {
             scheme: self.integrator.parse().expect("validated"),
             dt: self.dt,
             bounds: Bounds::new(self.floor, self.ceiling)?,
-            road: by_name("white", &RoadSettings::default())?,
+            road: self.road_at(i)?,
             spectral: SpectralSpec::default(),
             seed: self.seed,
             variance_reduction: VARIANCE_REDUCTIONS
@@ -282,6 +497,7 @@ impl MapConfig {
                 .find(|(n, _)| *n == self.variance_reduction)
                 .expect("validated")
                 .1,
+            constraints: self.constraints(),
             parallelism,
         };
         spec.validate()?;

@@ -40,6 +40,9 @@ pub struct Figure<'a> {
     pub linear: bool,
     /// Colour range `(lo, hi)`; by default, the values' own.
     pub range: Option<(f64, f64)>,
+    /// The cells that meet the design's constraints, in grid order: the others are
+    /// dimmed, the feasible region outlined, and its minimum marked (○).
+    pub feasible: Option<&'a [bool]>,
 }
 
 /// Why a figure could not be drawn.
@@ -111,6 +114,111 @@ pub fn side_by_side(
     Ok(())
 }
 
+/// One panel of a line figure: its y label (with units), whether y is on a log axis, and
+/// its lines `(name, points)`.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// The y-axis label, with units.
+    pub label: String,
+    /// A log y axis.
+    pub log: bool,
+    /// `(name, [(x, y)])` per line.
+    pub lines: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// Writes `<stem>.png` and `<stem>.svg`: `panels` stacked over one x axis labelled `x`,
+/// one colour per line name, points marked.
+///
+/// # Errors
+/// [`FigureError`] naming the file.
+pub fn lines(
+    title: &str,
+    x: &str,
+    panels: &[Panel],
+    dir: &Path,
+    stem: &str,
+) -> Result<(), FigureError> {
+    register_font();
+    let size = (SIZE.0, 260 * panels.len() as u32 + 60);
+    let png = dir.join(format!("{stem}.png"));
+    let svg = dir.join(format!("{stem}.svg"));
+    draw_lines(BitMapBackend::new(&png, size).into_drawing_area(), title, x, panels)
+        .map_err(|e| err(&png, e))?;
+    draw_lines(SVGBackend::new(&svg, size).into_drawing_area(), title, x, panels)
+        .map_err(|e| err(&svg, e))?;
+    Ok(())
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let (head, body) = root.split_vertically(50);
+    head.draw(&Text::new(title.to_string(), (20, 15), (FAMILY, 18)))?;
+    let areas = body.split_evenly((panels.len(), 1));
+    let palette = [BLUE, RED, GREEN, MAGENTA, BLACK, CYAN];
+    for (area, panel) in areas.iter().zip(panels) {
+        let xs = panel.lines.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
+        let ys: Vec<f64> = panel
+            .lines
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.1))
+            .filter(|v| v.is_finite())
+            .collect();
+        let (x0, x1) = range(&xs.collect::<Vec<_>>());
+        let (y0, y1) = range(&ys);
+        let pad = 0.05 * (x1 - x0);
+        let (x0, x1) = (x0 - pad, x1 + pad);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(panel.label.as_str())
+                    .label_style((FAMILY, 13))
+                    .y_label_formatter(&|v| crate::format::sig(*v, 3))
+                    .draw()?;
+                for (k, (name, points)) in panel.lines.iter().enumerate() {
+                    let c = palette[k % palette.len()];
+                    let pts: Vec<(f64, f64)> =
+                        points.iter().copied().filter(|p| p.1.is_finite()).collect();
+                    chart
+                        .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
+                        .label(name.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
+                    chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))?;
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font((FAMILY, 13))
+                    .draw()?;
+            }};
+        }
+        let builder = |a| {
+            let mut b = ChartBuilder::on(a);
+            b.margin(10).x_label_area_size(40).y_label_area_size(80);
+            b
+        };
+        if panel.log && y0 > 0.0 {
+            let (y0, y1) = (y0 / 1.2, y1 * 1.2);
+            draw!(builder(area).build_cartesian_2d(x0..x1, (y0..y1).log_scale())?);
+        } else {
+            let pad = 0.08 * (y1 - y0);
+            draw!(builder(area).build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?);
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
 fn both(
     fig: &Figure,
     dir: &Path,
@@ -147,27 +255,47 @@ fn colour(t: f64) -> RGBColor {
     ViridisRGB::get_color(t.clamp(0.0, 1.0))
 }
 
-/// The title, and where the minimum lies when it is marked (×).
-fn caption(fig: &Figure) -> String {
-    let min = fig
-        .values
+/// The smallest finite value over the cells `admit` lets in: `(index, value)`.
+fn minimum(fig: &Figure, admit: impl Fn(usize) -> bool) -> Option<(usize, f64)> {
+    fig.values
         .iter()
         .enumerate()
-        .filter(|(_, v)| v.is_finite())
-        .min_by(|a, b| a.1.total_cmp(b.1));
-    match min {
-        Some((idx, v)) if fig.mark_min => {
-            let nc = fig.grid.cs.len();
-            format!(
-                "{} — × min {} at k_s = {}, c_s = {}",
-                fig.title,
-                crate::format::sig(*v, 4),
-                crate::format::sig(fig.grid.ks.at(idx / nc), 3),
-                crate::format::sig(fig.grid.cs.at(idx % nc), 3)
-            )
-        }
-        _ => fig.title.clone(),
+        .filter(|&(i, v)| v.is_finite() && admit(i))
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, v)| (i, *v))
+}
+
+/// The feasible region's minimum, where the figure has one.
+fn feasible_minimum(fig: &Figure) -> Option<(usize, f64)> {
+    let f = fig.feasible?;
+    minimum(fig, |i| f[i])
+}
+
+/// The title, and where the minimum lies when it is marked (× over every cell, ○ over the
+/// feasible ones).
+fn caption(fig: &Figure) -> String {
+    let nc = fig.grid.cs.len();
+    let at = |(idx, v): (usize, f64)| {
+        format!(
+            "{} at k_s = {}, c_s = {}",
+            crate::format::sig(v, 4),
+            crate::format::sig(fig.grid.ks.at(idx / nc), 3),
+            crate::format::sig(fig.grid.cs.at(idx % nc), 3)
+        )
+    };
+    if !fig.mark_min {
+        return fig.title.clone();
     }
+    let mut text = fig.title.clone();
+    if let Some(m) = minimum(fig, |_| true) {
+        text += &format!(" — × min {}", at(m));
+    }
+    match (fig.feasible, feasible_minimum(fig)) {
+        (Some(_), Some(m)) => text += &format!("; ○ feasible min {}", at(m)),
+        (Some(_), None) => text += "; no feasible cell",
+        _ => {}
+    }
+    text
 }
 
 /// Cell edges on a log axis: geometric midpoints, extended half a step at the ends.
@@ -213,16 +341,39 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         let fill = if v.is_finite() { colour(t(v)).filled() } else { WHITE.filled() };
         Rectangle::new([(ke[i], ce[j]), (ke[i + 1], ce[j + 1])], fill)
     }))?;
-    if fig.mark_min
-        && let Some((idx, _)) = fig
-            .values
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.is_finite())
-            .min_by(|a, b| a.1.total_cmp(b.1))
-    {
-        let (x, y) = (ks[idx / nc], cs[idx % nc]);
-        chart.draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))?;
+    if let Some(feasible) = fig.feasible {
+        // Infeasible cells veiled, and the boundary between the regions drawn along the
+        // cell edges.
+        chart.draw_series((0..ks.len() * nc).filter(|&k| !feasible[k]).map(|k| {
+            let (i, j) = (k / nc, k % nc);
+            Rectangle::new([(ke[i], ce[j]), (ke[i + 1], ce[j + 1])], WHITE.mix(0.55).filled())
+        }))?;
+        let mut edges_drawn = Vec::new();
+        for i in 0..ks.len() {
+            for j in 0..nc {
+                let here = feasible[i * nc + j];
+                if i + 1 < ks.len() && here != feasible[(i + 1) * nc + j] {
+                    edges_drawn.push(vec![(ke[i + 1], ce[j]), (ke[i + 1], ce[j + 1])]);
+                }
+                if j + 1 < nc && here != feasible[i * nc + j + 1] {
+                    edges_drawn.push(vec![(ke[i], ce[j + 1]), (ke[i + 1], ce[j + 1])]);
+                }
+            }
+        }
+        chart.draw_series(
+            edges_drawn.into_iter().map(|e| PathElement::new(e, BLACK.stroke_width(3))),
+        )?;
+    }
+    if fig.mark_min {
+        if let Some((idx, _)) = minimum(fig, |_| true) {
+            let (x, y) = (ks[idx / nc], cs[idx % nc]);
+            chart.draw_series(std::iter::once(Cross::new((x, y), 8, RED.stroke_width(3))))?;
+        }
+        if let Some((idx, _)) = feasible_minimum(fig) {
+            let (x, y) = (ks[idx / nc], cs[idx % nc]);
+            let ring = Circle::new((x, y), 9, MAGENTA.stroke_width(3));
+            chart.draw_series(std::iter::once(ring))?;
+        }
     }
     let (bar, bar_label) = bar.split_horizontally(80);
     bar_label.draw(&Text::new(
@@ -351,8 +502,26 @@ mod tests {
             mark_min: true,
             linear: false,
             range: None,
+            feasible: None,
         };
         heatmap(&fig, &dir, "top").unwrap();
+        // With a feasible region (k_s ≥ 1e3 N/m): the caption names both minima.
+        let feasible: Vec<bool> = grid.cells().iter().map(|&(k, _)| k >= 1e3 * 0.999).collect();
+        let constrained = Figure { feasible: Some(&feasible), ..fig.clone() };
+        assert!(caption(&constrained).contains("○ feasible min"), "{}", caption(&constrained));
+        heatmap(&constrained, &dir, "feasible").unwrap();
+        let svg = std::fs::read_to_string(dir.join("feasible.svg")).unwrap();
+        assert!(svg.contains("feasible min"));
+        let none = vec![false; values.len()];
+        assert!(caption(&Figure { feasible: Some(&none), ..fig.clone() }).contains("no feasible"));
+        let panel = Panel {
+            label: "a_w (m/s²)".into(),
+            log: false,
+            lines: vec![("passive".into(), vec![(30.0, 0.5), (60.0, 0.7), (90.0, 0.9)])],
+        };
+        let log = Panel { label: "k_s (N/m)".into(), log: true, ..panel.clone() };
+        lines("sweep", "speed (km/h)", &[panel, log], &dir, "sweep").unwrap();
+        assert!(std::fs::read_to_string(dir.join("sweep.svg")).unwrap().contains("passive"));
         side_by_side(&fig, &fig, &dir, "pair").unwrap();
         assert_eq!(&std::fs::read(dir.join("pair.png")).unwrap()[..4], b"\x89PNG");
         surface(&fig, &dir, "iso").unwrap();

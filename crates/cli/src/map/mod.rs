@@ -4,8 +4,9 @@
 mod config;
 pub mod figures;
 mod provenance;
+pub mod sweep;
 mod write;
 
-pub use config::MapConfig;
+pub use config::{MapConfig, RoadConfig, SpeedText, Speeds};
 pub use provenance::Provenance;
-pub use write::write;
+pub use write::{comfort, write, write_all};

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 
 use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::OBJECTIVES;
-use ridemap_engine::optima::{exact_optima, minimised, optima};
-use ridemap_engine::{MapResult, SimError};
+use ridemap_engine::objectives::{ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS};
+use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
+use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
 
 use crate::format::sig;
@@ -41,7 +41,12 @@ pub fn write(
     Ok(written.iter().map(|f| out.join(f)).collect())
 }
 
-fn write_all(
+/// Writes every output file of `result` into `dir` (a speed sweep's per-speed directory),
+/// returning their paths relative to it.
+///
+/// # Errors
+/// [`SimError::Io`] when a file cannot be written.
+pub fn write_all(
     result: &MapResult,
     config: &MapConfig,
     provenance: &Provenance,
@@ -58,15 +63,23 @@ fn write_all(
 fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     let path = dir.join("map.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
+    let set = result.objectives();
+    let spectral = !result.spec.road.physical();
+    let constrained = !result.spec.constraints.is_empty();
     let mut header = vec!["controller".to_string(), "k_s".into(), "c_s".into()];
-    for o in OBJECTIVES {
+    for o in set {
         header.push(o.name.into());
         header.push(format!("{}_se", o.name));
     }
-    for o in OBJECTIVES {
+    for o in set {
         header.push(format!("{}_exact", o.name));
     }
-    header.push("coherence".into());
+    if spectral {
+        header.push("coherence".into());
+    }
+    if constrained {
+        header.push("feasible".into());
+    }
     w.write_record(&header).map_err(|e| io_err(&path, e))?;
     for m in &result.maps {
         for (cell, ex) in m.cells.iter().zip(&result.exact) {
@@ -82,7 +95,12 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
             for (_, &e) in ex.iter() {
                 row.push(if m.control.is_semi_active() { String::new() } else { format!("{e:e}") });
             }
-            row.push(format!("{:e}", cell.coherence));
+            if spectral {
+                row.push(cell.coherence.map_or(String::new(), |c| format!("{c:e}")));
+            }
+            if constrained {
+                row.push(result.spec.constraints.feasible(cell).to_string());
+            }
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
         }
     }
@@ -104,7 +122,8 @@ fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Res
 
 /// One `(n_ks, n_cs)` float64 grid per law, objective and its standard error, the exact
 /// passive grids, and the axes: `npy/<controller>_<objective>[_se].npy`,
-/// `npy/passive_<objective>_exact.npy`, `npy/k_s.npy`, `npy/c_s.npy`.
+/// `npy/passive_<objective>_exact.npy`, `npy/k_s.npy`, `npy/c_s.npy`; with constraints,
+/// each law's feasible cells as 1.0 (else 0.0), `npy/<controller>_feasible.npy`.
 fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
     let sub = dir.join("npy");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
@@ -118,9 +137,15 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
     };
     put("k_s.npy".into(), &shape[..1], grid.ks.values())?;
     put("c_s.npy".into(), &shape[1..], grid.cs.values())?;
+    let set = result.objectives();
     for m in &result.maps {
         let c = m.control.name();
-        for o in OBJECTIVES {
+        if !result.spec.constraints.is_empty() {
+            let f =
+                m.cells.iter().map(|x| f64::from(u8::from(result.spec.constraints.feasible(x))));
+            put(format!("{c}_feasible.npy"), &shape, f.collect())?;
+        }
+        for o in set {
             let name = o.name;
             put(
                 format!("{c}_{name}.npy"),
@@ -134,7 +159,7 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
             )?;
         }
     }
-    for o in OBJECTIVES {
+    for o in set {
         put(
             format!("passive_{}_exact.npy", o.name),
             &shape,
@@ -159,6 +184,7 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         "passive_value_se",
         "percent_of_passive",
         "percent_of_passive_se",
+        "constrained",
     ])
     .map_err(|e| io_err(&path, e))?;
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
@@ -174,20 +200,46 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
             opt(r.passive.map(|p| p.se)),
             opt(r.percent.map(|p| p.value)),
             opt(r.percent.map(|p| p.se)),
+            r.constrained.to_string(),
         ])
         .map_err(|e| io_err(&path, e))?;
     }
     w.flush().map_err(|e| io_err(&path, e))?;
+    let path = dir.join("summary.md");
+    fs::write(&path, summary(result, &rows)).map_err(|e| io_err(&path, e))?;
+    Ok(vec!["optimum.csv".into(), "summary.md".into()])
+}
 
+/// ISO 2631-1:1997 Annex C's likely reactions of passengers to a weighted RMS acceleration
+/// (m/s²), as the standard's overlapping ranges: every label whose range holds `a`.
+pub fn comfort(a: f64) -> String {
+    const RANGES: [(f64, f64, &str); 6] = [
+        (0.0, 0.315, "not uncomfortable"),
+        (0.315, 0.63, "a little uncomfortable"),
+        (0.5, 1.0, "fairly uncomfortable"),
+        (0.8, 1.6, "uncomfortable"),
+        (1.25, 2.5, "very uncomfortable"),
+        (2.0, f64::INFINITY, "extremely uncomfortable"),
+    ];
+    let labels: Vec<&str> =
+        RANGES.iter().filter(|(lo, hi, _)| a >= *lo && a < *hi).map(|r| r.2).collect();
+    labels.join(" / ")
+}
+
+/// The summary's text: settings, one line per law, and the optima tables (constrained ones
+/// too, with the comfort and design figures at each law's constrained comfort optimum).
+fn summary(result: &MapResult, rows: &[OptimumRow]) -> String {
     let spec = &result.spec;
+    let set = result.objectives();
     let (ks, cs) = (&spec.grid.ks, &spec.grid.cs);
-    let objectives: Vec<&str> = minimised().map(|o| o.name).collect();
+    let objectives: Vec<&str> = minimised(set).map(|o| o.name).collect();
+    let physical = spec.road.physical();
     let mut md = String::new();
     let _ = writeln!(md, "# ridemap response maps — summary\n");
     let _ = writeln!(
         md,
         "{} × {} log grid, k_s ∈ [{:e}, {:e}] N/m, c_s ∈ [{:e}, {:e}] N·s/m; {} at dt = {} s; \
-         {} runs per cell; bounds {} / {}; seed {}; {} road. Values ± one standard error over \
+         {} runs per cell; bounds {} / {}; seed {}; road: {}. Values ± one standard error over \
          runs. Objectives: {}.\n",
         ks.len(),
         cs.len(),
@@ -201,29 +253,42 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         spec.bounds.floor(),
         spec.bounds.ceiling(),
         spec.seed,
-        spec.road.name(),
-        OBJECTIVES
-            .iter()
+        spec.road.describe(),
+        set.iter()
             .map(|o| format!("`{}` ({}) {}", o.name, o.unit, o.meaning))
             .collect::<Vec<_>>()
             .join("; ")
     );
-    let corrected: Vec<&str> =
-        OBJECTIVES.iter().filter(|o| o.control_variate()).map(|o| o.name).collect();
+    let corrected: Vec<&str> = set.iter().filter(|o| o.control_variate()).map(|o| o.name).collect();
     for m in &result.maps {
+        let how = match (m.max_hz, m.resolution_hz) {
+            (Some(hz), Some(bins)) => format!(
+                "spectral objectives up to {hz:.1} Hz on {bins:.4} Hz bins; thread time {:.1} s \
+                 simulation, {:.1} s road decimation, {:.1} s spectral ({:.0} % decimation + \
+                 spectral)",
+                m.timing.simulate_s,
+                m.timing.decimate_s,
+                m.timing.spectral_s,
+                100.0 * m.timing.spectral_fraction()
+            ),
+            _ => format!(
+                "weighted acceleration from x_s records at {} Hz; thread time {:.1} s \
+                 simulation, {:.1} s records and Wk filter",
+                sig(
+                    1.0 / (ridemap_engine::physical::record_factor(spec.dt).unwrap_or(1) as f64
+                        * spec.dt),
+                    4
+                ),
+                m.timing.simulate_s,
+                m.timing.spectral_s
+            ),
+        };
         let _ = writeln!(
             md,
-            "- {}: {} s per run (burn-in {} s), spectral objectives up to {:.1} Hz on {:.4} Hz bins; \
-             thread time {:.1} s simulation, {:.1} s road decimation, {:.1} s spectral ({:.0} % decimation + spectral){}",
+            "- {}: {} s per run (burn-in {} s), {how}{}",
             m.control.name(),
             m.duration,
             m.burn_in,
-            m.max_hz,
-            m.resolution_hz,
-            m.timing.simulate_s,
-            m.timing.decimate_s,
-            m.timing.spectral_s,
-            100.0 * m.timing.spectral_fraction(),
             if m.reference.is_some() {
                 format!(
                     "; {} corrected by the passive control variate (semi − β (passive − exact \
@@ -251,61 +316,126 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
             );
         }
     }
+    let laws: Vec<Control> = result.maps.iter().map(|m| m.control).collect();
+    let tables = |md: &mut String, constrained: bool, label: Option<&str>| {
+        let heading = |text: &str| match label {
+            None => text[..1].to_uppercase() + &text[1..],
+            Some(l) => format!("{l}: {text}"),
+        };
+        let pick: Vec<&OptimumRow> = rows.iter().filter(|r| r.constrained == constrained).collect();
+        let row_of =
+            |law: Control, o: &str| pick.iter().find(|r| r.control == law && r.objective.name == o);
+        // One row per law, one column per minimised objective.
+        let grid = |md: &mut String, title: String, cell: &dyn Fn(Control, &str) -> String| {
+            let _ = writeln!(md, "\n## {title}\n");
+            let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
+            let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
+            for &law in &laws {
+                let cells: Vec<String> = objectives.iter().map(|o| cell(law, o)).collect();
+                let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
+            }
+        };
+        let value = heading(
+            "value at each controller's minimum, as % of the passive value at the same (k_s, c_s)",
+        );
+        grid(md, value, &|law, o| {
+            row_of(law, o)
+                .and_then(|r| r.percent)
+                .map_or("-".to_string(), |p| format!("{:.2} ± {:.2} %", p.value, p.se))
+        });
+        let position = heading("position (k_s N/m, c_s N·s/m) and value of each minimum");
+        grid(md, position, &|law, o| {
+            row_of(law, o).map_or("-".to_string(), |r| {
+                format!(
+                    "({}, {}): {} ± {}",
+                    sig(r.k_s, 4),
+                    sig(r.c_s, 4),
+                    sig(r.value.value, 5),
+                    sig(r.value.se, 2)
+                )
+            })
+        });
+        let exact = exact_optima(result, constrained);
+        if !exact.is_empty() {
+            let cells: Vec<String> = objectives
+                .iter()
+                .map(|o| {
+                    exact.iter().find(|(e, _)| e.name == *o).map_or("-".to_string(), |(_, a)| {
+                        format!("({}, {}): {}", sig(a.ks, 4), sig(a.cs, 4), sig(a.value, 5))
+                    })
+                })
+                .collect();
+            let _ = writeln!(md, "| passive, exact | {} |", cells.join(" | "));
+        }
+    };
+    // The study's headings as they were; the physical study's say which optima they are.
+    tables(&mut md, false, physical.then_some("Unconstrained"));
+    if !spec.constraints.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n## Constraints: {} (feasible cells judged on each law's own estimates; the exact \
+             passive row on its exact values)",
+            spec.constraints.describe()
+        );
+        tables(&mut md, true, Some("Constrained"));
+    }
+    if physical {
+        comfort_table(&mut md, result, rows);
+    }
+    md
+}
+
+/// At each law's (constrained, where there are constraints) comfort optimum — the minimum of
+/// `acc_w_rms` — its comfort label and design figures.
+fn comfort_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
+    let constrained = !result.spec.constraints.is_empty();
     let _ = writeln!(
         md,
-        "\n## Value at each controller's minimum, as % of the passive value at the same (k_s, c_s)\n"
+        "\n## Comfort optimum of each controller{}: ISO 2631-1 a_w, its comfort label \
+         (Annex C), and the design figures there\n",
+        if constrained { " within the constraints" } else { "" }
     );
-    let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
-    let laws: Vec<Control> = result.maps.iter().map(|m| m.control).collect();
-    let row_of =
-        |law: Control, o: &str| rows.iter().find(|r| r.control == law && r.objective.name == o);
-    for &law in &laws {
-        let cells: Vec<String> = objectives
-            .iter()
-            .map(|o| {
-                row_of(law, o)
-                    .and_then(|r| r.percent)
-                    .map_or("-".to_string(), |p| format!("{:.2} ± {:.2} %", p.value, p.se))
-            })
-            .collect();
-        let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
+    let _ = writeln!(
+        md,
+        "| controller | k_s (N/m) | c_s (N·s/m) | a_w (m/s²) | comfort | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | lift_off (-) | sag (m) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
+    let pm = |e: &ridemap_engine::ObjectiveEstimate, k: f64| {
+        format!("{} ± {}", sig(k * e.value, 4), sig(k * e.se, 2))
+    };
+    for m in &result.maps {
+        let Some(r) = rows.iter().find(|r| {
+            r.control == m.control
+                && r.objective.name == ACC_W_RMS.name
+                && r.constrained == constrained
+        }) else {
+            let _ = writeln!(md, "| {} | no feasible cell | | | | | | | |", m.control);
+            continue;
+        };
+        let Some(cell) = cell_at(m, r) else { continue };
+        let get = |o: &Objective| cell.get(o);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.control,
+            sig(r.k_s, 4),
+            sig(r.c_s, 4),
+            pm(get(&ACC_W_RMS), 1.0),
+            comfort(get(&ACC_W_RMS).value),
+            pm(get(&TRAVEL_RMS), TRAVEL_SIGMAS),
+            pm(get(&TYRE_LOAD_RMS), 1.0),
+            pm(get(&LIFT_OFF), 1.0),
+            sig(get(&SAG).value, 4),
+        );
     }
-    let _ = writeln!(md, "\n## Position (k_s N/m, c_s N·s/m) and value of each minimum\n");
-    let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
-    let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
-    for &law in &laws {
-        let cells: Vec<String> = objectives
-            .iter()
-            .map(|o| {
-                row_of(law, o).map_or("-".to_string(), |r| {
-                    format!(
-                        "({}, {}): {} ± {}",
-                        sig(r.k_s, 4),
-                        sig(r.c_s, 4),
-                        sig(r.value.value, 5),
-                        sig(r.value.se, 2)
-                    )
-                })
-            })
-            .collect();
-        let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
-    }
-    let exact = exact_optima(result);
-    if !exact.is_empty() {
-        let cells: Vec<String> = objectives
-            .iter()
-            .map(|o| {
-                exact.iter().find(|(e, _)| e.name == *o).map_or("-".to_string(), |(_, a)| {
-                    format!("({}, {}): {}", sig(a.ks, 4), sig(a.cs, 4), sig(a.value, 5))
-                })
-            })
-            .collect();
-        let _ = writeln!(md, "| passive, exact | {} |", cells.join(" | "));
-    }
-    let path = dir.join("summary.md");
-    fs::write(&path, md).map_err(|e| io_err(&path, e))?;
-    Ok(vec!["optimum.csv".into(), "summary.md".into()])
+}
+
+/// The cell of `m` an optimum row lies at.
+fn cell_at<'m>(
+    m: &'m ControllerMap,
+    r: &OptimumRow,
+) -> Option<&'m ridemap_engine::cells::CellEstimate> {
+    m.cells.iter().find(|c| c.ks == r.k_s && c.cs == r.c_s)
 }
 
 fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
@@ -325,8 +455,13 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         Ok(())
     };
     let grid = result.grid();
+    let constraints = result.spec.constraints;
+    let exact_feasible: Option<Vec<bool>> = (!constraints.is_empty())
+        .then(|| result.exact.iter().map(|e| constraints.feasible_exact(e)).collect());
     for m in &result.maps {
-        for o in OBJECTIVES.iter().filter(|o| o.figure) {
+        let feasible: Option<Vec<bool>> = (!constraints.is_empty())
+            .then(|| m.cells.iter().map(|c| constraints.feasible(c)).collect());
+        for o in result.objectives().iter().filter(|o| o.figure) {
             let (name, unit) = (o.name, o.unit);
             let values: Vec<f64> = m.cells.iter().map(|c| c.get(o).value).collect();
             let label = format!("{name} ({unit})");
@@ -338,9 +473,10 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     label: label.clone(),
                     grid,
                     values: &values,
-                    mark_min: true,
+                    mark_min: o.minimised,
                     linear: false,
                     range: None,
+                    feasible: feasible.as_deref(),
                 },
                 &format!("{}_{name}", m.control.name()),
             )?;
@@ -353,9 +489,10 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                         label,
                         grid,
                         values: &exact_v,
-                        mark_min: true,
+                        mark_min: o.minimised,
                         linear: false,
                         range: None,
+                        feasible: exact_feasible.as_deref(),
                     },
                     &format!("passive_{name}_exact"),
                 )?;
@@ -364,9 +501,10 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     label: format!("{name} ({unit})"),
                     grid,
                     values: &values,
-                    mark_min: true,
+                    mark_min: o.minimised,
                     linear: false,
                     range: None,
+                    feasible: None,
                 };
                 let analytic = Figure {
                     title: format!("passive {name}, exact (analytic)"),
@@ -389,6 +527,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                         mark_min: false,
                         linear: true,
                         range: None,
+                        feasible: None,
                     },
                     &format!("passive_{name}_reldiff"),
                 )?;
@@ -408,7 +547,7 @@ fn write_manifest(
     let mut units = serde_json::Map::new();
     units.insert("k_s".into(), json!("N/m"));
     units.insert("c_s".into(), json!("N·s/m"));
-    for o in OBJECTIVES {
+    for o in result.objectives() {
         units.insert(
             o.name.into(),
             json!(format!("{}: {}; estimated as {}", o.unit, o.meaning, o.estimate)),
@@ -423,6 +562,8 @@ fn write_manifest(
         "seed": result.spec.seed,
         "threads": result.threads,
         "road": result.spec.road.name(),
+        "road_description": result.spec.road.describe(),
+        "constraints": (!result.spec.constraints.is_empty()).then(|| result.spec.constraints.describe()),
         "durations_s": result.spec.laws.iter().map(|r| (r.law.name().to_string(), json!(r.duration))).collect::<serde_json::Map<_, _>>(),
         "cells": result.exact.len(),
         "units": units,

@@ -1,0 +1,281 @@
+//! Every objective of the physical ride study (MISSION §10) at some cells from one pass
+//! over the roads: the kernel's time-domain sums of the body acceleration, the suspension
+//! travel and the tyre deflection, and the ISO 2631-1 Wk-weighted body acceleration from
+//! records.
+//!
+//! The weighted acceleration: the kernel records triangular averages `X_m` of `x_s` over
+//! `2D` steps, one every `D` steps (`D` the largest whole factor keeping [`RECORD_HZ`]),
+//! from the start of each run. Their second differences `(X_{m+1} − 2 X_m + X_{m−1}) / T²`
+//! (`T = D dt`) are the body acceleration smoothed by the same triangle (for Euler exactly:
+//! the step-level second difference of `x_s` is `dt² a_s`), response
+//! `B_D(f) B_{D+1}(f) sinc²(π f T)`, within 0.2 % of one up to 10 Hz at 1 kHz, where the
+//! weighted acceleration lives. They go through the digital Wk filter
+//! (`ridemap_spectral::DigitalWeighting`) from the start of the run, so that its own
+//! start-up has died out within the burn-in, and the squares of its output after the
+//! burn-in are averaged. Records are taken from the batch every [`CHUNK`] steps, so memory
+//! does not grow with the run.
+//!
+//! Tasks are batches of lanes; a task runs its roads in order, so the bits do not depend
+//! on the thread count.
+
+use std::time::Instant;
+
+use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
+use ridemap_integrators::{IntegratorError, LaneBatch, Mode, OutputSet};
+use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
+
+use crate::cells::{CellEstimate, Timing};
+use crate::drive::{BLOCK, SharedRoad, drive};
+use crate::error::{SimError, invalid};
+use crate::objectives::{
+    Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
+};
+use crate::simulate::ObjectiveEstimate;
+use crate::spec::{SimParams, Vehicle};
+
+/// The lowest rate of the `x_s` records the weighted acceleration is computed from, Hz.
+pub const RECORD_HZ: f64 = 1000.0;
+
+/// The lowest record rate the digital Wk filter is accurate at, Hz: four times its 100 Hz
+/// band limit.
+pub const MIN_RECORD_HZ: f64 = 400.0;
+
+/// The shortest run on a physical road, s: a few seconds of weighted records after the Wk
+/// filter's start-up.
+pub const MIN_DURATION: f64 = 10.0;
+
+/// Steps between takes of the records (a whole number of road blocks).
+pub const CHUNK: u64 = 20 * BLOCK as u64;
+
+/// The records' decimation at time step `dt`: the largest whole factor keeping
+/// [`RECORD_HZ`], at least 1.
+///
+/// # Errors
+/// [`SimError::InvalidSetting`] naming `dt` when even every step is recorded below
+/// [`MIN_RECORD_HZ`].
+pub fn record_factor(dt: f64) -> Result<usize, SimError> {
+    if !(dt.is_finite() && dt > 0.0 && dt <= 1.0 / MIN_RECORD_HZ) {
+        return Err(invalid(
+            "dt",
+            dt,
+            format!(
+                "must be in (0, {}] s on a physical road, so that the Wk-weighted acceleration \
+                 is filtered at ≥ {MIN_RECORD_HZ} Hz",
+                1.0 / MIN_RECORD_HZ
+            ),
+        ));
+    }
+    let exact = 1.0 / (dt * RECORD_HZ);
+    let d =
+        if (exact - exact.round()).abs() <= 1e-9 * exact { exact.round() } else { exact.floor() };
+    Ok((d as usize).max(1))
+}
+
+/// A burn-in of `seconds` in steps of `dt`, rounded up to whole record blocks.
+pub fn burn_steps(seconds: f64, dt: f64, factor: usize) -> u64 {
+    let d = factor as u64;
+    ((seconds / dt).round() as u64).div_ceil(d) * d
+}
+
+/// The accumulated steps of a run of `duration` s: whole record blocks.
+pub fn run_steps(duration: f64, dt: f64, factor: usize) -> u64 {
+    let d = factor as u64;
+    ((duration / dt).round() as u64) / d * d
+}
+
+/// How long the Wk filter takes to forget its start from rest: its slowest pole's share of
+/// a stationary covariance down to `rel_tol`, s.
+pub fn weighting_settling(rel_tol: f64) -> f64 {
+    // The 0.4 Hz Butterworth high-pass is the slowest section: poles at real part
+    // −ω₁ / √2 (its Q is 1/√2).
+    let sigma = 2.0 * std::f64::consts::PI * 0.4 / std::f64::consts::SQRT_2;
+    (1.0 / rel_tol).ln() / (2.0 * sigma)
+}
+
+/// One lane's weighted-acceleration pipeline.
+#[derive(Debug, Clone)]
+struct LaneWeighting {
+    /// The last two records, `X_{m−1}`, `X_m`.
+    last: [f64; 2],
+    /// Records seen this run.
+    seen: u64,
+    filter: WeightingState,
+    sum: f64,
+    count: u64,
+}
+
+impl LaneWeighting {
+    fn new(w: &DigitalWeighting) -> Self {
+        Self { last: [0.0; 2], seen: 0, filter: w.state(), sum: 0.0, count: 0 }
+    }
+
+    /// Feeds record `X_m` (`m = self.seen`): the acceleration at record `m − 1` goes through
+    /// the filter, its square accumulated when that record is at or past `first`.
+    #[inline]
+    fn push(&mut self, x: f64, w: &DigitalWeighting, inv_t2: f64, first: u64) {
+        if self.seen >= 2 {
+            let a = (x - 2.0 * self.last[1] + self.last[0]) * inv_t2;
+            let y = self.filter.process(w, a);
+            if self.seen > first {
+                self.sum += y * y;
+                self.count += 1;
+            }
+        }
+        self.last = [self.last[1], x];
+        self.seen += 1;
+    }
+}
+
+/// What every batch of one law's cells on a physical road shares.
+#[derive(Debug)]
+pub(crate) struct PhysicalJob {
+    vehicle: Vehicle,
+    params: SimParams,
+    factor: usize,
+    burn_steps: u64,
+    steps: u64,
+    weighting: DigitalWeighting,
+}
+
+impl PhysicalJob {
+    /// The shared part of one law's cells, `burn_in` (s) as `simulate::prepare` found it.
+    pub(crate) fn new(
+        vehicle: Vehicle,
+        params: &SimParams,
+        burn_in: f64,
+    ) -> Result<Self, SimError> {
+        let factor = record_factor(params.dt)?;
+        let fs = 1.0 / (factor as f64 * params.dt);
+        let weighting = Weighting::wk().digital(fs).map_err(|e| {
+            invalid("dt", params.dt, format!("must give records the Wk filter can take: {e}"))
+        })?;
+        Ok(Self {
+            vehicle,
+            params: params.clone(),
+            factor,
+            burn_steps: burn_steps(burn_in, params.dt, factor),
+            steps: run_steps(params.duration, params.dt, factor),
+            weighting,
+        })
+    }
+
+    /// Burn-in steps and accumulated steps per run.
+    pub(crate) fn steps(&self) -> (u64, u64) {
+        (self.burn_steps, self.steps)
+    }
+
+    /// Every physical objective of the cells `pts`, calling `progress(lane_steps)` after
+    /// each run, with the thread time this batch took.
+    pub(crate) fn run(
+        &self,
+        pts: &[(f64, f64)],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let mut timing = Timing::default();
+        let mut runs = Vec::with_capacity(self.params.runs);
+        for r in 0..self.params.runs {
+            let (ms, t) = self.run_one(pts, r)?;
+            timing.simulate_s += t.simulate_s;
+            timing.spectral_s += t.spectral_s;
+            progress((self.burn_steps + self.steps) * pts.len() as u64);
+            runs.push(ms);
+        }
+        Ok((self.cells(pts, &runs)?, timing))
+    }
+
+    /// Run `r` of the cells `pts`: per lane the mean squares of `a_s`, travel, tyre
+    /// deflection (the kernel's sums) and `a_w` (the weighted records), with the thread time.
+    ///
+    /// # Errors
+    /// A blow-up, naming the first point whose state or mean squares are not finite.
+    pub(crate) fn run_one(
+        &self,
+        pts: &[(f64, f64)],
+        r: usize,
+    ) -> Result<(Vec<[f64; 4]>, Timing), SimError> {
+        let p = &self.params;
+        let (mut simulate_s, mut weighting_s) = (0.0, 0.0);
+        let mut batch = [LaneBatch::new(self.vehicle.plant(), pts, p.bounds, p.dt)];
+        batch[0].set_outputs(OutputSet::Physical);
+        batch[0].record_every(self.factor);
+        batch[0].reserve_records((CHUNK / self.factor as u64) as usize + 1);
+        let laws = [p.control];
+        let t = self.factor as f64 * p.dt;
+        let inv_t2 = 1.0 / (t * t);
+        let first = self.burn_steps / self.factor as u64;
+        let mut records = Vec::new();
+        let mut lanes = vec![LaneWeighting::new(&self.weighting); pts.len()];
+        let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
+        let record_only = Mode { accumulate: false, record: true };
+        for (total, mode) in [(self.burn_steps, record_only), (self.steps, Mode::RECORD)] {
+            let mut left = total;
+            while left > 0 {
+                let n = left.min(CHUNK);
+                let t0 = Instant::now();
+                drive(&mut feed, &mut batch, &laws, p.scheme, n, mode);
+                simulate_s += t0.elapsed().as_secs_f64();
+                let t0 = Instant::now();
+                batch[0].take_records_into(&mut records);
+                for (lane, (xs, _)) in lanes.iter_mut().zip(&records) {
+                    for &x in xs {
+                        lane.push(x, &self.weighting, inv_t2, first);
+                    }
+                }
+                weighting_s += t0.elapsed().as_secs_f64();
+                left -= n;
+            }
+        }
+        let batch = &batch[0];
+        let mut out = Vec::with_capacity(pts.len());
+        for (l, lane) in lanes.iter().enumerate() {
+            let sums = batch.sums(l);
+            let ms =
+                OUTPUT_ORDER.map(|o| sums[o.index().expect("accumulated")] / self.steps as f64);
+            let ms = [ms[0], ms[1], ms[2], lane.sum / lane.count.max(1) as f64];
+            if ms.iter().any(|v| !v.is_finite()) || !batch.state(l).iter().all(|v| v.is_finite()) {
+                let (ks, cs) = pts[l];
+                return Err(IntegratorError::BlowUp { ks, cs }.into());
+            }
+            out.push(ms);
+        }
+        Ok((out, Timing { simulate_s, decimate_s: 0.0, spectral_s: weighting_s }))
+    }
+
+    /// The cells' estimates from every run's mean squares (`runs[r][lane]`, as
+    /// [`PhysicalJob::run_one`] returns them).
+    ///
+    /// # Errors
+    /// A parameter the model refuses.
+    pub(crate) fn cells(
+        &self,
+        pts: &[(f64, f64)],
+        runs: &[Vec<[f64; 4]>],
+    ) -> Result<Vec<CellEstimate>, SimError> {
+        let mut out = Vec::with_capacity(pts.len());
+        for (l, &(ks, cs)) in pts.iter().enumerate() {
+            let car = self.vehicle.at(ks, cs).build()?;
+            let series = |k: usize| -> Vec<f64> { runs.iter().map(|r| r[l][k]).collect() };
+            let tyre = rms_estimate(&series(2), Scale::TyreLoad.factor(&car));
+            let objectives = PerObjective::from_fn(&PHYSICAL, |o| match o.estimand {
+                Estimand::Rms { output, scale } => {
+                    let k = OUTPUT_ORDER.iter().position(|x| *x == output).expect("accumulated");
+                    rms_estimate(&series(k), scale.factor(&car))
+                }
+                Estimand::WeightedRms => rms_estimate(&series(3), 1.0),
+                Estimand::LiftOff => lift_off_estimate(&tyre),
+                Estimand::Sag => {
+                    let v = sag(&car);
+                    ObjectiveEstimate { value: v, se: 0.0, per_run: vec![v; runs.len()] }
+                }
+                _ => unreachable!("{} is not a physical objective", o.name),
+            });
+            out.push(CellEstimate { ks, cs, objectives, coherence: None });
+        }
+        Ok(out)
+    }
+}
+
+/// The kernel outputs the physical objectives read, in the order of the mean squares
+/// [`PhysicalJob::run_one`] returns (the weighted acceleration fourth).
+const OUTPUT_ORDER: [ridemap_integrators::QuadraticOutput; 3] =
+    [BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION];
