@@ -9,7 +9,7 @@ use ridemap_benches::{PeakOp, peak};
 use ridemap_engine::Parallelism;
 use ridemap_engine::bench::run;
 use ridemap_engine::control::Control;
-use ridemap_engine::integrators::Scheme;
+use ridemap_engine::integrators::{OutputSet, Scheme};
 
 /// Operations per lane-step on the fused path, counted from the kernel's generated code
 /// (`benches/README.md`) with the kernel's two outputs (`x_s²`, `a_s²`):
@@ -107,6 +107,7 @@ fn main() {
                                 4096,
                                 steps,
                                 record.then_some(200),
+                                OutputSet::Study,
                                 Parallelism::Global,
                             )
                             .expect("valid bench settings")

@@ -10,7 +10,7 @@ use ridemap::target::Target;
 use ridemap::units;
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::exact::PassiveSolution;
-use ridemap_engine::integrators::Scheme;
+use ridemap_engine::integrators::{OutputSet, Scheme};
 use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
 use ridemap_engine::model::{PeakSearch, QuarterCarParams};
 use ridemap_engine::objectives::ACC_W_RMS;
@@ -73,9 +73,13 @@ enum Command {
         #[arg(long, default_value = "euler")]
         integrator: Scheme,
         /// Also record triangular averages every this many steps, as a map does (200 at
-        /// the default dt); by default, the plain kernel.
+        /// the default dt; 10 on a physical road); by default, the plain kernel.
         #[arg(long, allow_negative_numbers = true, value_parser = whole("record", 1))]
         record: Option<usize>,
+        /// The outputs accumulated: study (x_s, a_s; the white road's) or physical (a_s,
+        /// travel, tyre deflection; an ISO 8608 road's).
+        #[arg(long, default_value = "study", value_parser = output_set)]
+        outputs: OutputSet,
         /// Print one JSON object instead of a line.
         #[arg(long)]
         json: bool,
@@ -252,7 +256,8 @@ fn map_settings() -> String {
                               Groundhook duration, used unless set); the older key
                               groundhook_duration = 1200 is still accepted
   dt = 1e-4                   time step, s, in (0, 0.02] (records of ≥ 50 Hz hold the
-                              20 Hz spectral band at any dt)
+                              20 Hz spectral band at any dt); on a physical road at
+                              most 2.5e-3 (Wk-weighted records of ≥ 400 Hz)
   integrator = \"euler\"        euler or rk4
   controllers = [{}]
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
@@ -260,7 +265,15 @@ fn map_settings() -> String {
   ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
   variance_reduction = \"none\" none or control-variate: semi-active {}
                               corrected by the passive car on the same roads
+  max_sag, max_travel         constraints on a physical road: static deflection (m),
+  max_lift_off                working space for 3 × travel_rms (m), lift-off probability
   out = \"ridemap-out\"         output directory
+  [road]                      the road, by default the study's white one:
+  model = \"white\"             white, iso8608:A … iso8608:H, or iso8608 (with gd0)
+  speed = \"80km/h\"            on an ISO 8608 road; 22.2m/s or a number of m/s; a list
+                              [\"30km/h\", \"60km/h\"] maps each speed
+  cutoff = 0.011              first-order low-frequency cut-off, cycle/m (0: none)
+  gd0                         Gd(n0) of the road iso8608, m³ at n0 = 0.1 cycle/m
 An unknown key or an out-of-range value is an error naming the key, the value, the
 allowed range and its line in the file.
 
@@ -361,11 +374,12 @@ fn main() -> ExitCode {
         match cli.command {
             Command::Analytic { car, road, json } => analytic(&car, &road, json),
             Command::Simulate(args) => simulate(&args, parallelism, memory),
-            Command::Bench { control, points, steps, integrator, record, json } => {
+            Command::Bench { control, points, steps, integrator, record, outputs, json } => {
                 if points <= ridemap_engine::bench::MAX_POINTS {
                     memory.check(ridemap_engine::bench::memory_bytes(points))?;
                 }
-                bench(control, points, steps, integrator, record, json, parallelism)
+                let kernel = Kernel { control, scheme: integrator, record, outputs };
+                bench(kernel, points, steps, json, parallelism)
             }
             Command::Map(args) => run_map(&args, parallelism, memory),
             Command::Merge(args) => merge(&args, parallelism),
@@ -780,15 +794,32 @@ fn write_shard(
     ))
 }
 
-fn bench(
+/// What `bench` times.
+#[derive(Debug, Clone, Copy)]
+struct Kernel {
     control: Control,
-    points: usize,
-    steps: f64,
     scheme: Scheme,
     record: Option<usize>,
+    outputs: OutputSet,
+}
+
+/// A parser of `--outputs`.
+fn output_set(s: &str) -> Result<OutputSet, String> {
+    match s {
+        "study" => Ok(OutputSet::Study),
+        "physical" => Ok(OutputSet::Physical),
+        _ => Err(format!("`outputs` = {s} is out of range: it must be study or physical")),
+    }
+}
+
+fn bench(
+    kernel: Kernel,
+    points: usize,
+    steps: f64,
     json: bool,
     parallelism: Parallelism,
 ) -> Result<String, SimError> {
+    let Kernel { control, scheme, record, outputs } = kernel;
     if !(1.0..=1e13).contains(&steps) || steps.fract() != 0.0 {
         return Err(invalid("steps", steps, "must be a whole number in [1, 1e13]"));
     }
@@ -798,6 +829,7 @@ fn bench(
         points,
         steps.round() as u64,
         record,
+        outputs,
         parallelism,
     )?;
     if json {
@@ -809,6 +841,7 @@ fn bench(
             "control": control.name(),
             "integrator": scheme.name(),
             "record_every": record,
+            "outputs": if outputs == OutputSet::Study { "study" } else { "physical" },
             "threads": info.threads,
         });
         Ok(json_text(&v))

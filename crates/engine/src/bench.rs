@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use ridemap_control::{Bounds, Control};
-use ridemap_integrators::{LANES, LaneBatch, Mode, Scheme};
+use ridemap_integrators::{LANES, LaneBatch, Mode, OutputSet, Scheme};
 use ridemap_roads::{RoadModel, WhiteRoad};
 
 use crate::drive::{BLOCK, Replay, advance, for_each_block};
@@ -57,6 +57,7 @@ pub fn run(
     points: usize,
     steps: u64,
     record: Option<usize>,
+    outputs: OutputSet,
     parallelism: Parallelism,
 ) -> Result<BenchInfo, SimError> {
     if points == 0 {
@@ -93,6 +94,7 @@ pub fn run(
             .chunks(per)
             .map(|c| {
                 let mut b = LaneBatch::new(plant, c, Bounds::default(), dt);
+                b.set_outputs(outputs);
                 if let Some(d) = record {
                     b.record_every(d);
                 }

@@ -8,12 +8,13 @@
 //! from the start of each run. Their second differences `(X_{m+1} − 2 X_m + X_{m−1}) / T²`
 //! (`T = D dt`) are the body acceleration smoothed by the same triangle (for Euler exactly:
 //! the step-level second difference of `x_s` is `dt² a_s`), response
-//! `B_D(f) B_{D+1}(f) sinc²(π f T)`, within 0.2 % of one up to 10 Hz at 1 kHz, where the
-//! weighted acceleration lives. They go through the digital Wk filter
+//! `B_D(f) B_{D+1}(f) sinc²(π f T)`. They go through the digital Wk filter
 //! (`ridemap_spectral::DigitalWeighting`) from the start of the run, so that its own
 //! start-up has died out within the burn-in, and the squares of its output after the
-//! burn-in are averaged. Records are taken from the batch every [`CHUNK`] steps, so memory
-//! does not grow with the run.
+//! burn-in are averaged. The two approximations together bias a_w² by about −0.1 % for
+//! passenger cars at 1 kHz (the test below computes it by quadrature; at 500 Hz it would
+//! be −0.4 %). The chunks' lanes are filtered side by side, records taken from the batch
+//! every [`CHUNK`] steps, so memory does not grow with the run.
 //!
 //! Tasks are batches of lanes; a task runs its roads in order, so the bits do not depend
 //! on the thread count.
@@ -21,7 +22,7 @@
 use std::time::Instant;
 
 use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
-use ridemap_integrators::{IntegratorError, LaneBatch, Mode, OutputSet};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, OutputSet};
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
 use crate::cells::{CellEstimate, Timing};
@@ -92,36 +93,47 @@ pub fn weighting_settling(rel_tol: f64) -> f64 {
     (1.0 / rel_tol).ln() / (2.0 * sigma)
 }
 
-/// One lane's weighted-acceleration pipeline.
+/// One chunk's weighted-acceleration pipeline, its [`LANES`] lanes side by side: the
+/// lanes' filters are independent, so stepping them together hides each one's latency.
 #[derive(Debug, Clone)]
-struct LaneWeighting {
-    /// The last two records, `X_{m−1}`, `X_m`.
-    last: [f64; 2],
+struct ChunkWeighting {
+    /// The last two records, `X_{m−1}`, `X_m`, per lane.
+    last: [[f64; LANES]; 2],
     /// Records seen this run.
     seen: u64,
-    filter: WeightingState,
-    sum: f64,
+    filters: [WeightingState; LANES],
+    sums: [f64; LANES],
     count: u64,
 }
 
-impl LaneWeighting {
+impl ChunkWeighting {
     fn new(w: &DigitalWeighting) -> Self {
-        Self { last: [0.0; 2], seen: 0, filter: w.state(), sum: 0.0, count: 0 }
+        Self {
+            last: [[0.0; LANES]; 2],
+            seen: 0,
+            filters: [w.state(); LANES],
+            sums: [0.0; LANES],
+            count: 0,
+        }
     }
 
-    /// Feeds record `X_m` (`m = self.seen`): the acceleration at record `m − 1` goes through
-    /// the filter, its square accumulated when that record is at or past `first`.
+    /// Feeds record row `X_m` (`m = self.seen`): the accelerations at record `m − 1` go
+    /// through the filters, their squares accumulated when that record is at or past
+    /// `first`.
     #[inline]
-    fn push(&mut self, x: f64, w: &DigitalWeighting, inv_t2: f64, first: u64) {
+    fn push(&mut self, x: &[f64; LANES], w: &DigitalWeighting, inv_t2: f64, first: u64) {
         if self.seen >= 2 {
-            let a = (x - 2.0 * self.last[1] + self.last[0]) * inv_t2;
-            let y = self.filter.process(w, a);
-            if self.seen > first {
-                self.sum += y * y;
-                self.count += 1;
+            let accumulate = self.seen > first;
+            for l in 0..LANES {
+                let a = (x[l] - 2.0 * self.last[1][l] + self.last[0][l]) * inv_t2;
+                let y = self.filters[l].process(w, a);
+                if accumulate {
+                    self.sums[l] += y * y;
+                }
             }
+            self.count += u64::from(accumulate);
         }
-        self.last = [self.last[1], x];
+        self.last = [self.last[1], *x];
         self.seen += 1;
     }
 }
@@ -203,8 +215,7 @@ impl PhysicalJob {
         let t = self.factor as f64 * p.dt;
         let inv_t2 = 1.0 / (t * t);
         let first = self.burn_steps / self.factor as u64;
-        let mut records = Vec::new();
-        let mut lanes = vec![LaneWeighting::new(&self.weighting); pts.len()];
+        let mut chunks = vec![ChunkWeighting::new(&self.weighting); pts.len().div_ceil(LANES)];
         let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
         let record_only = Mode { accumulate: false, record: true };
         for (total, mode) in [(self.burn_steps, record_only), (self.steps, Mode::RECORD)] {
@@ -215,23 +226,21 @@ impl PhysicalJob {
                 drive(&mut feed, &mut batch, &laws, p.scheme, n, mode);
                 simulate_s += t0.elapsed().as_secs_f64();
                 let t0 = Instant::now();
-                batch[0].take_records_into(&mut records);
-                for (lane, (xs, _)) in lanes.iter_mut().zip(&records) {
-                    for &x in xs {
-                        lane.push(x, &self.weighting, inv_t2, first);
-                    }
-                }
+                batch[0].drain_body_records(|c, row| {
+                    chunks[c].push(row, &self.weighting, inv_t2, first);
+                });
                 weighting_s += t0.elapsed().as_secs_f64();
                 left -= n;
             }
         }
         let batch = &batch[0];
         let mut out = Vec::with_capacity(pts.len());
-        for (l, lane) in lanes.iter().enumerate() {
+        for l in 0..pts.len() {
             let sums = batch.sums(l);
             let ms =
                 OUTPUT_ORDER.map(|o| sums[o.index().expect("accumulated")] / self.steps as f64);
-            let ms = [ms[0], ms[1], ms[2], lane.sum / lane.count.max(1) as f64];
+            let chunk = &chunks[l / LANES];
+            let ms = [ms[0], ms[1], ms[2], chunk.sums[l % LANES] / chunk.count.max(1) as f64];
             if ms.iter().any(|v| !v.is_finite()) || !batch.state(l).iter().all(|v| v.is_finite()) {
                 let (ks, cs) = pts[l];
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
@@ -279,3 +288,54 @@ impl PhysicalJob {
 /// [`PhysicalJob::run_one`] returns (the weighted acceleration fourth).
 const OUTPUT_ORDER: [ridemap_integrators::QuadraticOutput; 3] =
     [BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridemap_model::QuarterCar;
+    use std::f64::consts::PI;
+
+    /// `|estimated a_w / true a_w|²` at `hz`: the records' triangle `B_D B_{D+1}`, the second
+    /// difference's `sinc²(π f T)` and the digital filter against the continuous Wk.
+    fn pipeline_gain(hz: f64, dt: f64, factor: usize, w: &DigitalWeighting) -> f64 {
+        let boxcar = |n: f64| {
+            let x = PI * hz * dt;
+            (x * n).sin() / (n * x.sin())
+        };
+        let d = factor as f64;
+        let t = d * dt;
+        let u = PI * hz * t;
+        let records = boxcar(d) * boxcar(d + 1.0) * (u.sin() / u).powi(2);
+        (records * w.response(hz).norm() / Weighting::wk().magnitude(hz)).powi(2)
+    }
+
+    /// The weighted acceleration's estimator is biased by the records and the digital
+    /// filter by under 0.2 % in a_w² for passenger cars on a class C road at 80 km/h
+    /// (dt = 1e-4 s: records at 1 kHz): `∫ gain · |Wk|² S_a df / ∫ |Wk|² S_a df − 1` by
+    /// quadrature, `S_a` the continuous car's acceleration spectrum on the road.
+    #[test]
+    fn the_weighted_acceleration_pipeline_is_nearly_unbiased() {
+        for dt in [1e-4, 2e-4] {
+            let factor = record_factor(dt).unwrap();
+            let w = Weighting::wk().digital(1.0 / (factor as f64 * dt)).unwrap();
+            for (ks, cs) in [(2e4, 1500.0), (1e4, 800.0), (6e4, 4000.0)] {
+                let car = QuarterCar::new(ks, cs).unwrap();
+                let (mut num, mut den) = (0.0, 0.0);
+                let n = 200_000;
+                for i in 0..n {
+                    // Log-spaced to the records' Nyquist frequency.
+                    let hz = 0.01
+                        * (0.5 / (factor as f64 * dt) / 0.01f64).powf((i as f64 + 0.5) / n as f64);
+                    let om = 2.0 * PI * hz;
+                    let s =
+                        Weighting::wk().magnitude(hz).powi(2) * (om * car.h1(om)).norm_sqr() * hz;
+                    num += pipeline_gain(hz, dt, factor, &w) * s;
+                    den += s;
+                }
+                let bias = num / den - 1.0;
+                eprintln!("dt {dt}: ({ks}, {cs}) a_w² bias {bias:+.2e}");
+                assert!(bias.abs() < 2e-3, "({ks}, {cs}): {bias}");
+            }
+        }
+    }
+}

@@ -154,6 +154,20 @@ impl LaneBatch {
         }
     }
 
+    /// Hands every `x_s` record taken so far to `f(chunk, row)`, chunk by chunk and in time
+    /// order within a chunk — `row[l]` is lane `chunk · LANES + l` (lanes past the last
+    /// point repeat it) — and empties the records: for streaming consumers that process
+    /// the lanes of a chunk together.
+    pub fn drain_body_records(&mut self, mut f: impl FnMut(usize, &[f64; LANES])) {
+        for (c, r) in self.records.iter_mut().enumerate() {
+            for row in &r.xs {
+                f(c, row);
+            }
+            r.xs.clear();
+            r.xu.clear();
+        }
+    }
+
     /// Makes room for `outputs` more records per lane, so that recording a long run does
     /// not grow (and copy) them step by step.
     pub fn reserve_records(&mut self, outputs: usize) {

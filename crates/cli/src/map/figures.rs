@@ -320,8 +320,15 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     let (lo, hi) = fig.range.unwrap_or_else(|| range(fig.values));
     let log = !fig.linear && log_scale(&[lo, hi]);
     let t = |v: f64| if log { (v / lo).ln() / (hi / lo).ln() } else { (v - lo) / (hi - lo) };
+    // A long caption (both minima) in a smaller font, so that it fits the plot's width.
+    let text = caption(fig);
+    let size = match text.chars().count() {
+        0..=75 => 18,
+        76..=95 => 15,
+        _ => 12,
+    };
     let mut chart = ChartBuilder::on(&main)
-        .caption(caption(fig), (FAMILY, 18))
+        .caption(text, (FAMILY, size))
         .margin(10)
         .x_label_area_size(50)
         .y_label_area_size(70)

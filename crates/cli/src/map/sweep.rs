@@ -185,7 +185,8 @@ pub fn write_sweep(
                     )
                 })
                 .collect();
-            let _ = writeln!(md, "| {} km/h | {} |", sig(m.mps * 3.6, 4), cells.join(" | "));
+            let kmh = (m.mps * 3.6 * 100.0).round() / 100.0;
+            let _ = writeln!(md, "| {kmh} km/h | {} |", cells.join(" | "));
         }
     }
     if constrained {
