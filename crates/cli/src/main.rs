@@ -133,6 +133,10 @@ struct RoadArgs {
     /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
     #[arg(long, allow_negative_numbers = true)]
     gd0: Option<f64>,
+    /// Waviness w of an ISO 8608 road, Gd(n) ∝ n^-w: 2 (the standard's, the default), or
+    /// 1 … 3.5 for a measured road (a bank of first-order states).
+    #[arg(long, allow_negative_numbers = true)]
+    waviness: Option<f64>,
 }
 
 impl RoadArgs {
@@ -146,6 +150,7 @@ impl RoadArgs {
                 ("speed", self.speed.clone()),
                 ("cutoff", self.cutoff.map(|v| v.to_string())),
                 ("gd0", self.gd0.map(|v| v.to_string())),
+                ("waviness", self.waviness.map(|v| v.to_string())),
             ] {
                 if let Some(value) = value {
                     return Err(invalid(
@@ -173,6 +178,7 @@ impl RoadArgs {
         }
         road.cutoff = self.cutoff.or(road.cutoff);
         road.gd0 = self.gd0.or(road.gd0);
+        road.waviness = self.waviness.or(road.waviness);
         Ok(())
     }
 }
@@ -274,6 +280,8 @@ fn map_settings() -> String {
                               [\"30km/h\", \"60km/h\"] maps each speed
   cutoff = 0.011              first-order low-frequency cut-off, cycle/m (0: none)
   gd0                         Gd(n0) of the road iso8608, m³ at n0 = 0.1 cycle/m
+  waviness = 2                w in Gd(n) ∝ n^-w: 2, or 1 … 3.5 (not 2 … 2.05) for a
+                              measured road, then a bank of first-order states
 An unknown key or an out-of-range value is an error naming the key, the value, the
 allowed range and its line in the file.
 
@@ -327,6 +335,10 @@ struct MapArgs {
     /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
     #[arg(long, allow_negative_numbers = true)]
     gd0: Option<f64>,
+    /// Waviness w of an ISO 8608 road, Gd(n) ∝ n^-w: 2 (the standard's, the default), or
+    /// 1 … 3.5 for a measured road (a bank of first-order states).
+    #[arg(long, allow_negative_numbers = true)]
+    waviness: Option<f64>,
     /// Most static deflection M_s g / k_s, m: constrained optima beside the others.
     #[arg(long, allow_negative_numbers = true)]
     max_sag: Option<f64>,
@@ -473,6 +485,9 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     }
     if let Some(v) = args.gd0 {
         cfg.road.gd0 = Some(v);
+    }
+    if let Some(v) = args.waviness {
+        cfg.road.waviness = Some(v);
     }
     if let Some(v) = args.max_sag {
         cfg.max_sag = Some(v);

@@ -171,7 +171,7 @@ fn settings_that_do_not_fit_the_road_are_refused() {
     let d = scratch("physical", "errors");
     std::fs::write(
         d.join("wavy.toml"),
-        "points = 3\n[road]\nmodel = \"iso8608:C\"\nwaviness = 2.5\n",
+        "points = 3\n[road]\nmodel = \"iso8608:C\"\nwaviness = 2.02\n",
     )
     .unwrap();
     for (args, want) in [
@@ -186,7 +186,7 @@ fn settings_that_do_not_fit_the_road_are_refused() {
             vec!["map", "--road", "iso8608:C", "--max-lift-off", "2", "--out", "x"],
             "`max_lift_off` = 2",
         ),
-        (vec!["map", "--config", "wavy.toml", "--out", "x"], "`waviness` = 2.5"),
+        (vec!["map", "--config", "wavy.toml", "--out", "x"], "`waviness` = 2.02"),
         (
             vec!["map", "--road", "iso8608:C", "--speed", "30km/h,30km/h", "--out", "x"],
             "at most once",
@@ -247,6 +247,48 @@ fn simulate_on_a_physical_road() {
         let (e, se, x) =
             (v[k].as_f64(), v[format!("{k}_se")].as_f64(), v[format!("{k}_exact")].as_f64());
         assert!(e.is_some() && se.is_some() && x.is_some(), "{k}: {v}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// `--waviness` reaches the road for `analytic` and `simulate`: on a measured road of
+/// w = 2.5 without a cut-off, `simulate`'s RK4 estimates (12 runs × 30 s) lie within 3.5
+/// standard errors of `analytic`'s exact values, which differ from the w = 2 road's by
+/// more than 5 %.
+#[test]
+fn a_measured_road_of_another_waviness() {
+    let d = scratch("physical", "waviness");
+    let road =
+        ["--road", "iso8608", "--gd0", "2.56e-4", "--cutoff", "0", "--ks", "2e4", "--cs", "1500"];
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut args = extra.to_vec();
+        args.extend(road);
+        args.push("--json");
+        serde_json::from_str(&ok(&ridemap_in(&d, &args))).unwrap()
+    };
+    let exact = json(&["analytic", "--waviness", "2.5"]);
+    let plain = json(&["analytic"]);
+    let sim = json(&[
+        "simulate",
+        "--waviness",
+        "2.5",
+        "--runs",
+        "12",
+        "--duration",
+        "30",
+        "--integrator",
+        "rk4",
+    ]);
+    for k in ["acc_rms", "acc_w_rms", "travel_rms", "tyre_load_rms"] {
+        let (x, e, se) = (
+            exact[k].as_f64().unwrap(),
+            sim[k].as_f64().unwrap(),
+            sim[format!("{k}_se")].as_f64().unwrap(),
+        );
+        assert_eq!(sim[format!("{k}_exact")].as_f64().unwrap(), x, "{k}");
+        assert!(((e - x) / se).abs() < 3.5, "{k}: {e} ± {se} vs {x}");
+        let w2 = plain[k].as_f64().unwrap();
+        assert!((w2 / x - 1.0).abs() > 0.05, "{k}: w = 2 gives {w2}, w = 2.5 {x}");
     }
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -35,14 +35,17 @@ use crate::objectives::{
 #[derive(Debug, Clone)]
 struct Composite {
     a: Mat<f64>,
-    b: Vec<f64>,
+    /// The input matrix, states × the filter's noises.
+    b: Mat<f64>,
     noise: f64,
     /// Relative coordinates.
     relative: bool,
-    /// The road filter's `C_r` over its kept states (after the car's four), if kept.
-    c_road: Option<Vec<f64>>,
-    /// The road's feed-through `D_r` (absolute coordinates only).
-    d_road: f64,
+    /// The road filter's `C_r` over its kept states (after the car's four).
+    c_road: Vec<f64>,
+    /// Whether `C_r` reads a dropped (wandering) road state.
+    wanders: bool,
+    /// The road's feed-through `D_r` (absolute coordinates only), one per noise.
+    d_road: Vec<f64>,
 }
 
 const E: [f64; 4] = [1.0, 1.0, 0.0, 0.0];
@@ -51,8 +54,8 @@ impl Composite {
     /// `a`, `b` (the car's, continuous or discrete) with the filter `f`; `discrete` says
     /// whether the increment is `z_{n+1} − z_n` (else `ż`).
     fn new(a: &Mat<f64>, b: &[f64; 4], f: &ShapingFilter, discrete: bool) -> Self {
-        let r = f.states();
-        if f.d != 0.0 || r == 0 {
+        let (r, m) = (f.states(), f.inputs());
+        if f.d.iter().any(|&v| v != 0.0) || r == 0 {
             let n = 4 + r;
             let aug = Mat::from_fn(n, n, |i, j| match (i < 4, j < 4) {
                 (true, true) => a[(i, j)],
@@ -60,14 +63,16 @@ impl Composite {
                 (false, true) => 0.0,
                 (false, false) => f.a[(i - 4) * r + (j - 4)],
             });
-            let input = (0..n).map(|i| if i < 4 { b[i] * f.d } else { f.b[i - 4] }).collect();
+            let input =
+                Mat::from_fn(n, m, |i, j| if i < 4 { b[i] * f.d[j] } else { f.b_at(i - 4, j) });
             return Self {
                 a: aug,
                 b: input,
                 noise: f.noise,
                 relative: false,
-                c_road: (r > 0).then(|| f.c.clone()),
-                d_road: f.d,
+                c_road: f.c.clone(),
+                wanders: false,
+                d_road: f.d.clone(),
             };
         }
         // The road's increment reads the filter through `C (A_r − δ I)` (δ = 1 for a step,
@@ -76,49 +81,63 @@ impl Composite {
         let ca: Vec<f64> = (0..r)
             .map(|j| (0..r).map(|k| f.c[k] * f.a[k * r + j]).sum::<f64>() - delta * f.c[j])
             .collect();
-        let cb: f64 = (0..r).map(|k| f.c[k] * f.b[k]).sum();
-        let keep = ca.iter().any(|&v| v != 0.0);
-        let n = if keep { 4 + r } else { 4 };
+        let cb: Vec<f64> = (0..m).map(|j| (0..r).map(|k| f.c[k] * f.b_at(k, j)).sum()).collect();
+        // Kept: the states the increment reads, and those the kept states read.
+        let mut keep: Vec<bool> = ca.iter().map(|&v| v != 0.0).collect();
+        loop {
+            let more: Vec<usize> = (0..r)
+                .filter(|&j| !keep[j] && (0..r).any(|i| keep[i] && f.a[i * r + j] != 0.0))
+                .collect();
+            if more.is_empty() {
+                break;
+            }
+            more.into_iter().for_each(|j| keep[j] = true);
+        }
+        let kept: Vec<usize> = (0..r).filter(|&j| keep[j]).collect();
+        let n = 4 + kept.len();
         let aug = Mat::from_fn(n, n, |i, j| match (i < 4, j < 4) {
             (true, true) => a[(i, j)],
-            (true, false) => -E[i] * ca[j - 4],
+            (true, false) => -E[i] * ca[kept[j - 4]],
             (false, true) => 0.0,
-            (false, false) => f.a[(i - 4) * r + (j - 4)],
+            (false, false) => f.a[kept[i - 4] * r + kept[j - 4]],
         });
-        let input = (0..n).map(|i| if i < 4 { -E[i] * cb } else { f.b[i - 4] }).collect();
+        let input =
+            Mat::from_fn(n, m, |i, j| if i < 4 { -E[i] * cb[j] } else { f.b_at(kept[i - 4], j) });
         Self {
             a: aug,
             b: input,
             noise: f.noise,
             relative: true,
-            c_road: keep.then(|| f.c.clone()),
-            d_road: 0.0,
+            c_road: kept.iter().map(|&j| f.c[j]).collect(),
+            wanders: (0..r).any(|j| !keep[j] && f.c[j] != 0.0),
+            d_road: vec![0.0; m],
         }
     }
 
     fn states(&self) -> usize {
-        self.b.len()
+        self.b.nrows()
     }
 
     /// `B Bᵀ`.
     fn q(&self) -> Mat<f64> {
         let b = &self.b;
-        Mat::from_fn(b.len(), b.len(), |i, j| b[i] * b[j])
+        Mat::from_fn(b.nrows(), b.nrows(), |i, j| {
+            (0..b.ncols()).map(|k| b[(i, k)] * b[(j, k)]).sum()
+        })
     }
 
-    /// The row of `y = c · x + d z` on the composite state and the variance `d D_r` feeds
-    /// straight through (absolute coordinates); `None` where `y` reads a road state that
-    /// was dropped (it wanders: no stationary value).
+    /// The row of `y = c · x + d z` on the composite state and the variance per unit noise
+    /// that `d D_r` feeds straight through (absolute coordinates); `None` where `y` reads a
+    /// road state that was dropped (it wanders: no stationary value).
     fn row(&self, c: [f64; 4], d: f64) -> Option<(Vec<f64>, f64)> {
         let on_road = if self.relative { c[0] + c[1] + d } else { d };
-        let mut row: Vec<f64> = c.to_vec();
-        match &self.c_road {
-            Some(cr) => row.extend(cr.iter().map(|&v| on_road * v)),
-            None if self.relative && on_road != 0.0 => return None,
-            None => {}
+        if self.wanders && on_road != 0.0 {
+            return None;
         }
+        let mut row: Vec<f64> = c.to_vec();
+        row.extend(self.c_road.iter().map(|&v| on_road * v));
         row.resize(self.states(), 0.0);
-        Some((row, d * self.d_road))
+        Some((row, self.d_road.iter().map(|&v| (d * v) * (d * v)).sum()))
     }
 
     /// The continuous system with a weighting filter `x_w' = A_w x_w + B_w a_s` appended,
@@ -133,8 +152,8 @@ impl Composite {
             (false, true) => f.b[i - n] * acc[j],
             (false, false) => f.a[(i - n) * m + (j - n)],
         });
-        let mut b = self.b.clone();
-        b.resize(n + m, 0.0);
+        let b =
+            Mat::from_fn(n + m, self.b.ncols(), |i, j| if i < n { self.b[(i, j)] } else { 0.0 });
         let row = (0..n + m).map(|j| if j < n { f.d * acc[j] } else { f.c[j - n] }).collect();
         (Self { a, b, ..self.clone() }, row)
     }
@@ -157,7 +176,7 @@ pub struct PassiveSolution<'a> {
 
 /// The unit white input of the transfer-function integrals: `∫₀^∞ |H|² dw = π c P cᵀ`.
 fn unit_white() -> ShapingFilter {
-    ShapingFilter { a: vec![], b: vec![], c: vec![], d: 1.0, noise: std::f64::consts::PI }
+    ShapingFilter { a: vec![], b: vec![], c: vec![], d: vec![1.0], noise: std::f64::consts::PI }
 }
 
 impl<'a> PassiveSolution<'a> {
@@ -330,8 +349,8 @@ fn outputs_of(
         }
         let (c, d) = OUTPUTS[k].physical(&ss);
         // The feed-through `d D ε_n` is the step's own noise, independent of the state at
-        // its start: it adds `noise (d D)²`.
-        sys.row(c, d).map(|(row, feed)| sys.noise * (linalg::quadratic_form(&row, m) + feed * feed))
+        // its start: it adds `noise |d D|²`.
+        sys.row(c, d).map(|(row, feed)| sys.noise * (linalg::quadratic_form(&row, m) + feed))
     })
 }
 
@@ -550,6 +569,60 @@ mod tests {
         }
     }
 
+    /// Roads of another waviness (a bank of first-order states; with `w = 3` and no
+    /// cut-off the displacement wanders and is dropped in relative coordinates): the
+    /// Lyapunov values of every physical objective against an independent quadrature of
+    /// the responses to the road's displacement spectrum `S(ω)` (from its spatial PSD):
+    /// `ω² H1` (acceleration, through Wk for a_w), `H1 − H2` (travel), `H2 − 1` (tyre
+    /// deflection); Simpson's rule in ln ω over 1e-4 … 1e8 rad/s.
+    #[test]
+    fn bank_roads_match_quadrature() {
+        let search = PeakSearch::default();
+        let wk = Weighting::wk();
+        for (w, nc) in [(1.5, 0.011), (2.5, 0.011), (3.0, 0.0)] {
+            let road = Iso8608Road::custom(2.56e-4, w, 80.0 / 3.6, nc).unwrap();
+            let v = 2.0 * PI * road.speed();
+            let psd = |om: f64| road.spatial_psd(om / v) / v;
+            for p in CARS {
+                let c = car(p);
+                let sol = PassiveSolution::new(c, &road, &search);
+                let integrate = |f: &dyn Fn(f64) -> f64| {
+                    let (u0, u1, n) = ((1e-4f64).ln(), (1e8f64).ln(), 400_000);
+                    let h = (u1 - u0) / n as f64;
+                    let g = |u: f64| {
+                        let om = u.exp();
+                        f(om) * psd(om) * om
+                    };
+                    let inner: f64 = (1..n)
+                        .map(|i| g(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
+                        .sum();
+                    (g(u0) + g(u1) + inner) * h / 3.0
+                };
+                let acc = integrate(&|om| (om * om * c.h1(om)).norm_sqr());
+                let aw = integrate(&|om| {
+                    wk.magnitude(om / (2.0 * PI)).powi(2) * (om * om * c.h1(om)).norm_sqr()
+                });
+                let travel = integrate(&|om| (c.h1(om) - c.h2(om)).norm_sqr());
+                // Above 1e8 rad/s |H2 − 1| = 1 and S ≈ S(1e8) (1e8/ω)²: the tail 1e8 S(1e8).
+                let tyre = integrate(&|om| (c.h2(om) - 1.0).norm_sqr()) + 1e8 * psd(1e8);
+                let scale = c.kt() / ((c.ms() + c.mu()) * 9.81);
+                for (o, want) in [
+                    (&ACC_RMS, acc),
+                    (&ACC_W_RMS, aw),
+                    (&TRAVEL_RMS, travel),
+                    (&crate::objectives::TYRE_LOAD_RMS, tyre * scale * scale),
+                ] {
+                    let got = sol.value(o).unwrap().powi(2);
+                    assert!(
+                        (got / want - 1.0).abs() < 1e-6,
+                        "w {w}, {p:?} {}: {got} vs {want}",
+                        o.name
+                    );
+                }
+            }
+        }
+    }
+
     /// On the white road every exact value is the model's own, bit for bit: the road's
     /// filter adds no state and scales by one.
     #[test]
@@ -607,7 +680,7 @@ mod tests {
                     a: vec![-self.0],
                     b: vec![1.0],
                     c: vec![1.0],
-                    d: 0.0,
+                    d: vec![0.0],
                     noise: std::f64::consts::PI,
                 }
             }

@@ -293,8 +293,8 @@ impl MapPlan {
         words.push(s.road.reference_psd(s.dt).to_bits());
         // The road's parameters (speed, cut-off, Gd(n0)) through its filters' bits.
         for f in [s.road.continuous(), s.road.discrete(s.dt)] {
-            words.extend(f.a.iter().chain(&f.b).chain(&f.c).map(|v| v.to_bits()));
-            words.extend([f.d.to_bits(), f.noise.to_bits()]);
+            words.extend(f.a.iter().chain(&f.b).chain(&f.c).chain(&f.d).map(|v| v.to_bits()));
+            words.push(f.noise.to_bits());
         }
         let text = format!("{}{}", s.road.name(), env!("CARGO_PKG_VERSION"));
         words.extend(text.bytes().map(u64::from));

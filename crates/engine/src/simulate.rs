@@ -169,15 +169,17 @@ pub fn prepare(
 }
 
 /// How long a road's shaping filter takes from rest to a stationary covariance within
-/// `rel_tol`, s: `ln(1/tol) / (2α)` for a first-order filter `ξ' = −α ξ + ε` (0 for a
-/// filter without states, or a pure integrator, which in the car's relative coordinates
-/// needs no settling).
+/// `rel_tol`, s: `ln(1/tol) / (2α)` for its slowest pole `α` (the filters' `A` are
+/// triangular: their poles are the diagonal; 0 for a filter without states, and pure
+/// integrators, which in the car's relative coordinates need no settling, are skipped).
 pub fn road_settling(road: &dyn ridemap_roads::RoadModel, rel_tol: f64) -> f64 {
     let f = road.continuous();
-    match f.a.as_slice() {
-        [a] if *a < 0.0 => (1.0 / rel_tol).ln() / (2.0 * -a),
-        _ => 0.0,
-    }
+    let n = f.states();
+    (0..n)
+        .map(|i| f.a[i * n + i])
+        .filter(|&a| a < 0.0)
+        .map(|a| (1.0 / rel_tol).ln() / (2.0 * -a))
+        .fold(0.0, f64::max)
 }
 
 /// Simulates every point `(k_s, c_s)` of `vehicle` over `params.runs` roads and returns

@@ -77,6 +77,37 @@ fn passive_estimates_match_the_exact_values() {
     }
 }
 
+/// Roads of another waviness (`w = 1.5` with the cut-off, `w = 3` without: a bank of
+/// first-order states), passive RK4 at dt = 1e-4 s: every estimate within 3 standard
+/// errors of the exact value. (RK4, because the rougher `w = 1.5` road raises Euler's bias
+/// at this dt to +0.47 % in acc_rms and +0.34 % in tyre_load_rms, as the scheme's exact
+/// stationary values predict: two of this test's standard errors. RK4's are 4e-5 and
+/// 1.0e-3, the latter the held road samples' own, a third of a standard error.)
+#[test]
+fn bank_roads_estimates_match_the_exact_values() {
+    for (w, nc) in [(1.5, 0.011), (3.0, 0.0)] {
+        let mut s = spec(&[Control::Passive], Scheme::Rk4, 20, 30.0);
+        s.road = Arc::new(Iso8608Road::custom(2.56e-4, w, 80.0 / 3.6, nc).unwrap());
+        let r = run(&s);
+        for (cell, exact) in r.maps[0].cells.iter().zip(&r.exact) {
+            for &o in PHYSICAL.iter().filter(|o| o.name != SAG.name && o.name != LIFT_OFF.name) {
+                let (e, x) = (cell.get(o), exact[o]);
+                let z = (e.value - x) / e.se;
+                eprintln!("w {w} ({}, {}) {}: z = {z:+.2}", cell.ks, cell.cs, o.name);
+                assert!(
+                    z.abs() <= 3.0,
+                    "w {w} ({}, {}) {}: {} ± {} vs {x}",
+                    cell.ks,
+                    cell.cs,
+                    o.name,
+                    e.value,
+                    e.se
+                );
+            }
+        }
+    }
+}
+
 /// Semi-active maps on the same roads; with the control variate the kernel-read
 /// objectives are corrected (their standard errors shrink, as the passive errors they
 /// subtract are most of theirs) and the weighted acceleration is left as estimated.

@@ -1,6 +1,7 @@
 //! ISO 8608 road classes (MISSION §10): a road profile of one-sided displacement PSD
 //! `Gd(n) = Gd(n0) (n/n0)^-w` in spatial frequency `n` (cycle/m), `n0 = 0.1` cycle/m,
-//! `w = 2`, driven over at a speed `V` (m/s), as a first-order shaped process in time.
+//! `w = 2`, driven over at a speed `V` (m/s), as a first-order shaped process in time
+//! (another waviness, for a measured road, is a bank of them, `bank.rs`).
 //!
 //! # From the spatial PSD to white road velocity
 //! The profile `z(x)` at `x = V t`: a spatial frequency `n` is the temporal frequency
@@ -35,16 +36,21 @@ use std::f64::consts::PI;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::bank::Bank;
 use crate::{RoadError, RoadModel, SampleStream, ShapingFilter, substream};
 
-/// An ISO 8608 road (`w = 2`) at a vehicle speed, with a first-order low-frequency
-/// cut-off.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// An ISO 8608 road at a vehicle speed with a low-frequency cut-off: of waviness `w = 2`
+/// a first-order shaped process, of another waviness a bank of first-order processes
+/// (`bank.rs`).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Iso8608Road {
     gd0: f64,
     speed: f64,
     cutoff: f64,
     class: Option<char>,
+    waviness: f64,
+    /// The bank, for `w ≠ 2`.
+    bank: Option<Bank>,
 }
 
 fn out_of_range(field: &'static str, value: f64, allowed: &str) -> RoadError {
@@ -55,8 +61,18 @@ impl Iso8608Road {
     /// The reference spatial frequency `n0`, cycle/m.
     pub const N0: f64 = 0.1;
 
-    /// The only waviness `w` a first-order shaped process can have.
+    /// ISO 8608's waviness `w`, the first-order shaped process.
     pub const WAVINESS: f64 = 2.0;
+
+    /// The waviness a bank road can take: `[1, 3.5]` except `(2, 2.05)`, where the
+    /// velocity's spectrum `n^(2−w)` is so nearly flat that a bank of poles up to 3 kHz
+    /// cannot follow it within 1 % up to 100 Hz (use `w = 2`).
+    pub const WAVINESS_RANGE: &'static str =
+        "must be finite, in [1, 3.5] and not in (2, 2.05) (2: the first-order road)";
+
+    /// The spatial frequency below which the velocity of a road of `w > 2` without a
+    /// cut-off is flat, cycle/m: the lower end of ISO 8608's range.
+    pub const VELOCITY_FLOOR: f64 = 0.011;
 
     /// The classes A … H and their geometric-mean `Gd(n0)`, m³.
     pub const CLASSES: [(char, f64); 8] = [
@@ -85,8 +101,8 @@ impl Iso8608Road {
     ///
     /// # Errors
     /// [`RoadError::OutOfRange`] naming the field: `gd0` finite, > 0 and ≤ 1 m³;
-    /// `waviness` exactly 2; `speed` finite, > 0 and ≤ 150 m/s; `cutoff` finite, ≥ 0 and
-    /// ≤ 1 cycle/m.
+    /// `waviness` as [`Iso8608Road::WAVINESS_RANGE`]; `speed` finite, > 0 and ≤ 150 m/s;
+    /// `cutoff` finite, ≥ 0 and ≤ 1 cycle/m, and > 0 for `w < 2`.
     pub fn custom(gd0: f64, waviness: f64, speed: f64, cutoff: f64) -> Result<Self, RoadError> {
         Self::build(None, Some(gd0), waviness, speed, cutoff)
     }
@@ -114,12 +130,11 @@ impl Iso8608Road {
         if !(gd0.is_finite() && gd0 > 0.0 && gd0 <= 1.0) {
             return Err(out_of_range("gd0", gd0, "must be finite, > 0 and ≤ 1 (m³)"));
         }
-        if waviness != Self::WAVINESS {
-            return Err(out_of_range(
-                "waviness",
-                waviness,
-                "must be 2 (only w = 2 is a first-order shaped process)",
-            ));
+        if !(waviness.is_finite()
+            && (1.0..=3.5).contains(&waviness)
+            && !(waviness > 2.0 && waviness < 2.05))
+        {
+            return Err(out_of_range("waviness", waviness, Self::WAVINESS_RANGE));
         }
         if !(speed.is_finite() && speed > 0.0 && speed <= 150.0) {
             return Err(out_of_range("speed", speed, "must be finite, > 0 and ≤ 150 (m/s)"));
@@ -127,7 +142,51 @@ impl Iso8608Road {
         if !(cutoff.is_finite() && (0.0..=1.0).contains(&cutoff)) {
             return Err(out_of_range("cutoff", cutoff, "must be finite, ≥ 0 and ≤ 1 (cycle/m)"));
         }
-        Ok(Self { gd0, speed, cutoff, class })
+        if waviness < 2.0 && cutoff == 0.0 {
+            return Err(out_of_range(
+                "cutoff",
+                cutoff,
+                "must be > 0 for a waviness below 2 (the road's variance is infinite without one)",
+            ));
+        }
+        let mut road = Self { gd0, speed, cutoff, class, waviness, bank: None };
+        if waviness != Self::WAVINESS {
+            let level = gd0 * Self::N0.powf(waviness) * (2.0 * PI * speed).powf(waviness - 1.0);
+            let alpha = road.alpha();
+            road.bank = Some(if waviness < 2.0 {
+                Bank::fit(level, waviness, alpha, alpha, false)
+            } else {
+                let floor = 2.0 * PI * Self::VELOCITY_FLOOR * speed;
+                let alpha_b = if alpha > 0.0 { alpha } else { floor };
+                Bank::fit(level, waviness - 2.0, alpha_b, alpha, true)
+            });
+        }
+        Ok(road)
+    }
+
+    /// The waviness `w`.
+    pub fn waviness(&self) -> f64 {
+        self.waviness
+    }
+
+    /// The number of first-order states of a bank road (0 for `w = 2`).
+    pub fn bank_states(&self) -> usize {
+        self.bank.as_ref().map_or(0, Bank::len)
+    }
+
+    /// The ISO formula with the cut-off, m³: `Gd(n0) n0^w (n² + n_c²)^(−w/2)`; for `w > 2`
+    /// without a cut-off, `Gd(n0) n0^w n⁻² (n² + n_v²)^(1 − w/2)` with `n_v` the
+    /// [`Iso8608Road::VELOCITY_FLOOR`]. What [`Iso8608Road::spatial_psd`] follows (equal
+    /// to it at `w = 2`).
+    pub fn formula_psd(&self, n: f64) -> f64 {
+        let w = self.waviness;
+        let n0w = self.gd0 * Self::N0.powf(w);
+        if w > 2.0 && self.cutoff == 0.0 {
+            let nv = Self::VELOCITY_FLOOR;
+            n0w / (n * n) * (n * n + nv * nv).powf(1.0 - 0.5 * w)
+        } else {
+            n0w * (n * n + self.cutoff * self.cutoff).powf(-0.5 * w)
+        }
     }
 
     /// `Gd(n0)`, m³.
@@ -160,10 +219,17 @@ impl Iso8608Road {
         2.0 * PI * self.cutoff * self.speed
     }
 
-    /// One-sided spatial PSD at `n` (cycle/m) with the cut-off, m³:
-    /// `Gd(n0) n0² / (n² + n_c²)`, the ISO formula when the cut-off is 0.
+    /// One-sided spatial PSD at `n` (cycle/m) of the road as generated (the continuous
+    /// process), m³: `Gd(n0) n0² / (n² + n_c²)` at `w = 2`, the ISO formula when the
+    /// cut-off is 0; the bank's rational spectrum otherwise.
     pub fn spatial_psd(&self, n: f64) -> f64 {
-        self.gd0 * Self::N0 * Self::N0 / (n * n + self.cutoff * self.cutoff)
+        match &self.bank {
+            None => self.gd0 * Self::N0 * Self::N0 / (n * n + self.cutoff * self.cutoff),
+            Some(b) => {
+                let v = 2.0 * PI * self.speed;
+                b.continuous_psd(v * n) * v
+            }
+        }
     }
 
     /// The step's `(a, s²)`: `a = exp(−α dt)`, `s² = q (1 − a²) / (2α)` with
@@ -203,14 +269,22 @@ impl RoadModel for Iso8608Road {
         } else {
             "no cut-off (displacement a random walk)".into()
         };
+        let shape = match &self.bank {
+            None => format!("road velocity white, q = {:.2e} m²/s", self.velocity_intensity()),
+            Some(b) => format!(
+                "a bank of {} first-order states following n^-{} within 1 % to 100 Hz",
+                b.len() + usize::from(self.waviness > 2.0),
+                self.waviness
+            ),
+        };
         format!(
-            "{what}, Gd(n0) = {:.2e} m³ at n0 = {} cycle/m, w = 2, at {:.2} m/s ({:.1} km/h), \
-             {cut}: road velocity white, q = {:.2e} m²/s",
+            "{what}, Gd(n0) = {:.2e} m³ at n0 = {} cycle/m, w = {}, at {:.2} m/s ({:.1} km/h), \
+             {cut}: {shape}",
             self.gd0,
             Self::N0,
+            self.waviness,
             self.speed,
             self.speed * 3.6,
-            self.velocity_intensity()
         )
     }
 
@@ -228,7 +302,10 @@ impl RoadModel for Iso8608Road {
     }
 
     fn stream(&self, seed: u64, run: u64, dt: f64) -> Box<dyn SampleStream> {
-        Box::new(self.iso_stream(seed, run, dt))
+        match &self.bank {
+            None => Box::new(self.iso_stream(seed, run, dt)),
+            Some(b) => Box::new(b.stream(seed, run, dt)),
+        }
     }
 
     /// The AR(1) sample sequence's PSD: `s² dt / (π |1 − a e^{−j w dt}|²)` for
@@ -247,6 +324,9 @@ impl RoadModel for Iso8608Road {
         if w.abs() >= PI / dt {
             return 0.0;
         }
+        if let Some(b) = &self.bank {
+            return b.sample_psd(w, dt);
+        }
         let (a, s2) = self.step(dt);
         let one_minus_a = -(-self.alpha() * dt).exp_m1();
         let h = (0.5 * w * dt).sin();
@@ -261,11 +341,14 @@ impl RoadModel for Iso8608Road {
 
     /// `ż = −α z + ε`, `ε` of intensity `q` (absolute: the reference PSD is 1).
     fn continuous(&self) -> ShapingFilter {
+        if let Some(b) = &self.bank {
+            return b.continuous();
+        }
         ShapingFilter {
             a: vec![-self.alpha()],
             b: vec![1.0],
             c: vec![1.0],
-            d: 0.0,
+            d: vec![0.0],
             noise: self.velocity_intensity(),
         }
     }
@@ -273,8 +356,11 @@ impl RoadModel for Iso8608Road {
     /// `z_{n+1} = a z_n + ε_n`, `ε_n` of variance `s²`: the exact discretisation, a
     /// rank-one noise input as one noise allows.
     fn discrete(&self, dt: f64) -> ShapingFilter {
+        if let Some(b) = &self.bank {
+            return b.discrete(dt);
+        }
         let (a, s2) = self.step(dt);
-        ShapingFilter { a: vec![a], b: vec![1.0], c: vec![1.0], d: 0.0, noise: s2 }
+        ShapingFilter { a: vec![a], b: vec![1.0], c: vec![1.0], d: vec![0.0], noise: s2 }
     }
 }
 

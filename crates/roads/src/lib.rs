@@ -36,9 +36,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use thiserror::Error;
 
+mod bank;
 mod iso8608;
 mod white;
 
+pub use bank::BankStream;
 pub use iso8608::{Iso8608Road, Iso8608Stream};
 pub use white::{WhiteRoad, WhiteStream};
 
@@ -217,30 +219,40 @@ pub trait SampleStream: Send {
 }
 
 /// A road as the output `z = C ξ + D ε` of a linear filter `ξ' = A ξ + B ε` (continuous
-/// time) or `ξ_{n+1} = A ξ_n + B ε_n` (discrete time) driven by one scalar white noise `ε`
-/// of intensity `noise` (continuous: `E[ε(t) ε(t+τ)] = noise · δ(τ)`; discrete: the
-/// variance of `ε_n`), per unit of the model's reference PSD. A white road has no states and
-/// `D = 1`. With one noise the discrete form's covariance input `B Bᵀ` has rank one: exact
-/// for a first-order filter (the ISO 8608 cut-off road), not for the exact discretisation
-/// of a filter of two or more states, which would need a noise covariance instead.
+/// time) or `ξ_{n+1} = A ξ_n + B ε_n` (discrete time) driven by `m` independent white
+/// noises `ε`, each of intensity `noise` (continuous: `E[ε_i(t) ε_j(t+τ)] = noise · δ_ij
+/// δ(τ)`; discrete: the variance of each `ε_{n,i}`), per unit of the model's reference PSD.
+/// A white road has no states, one noise and `D = 1`; the first-order ISO 8608 road one
+/// state and one noise; a road of another waviness a bank of states whose discrete form's
+/// noise covariance `B Bᵀ` is full rank (`B` its Cholesky factor).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShapingFilter {
     /// `A`, `n × n`, row-major.
     pub a: Vec<f64>,
-    /// `B`, `n`.
+    /// `B`, `n × m`, row-major.
     pub b: Vec<f64>,
     /// `C`, `n`.
     pub c: Vec<f64>,
-    /// `D`.
-    pub d: f64,
-    /// The noise's intensity (continuous) or variance (discrete), per unit reference PSD.
+    /// `D`, `m`.
+    pub d: Vec<f64>,
+    /// The noises' intensity (continuous) or variance (discrete), per unit reference PSD.
     pub noise: f64,
 }
 
 impl ShapingFilter {
-    /// Number of filter states.
+    /// Number of filter states `n`.
     pub fn states(&self) -> usize {
-        self.b.len()
+        self.c.len()
+    }
+
+    /// Number of noises `m`.
+    pub fn inputs(&self) -> usize {
+        self.d.len()
+    }
+
+    /// `B[i][j]`.
+    pub fn b_at(&self, i: usize, j: usize) -> f64 {
+        self.b[i * self.inputs() + j]
     }
 }
 
@@ -301,8 +313,10 @@ mod tests {
         );
         let r = by_name("iso8608", &RoadSettings { gd0: Some(1e-4), ..s }).unwrap();
         assert_eq!(r.name(), "iso8608");
-        let e = by_name("iso8608:c", &RoadSettings { waviness: 2.5, ..s }).unwrap_err();
-        assert!(e.to_string().starts_with("`waviness` = 2.5 is out of range: must be 2"), "{e}");
+        let e = by_name("iso8608:c", &RoadSettings { waviness: 2.02, ..s }).unwrap_err();
+        assert!(e.to_string().starts_with("`waviness` = 2.02 is out of range: must be"), "{e}");
+        let r = by_name("iso8608:c", &RoadSettings { waviness: 2.5, ..s }).unwrap();
+        assert!(r.describe().contains("w = 2.5"), "{}", r.describe());
         let e = by_name("iso8608:Z", &s).unwrap_err().to_string();
         assert!(e.starts_with("`road` = iso8608:Z is out of range: expected one of"), "{e}");
         assert!(by_name("ISO8608:C", &s).is_err());

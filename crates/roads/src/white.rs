@@ -80,11 +80,11 @@ impl RoadModel for WhiteRoad {
     }
 
     fn continuous(&self) -> ShapingFilter {
-        ShapingFilter { a: vec![], b: vec![], c: vec![], d: 1.0, noise: PI }
+        ShapingFilter { a: vec![], b: vec![], c: vec![], d: vec![1.0], noise: PI }
     }
 
     fn discrete(&self, dt: f64) -> ShapingFilter {
-        ShapingFilter { a: vec![], b: vec![], c: vec![], d: 1.0, noise: PI / dt }
+        ShapingFilter { a: vec![], b: vec![], c: vec![], d: vec![1.0], noise: PI / dt }
     }
 }
 
@@ -163,7 +163,7 @@ mod tests {
         let s = road.reference_psd(dt);
         let d = road.discrete(dt);
         assert!((d.noise * s / 0.03f64.powi(2) - 1.0).abs() < 1e-15);
-        assert_eq!((d.states(), d.d), (0, 1.0));
+        assert_eq!((d.states(), d.d.clone()), (0, vec![1.0]));
         // Two-sided PSD of a white intensity q is q / 2π: one-sided q / π = S.
         assert!((road.continuous().noise * s / PI / s - 1.0).abs() < 1e-15);
     }

@@ -356,11 +356,11 @@ fn iso_classes_and_filters() {
     let k = c.continuous();
     assert_eq!(
         (k.a.clone(), k.b.clone(), k.c.clone(), k.d),
-        (vec![-c.alpha()], vec![1.0], vec![1.0], 0.0)
+        (vec![-c.alpha()], vec![1.0], vec![1.0], vec![0.0])
     );
     assert_eq!(k.noise, c.velocity_intensity());
     let d = c.discrete(dt);
-    assert_eq!((d.states(), d.a[0], d.d), (1, (-c.alpha() * dt).exp(), 0.0));
+    assert_eq!((d.states(), d.a[0], d.d.clone()), (1, (-c.alpha() * dt).exp(), vec![0.0]));
     let s2 = q * (1.0 - d.a[0] * d.a[0]) / (2.0 * c.alpha());
     assert!((d.noise / s2 - 1.0).abs() < 1e-9);
     assert_eq!(pure.discrete(dt).a, [1.0]);
@@ -383,8 +383,16 @@ fn iso_errors_name_field_value_and_range() {
     );
     assert!(msg(Iso8608Road::class('C', V80, 1.5)).starts_with("`cutoff` = 1.5 is out"));
     assert_eq!(
-        msg(Iso8608Road::custom(1e-4, 2.5, V80, 0.011)),
-        "`waviness` = 2.5 is out of range: must be 2 (only w = 2 is a first-order shaped process)"
+        msg(Iso8608Road::custom(1e-4, 2.02, V80, 0.011)),
+        "`waviness` = 2.02 is out of range: must be finite, in [1, 3.5] and not in (2, 2.05) \
+         (2: the first-order road)"
+    );
+    assert!(msg(Iso8608Road::custom(1e-4, 0.9, V80, 0.011)).starts_with("`waviness` = 0.9 is"));
+    assert!(msg(Iso8608Road::custom(1e-4, 3.6, V80, 0.011)).starts_with("`waviness` = 3.6 is"));
+    assert_eq!(
+        msg(Iso8608Road::custom(1e-4, 1.5, V80, 0.0)),
+        "`cutoff` = 0 is out of range: must be > 0 for a waviness below 2 (the road's variance \
+         is infinite without one)"
     );
     assert_eq!(
         msg(Iso8608Road::custom(2.0, 2.0, V80, 0.011)),

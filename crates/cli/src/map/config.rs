@@ -96,7 +96,7 @@ pub struct RoadConfig {
     pub cutoff: Option<f64>,
     /// Gd(n0) of the road `iso8608` (a measured road), m³.
     pub gd0: Option<f64>,
-    /// ISO 8608 waviness w. By default, 2 (the only value generated).
+    /// ISO 8608 waviness w. By default, 2 (the standard's); 1 … 3.5 for a measured road.
     pub waviness: Option<f64>,
 }
 
