@@ -17,6 +17,7 @@ use ridemap_engine::objectives::ACC_W_RMS;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, invalid};
 use serde_json::json;
 
+mod optimize;
 mod output;
 
 /// Response maps of a quarter-vehicle suspension (passive, Skyhook, Groundhook).
@@ -57,6 +58,11 @@ enum Command {
     /// Puts the shards of one map (`map --shard I/N`) together: the same products as one
     /// run of the map, bit for bit.
     Merge(MergeArgs),
+    /// The continuous optimum of one objective for one law: Nelder–Mead over (ln k_s,
+    /// ln c_s) inside the grid's box from the best cell of a start map (default 9 × 9),
+    /// on the map's roads (common random numbers) and then a final evaluation with more
+    /// roads; or on the exact values of the passive car (--exact).
+    Optimize(optimize::OptimizeArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
         /// Damper law.
@@ -395,6 +401,7 @@ fn main() -> ExitCode {
             }
             Command::Map(args) => run_map(&args, parallelism, memory),
             Command::Merge(args) => merge(&args, parallelism),
+            Command::Optimize(args) => optimize::run(&args, parallelism),
         }
     });
     match result {
@@ -421,7 +428,8 @@ fn emit(text: &str) -> ExitCode {
     }
 }
 
-fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<String, SimError> {
+/// The map's settings: the TOML file's, then the flags over them.
+fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     let mut cfg = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path).map_err(|e| {
@@ -498,6 +506,11 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     if let Some(v) = args.max_lift_off {
         cfg.max_lift_off = Some(v);
     }
+    Ok(cfg)
+}
+
+fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<String, SimError> {
+    let cfg = map_config(args)?;
     if cfg.is_sweep() {
         return run_sweep(args, &cfg, parallelism, memory);
     }

@@ -37,6 +37,7 @@ pub mod objectives;
 pub mod optima;
 mod parallel;
 pub mod physical;
+pub mod refine;
 pub mod simulate;
 pub mod spec;
 pub mod study;

@@ -1,4 +1,5 @@
-//! Grids over (k_s, c_s) and the search for a map's optimum.
+//! Grids over (k_s, c_s), the search for a map's optimum, and a derivative-free
+//! continuous optimiser (Nelder–Mead in a box, batched: [`NelderMead`]).
 //!
 //! # Conventions
 //! - Axes are log-spaced: point `i` of `n` over `[lo, hi]` is `lo · (hi/lo)^(i/(n−1))`.
@@ -9,6 +10,10 @@
 //! The crate knows nothing about suspensions beyond the two axis names.
 
 use thiserror::Error;
+
+mod nelder_mead;
+
+pub use nelder_mead::{BatchProblem, NelderMead, NmInfo, Termination};
 
 /// Why a grid or a search is invalid.
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -1,0 +1,102 @@
+//! `ridemap optimize` as a user runs it (issue 13): the exact passive optimum, a simulated
+//! refinement on a reduced grid, and refused settings.
+
+mod common;
+
+use common::{ridemap_in, scratch};
+
+fn ok(out: &std::process::Output) -> String {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout.clone()).unwrap()
+}
+
+fn json(d: &std::path::Path, args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&ok(&ridemap_in(d, args))).unwrap()
+}
+
+/// The exact passive roadhold: the refined optimum is no worse than the best cell of the
+/// start map, lies inside the box and matches `analytic` at its point to the printed
+/// digits; the simulated Skyhook refinement on a reduced grid reports its costs and a
+/// final standard error from 4 × the runs.
+#[test]
+fn optimize_prints_the_optimum() {
+    let d = scratch("optimize", "prints");
+    let v = json(
+        &d,
+        &["optimize", "--control", "passive", "--objective", "roadhold", "--exact", "--json"],
+    );
+    let (ks, cs, value) =
+        (v["k_s"].as_f64().unwrap(), v["c_s"].as_f64().unwrap(), v["value"].as_f64().unwrap());
+    assert!(value <= v["start"]["value"].as_f64().unwrap());
+    assert_eq!(v["converged"], true);
+    assert_eq!(v["value_se"], 0.0);
+    let a = json(&d, &["analytic", "--ks", &ks.to_string(), "--cs", &cs.to_string(), "--json"]);
+    assert_eq!(a["roadhold"].as_f64().unwrap(), value);
+    let s = json(
+        &d,
+        &[
+            "optimize",
+            "--control",
+            "skyhook",
+            "--objective",
+            "rms_h1",
+            "--points",
+            "3",
+            "--runs",
+            "3",
+            "--duration",
+            "30",
+            "--json",
+        ],
+    );
+    assert_eq!(
+        (s["runs"].as_u64(), s["final_runs"].as_u64(), s["start"]["cells"].as_u64()),
+        (Some(3), Some(12), Some(9))
+    );
+    assert!(s["search_value"].as_f64().unwrap() <= s["start"]["value"].as_f64().unwrap());
+    assert!(s["value_se"].as_f64().unwrap() > 0.0);
+    let sim = &s["simulated_s"];
+    let per = 3.0 * (30.0 + s["burn_in_s"].as_f64().unwrap());
+    assert_eq!(sim["start_map"].as_f64().unwrap(), 9.0 * per);
+    assert_eq!(sim["final"].as_f64().unwrap(), 4.0 * per);
+    assert_eq!(sim["search"].as_f64().unwrap(), s["evaluations"].as_f64().unwrap() * per);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// Bad settings: exit 2, naming the setting.
+#[test]
+fn optimize_refuses_bad_settings() {
+    let d = scratch("optimize", "refuses");
+    for (args, want) in [
+        (
+            vec!["optimize", "--objective", "peak_hz", "--exact"],
+            "`objective` = peak_hz is out of range: must be one of rms_h1, roadhold",
+        ),
+        (vec!["optimize", "--objective", "acc_w_rms", "--exact"], "`objective` = acc_w_rms"),
+        (
+            vec!["optimize", "--control", "skyhook", "--objective", "rms_h1", "--exact"],
+            "`control` = skyhook",
+        ),
+        (vec!["optimize", "--objective", "rms_h1", "--final-runs", "1"], "`final-runs` = 1"),
+        (vec!["optimize", "--objective", "rms_h1", "--out", "x"], "`out` = given"),
+        (
+            vec![
+                "optimize",
+                "--objective",
+                "rms_h1",
+                "--exact",
+                "--speed",
+                "30,60km/h",
+                "--road",
+                "iso8608:C",
+            ],
+            "`speed`",
+        ),
+    ] {
+        let out = ridemap_in(&d, &args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -1,0 +1,314 @@
+//! The continuous optimum of one objective (MISSION §11): Nelder–Mead over
+//! `(ln k_s, ln c_s)` inside a map's grid box, started from the map's best cell.
+//!
+//! - **Exact** (`exact`, the passive car): the objective is the exact value
+//!   ([`PassiveSolution`]); the start map is the exact map of the grid.
+//! - **Simulated** (any law): the objective is the estimate over the map's roads — common
+//!   random numbers: every point sees the same `runs` roads, with the burn-in the start
+//!   map used, so the objective is a deterministic function of the point and the search
+//!   converges on it; every Nelder–Mead batch (up to four candidates) runs as one batch of
+//!   lanes. At the optimum found, a final evaluation with `final_runs` roads (the map's
+//!   and more) gives the value and its standard error. No variance reduction.
+//! - Constraints ([`crate::optima::Constraints`], a physical road's): an infeasible point counts as
+//!   infinitely bad (an extreme barrier); the start is the best feasible cell.
+//!
+//! Simulated time is counted as the kernel does its work, per point and run: burn-in and
+//! duration, so the start map's and the search's are comparable with a map's.
+
+use rayon::prelude::*;
+use ridemap_control::Control;
+use ridemap_model::PeakSearch;
+use ridemap_optimize::{BatchProblem, NelderMead, Termination};
+
+use crate::cells::estimate_cells;
+use crate::error::{SimError, invalid};
+use crate::exact::PassiveSolution;
+use crate::objectives::{Objective, PerObjective, for_road};
+use crate::simulate::{prepare, simulate};
+use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
+
+/// What to refine.
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub struct RefineSpec {
+    /// The settings; its grid is the start map and the search's box, its constraints
+    /// apply.
+    pub map: MapSpec,
+    /// The law and its run duration.
+    pub law: LawRun,
+    /// The objective (a minimised one of the road's family).
+    pub objective: &'static Objective,
+    /// Exact values of the passive car instead of simulation.
+    pub exact: bool,
+    /// Roads of the final evaluation. By default, 4 × the map's runs.
+    pub final_runs: Option<usize>,
+    /// The solver. By default, [`RefineSpec::default_solver`] for the mode.
+    pub solver: Option<NelderMead>,
+}
+
+impl RefineSpec {
+    /// The spec for `law` and `objective` on `map`'s settings.
+    pub fn new(map: MapSpec, law: LawRun, objective: &'static Objective, exact: bool) -> Self {
+        Self { map, law, objective, exact, final_runs: None, solver: None }
+    }
+
+    /// The solver by mode: exact, tight (x to 1e-9 in ln k_s and ln c_s, values to 1e-12,
+    /// three restarts); simulated, to 1e-3 in ln (0.1 % in the parameters) and 1e-6 in
+    /// value, one restart, at most 240 points.
+    pub fn default_solver(exact: bool) -> NelderMead {
+        let mut nm = NelderMead::default();
+        if exact {
+            (nm.x_tol, nm.f_tol, nm.restarts, nm.max_evaluations) = (1e-9, 1e-12, 3, 4000);
+        } else {
+            (nm.x_tol, nm.f_tol, nm.restarts, nm.max_evaluations) = (1e-3, 1e-6, 1, 240);
+        }
+        nm
+    }
+}
+
+/// A point's value and standard error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointValue {
+    /// Stiffness, N/m.
+    pub ks: f64,
+    /// Damping, N·s/m.
+    pub cs: f64,
+    /// The objective there.
+    pub value: f64,
+    /// Its standard error (0 for an exact value).
+    pub se: f64,
+}
+
+/// What [`refine`] found and what it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refined {
+    /// The law.
+    pub law: Control,
+    /// The objective.
+    pub objective: &'static Objective,
+    /// Whether the values are exact.
+    pub exact: bool,
+    /// The refined optimum (simulated: the final evaluation's value and standard error).
+    pub optimum: PointValue,
+    /// The search's own value there (simulated: over the map's roads).
+    pub search_value: f64,
+    /// The best cell of the start map.
+    pub start: PointValue,
+    /// The start map's cells.
+    pub start_cells: usize,
+    /// Points the search evaluated (beyond the start map), candidates included.
+    pub evaluations: usize,
+    /// Batches of points the search evaluated.
+    pub batches: usize,
+    /// Nelder–Mead iterations and restarts.
+    pub iterations: usize,
+    /// Restarts.
+    pub restarts: usize,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Whether the optimum lies on the grid box's edge (the objective may fall further
+    /// outside it).
+    pub on_boundary: bool,
+    /// Roads of the final evaluation (simulated), or 0.
+    pub final_runs: usize,
+    /// Burn-in per run, s (simulated).
+    pub burn_in: f64,
+    /// Simulated time of the start map, the search and the final evaluation (point × run ×
+    /// (burn-in + duration)), s; 0 when exact.
+    pub simulated_s: [f64; 3],
+}
+
+/// How a batch of points is evaluated.
+struct Evaluator<'a> {
+    spec: &'a RefineSpec,
+    params: SimParams,
+    search: PeakSearch,
+}
+
+impl Evaluator<'_> {
+    /// `(value, se, feasible)` per point, with `runs` roads.
+    fn values(
+        &self,
+        points: &[(f64, f64)],
+        runs: usize,
+    ) -> Result<Vec<(f64, f64, bool)>, SimError> {
+        let (o, c) = (self.spec.objective, self.spec.map.constraints);
+        let map = &self.spec.map;
+        if self.spec.exact {
+            return map.parallelism.install(|| {
+                points
+                    .par_iter()
+                    .map(|&(ks, cs)| {
+                        let car = map.vehicle.at(ks, cs).build()?;
+                        let v = PassiveSolution::new(car, &*map.road, &self.search).values()?;
+                        Ok((v[o], 0.0, c.feasible_exact(&v)))
+                    })
+                    .collect::<Result<Vec<_>, SimError>>()
+            })?;
+        }
+        let params = SimParams { runs, ..self.params.clone() };
+        if map.road.physical() {
+            let info = simulate(map.vehicle, points, &params)?;
+            return Ok(info
+                .points
+                .iter()
+                .map(|p| {
+                    let get = |x: &Objective| p.estimates[x].as_ref().map_or(f64::NAN, |e| e.value);
+                    let e = p.estimates[o].as_ref().expect("a physical objective");
+                    (e.value, e.se, c.admits(get))
+                })
+                .collect());
+        }
+        let info = estimate_cells(map.vehicle, points, &params, &map.spectral)?;
+        Ok(info
+            .cells
+            .iter()
+            .map(|cell| (cell.get(o).value, cell.get(o).se, c.feasible(cell)))
+            .collect())
+    }
+
+    /// Point × run × (burn-in + duration) of `points` points and `runs` roads, s.
+    fn cost(&self, points: usize, runs: usize) -> f64 {
+        if self.spec.exact {
+            return 0.0;
+        }
+        let per = match self.params.burn_in {
+            BurnIn::Seconds(b) => b + self.params.duration,
+            BurnIn::Auto => self.params.duration,
+        };
+        points as f64 * runs as f64 * per
+    }
+}
+
+struct Search<'a, 'e> {
+    eval: &'e Evaluator<'a>,
+    runs: usize,
+    /// Coordinates whose point is known exactly: `(ln v, v)` (the start, the box's edges),
+    /// so that `exp(ln v)`'s rounding does not move them off the map's cells.
+    known: [Vec<(f64, f64)>; 2],
+}
+
+impl Search<'_, '_> {
+    fn point(&self, x: [f64; 2]) -> (f64, f64) {
+        let at = |i: usize| {
+            self.known[i].iter().find(|(l, _)| *l == x[i]).map_or(x[i].exp(), |&(_, v)| v)
+        };
+        (at(0), at(1))
+    }
+}
+
+impl BatchProblem<2> for Search<'_, '_> {
+    type Error = SimError;
+    fn evaluate(&mut self, points: &[[f64; 2]]) -> Result<Vec<f64>, SimError> {
+        let pts: Vec<(f64, f64)> = points.iter().map(|&p| self.point(p)).collect();
+        Ok(self
+            .eval
+            .values(&pts, self.runs)?
+            .into_iter()
+            .map(|(v, _, ok)| if ok { v } else { f64::INFINITY })
+            .collect())
+    }
+}
+
+/// The continuous optimum of `spec.objective` for `spec.law`.
+///
+/// # Errors
+/// Invalid settings (an objective that is not minimised or not of the road's family;
+/// `exact` for a semi-active law; `final_runs` < 2); no feasible cell in the start map;
+/// the engine's errors at any evaluated point (an unstable point, a blow-up).
+pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
+    let (map, o) = (&spec.map, spec.objective);
+    map.validate()?;
+    map.constraints.validate()?;
+    if !o.minimised || !for_road(&*map.road).iter().any(|x| x.name == o.name) {
+        let names: Vec<&str> =
+            for_road(&*map.road).iter().filter(|o| o.minimised).map(|o| o.name).collect();
+        return Err(invalid("objective", o.name, format!("must be one of {}", names.join(", "))));
+    }
+    if spec.exact && spec.law.law != Control::Passive {
+        return Err(invalid(
+            "control",
+            spec.law.law,
+            "must be passive with --exact (exact values are the passive car's)",
+        ));
+    }
+    let final_runs = spec.final_runs.unwrap_or(4 * map.runs);
+    if !spec.exact && final_runs < 2 {
+        return Err(invalid("final_runs", final_runs, "must be a whole number ≥ 2"));
+    }
+    let cells = map.grid.cells();
+    let mut params = map.sim_params(spec.law);
+    let burn_in = if spec.exact { 0.0 } else { prepare(map.vehicle, &cells, &params)? };
+    params.burn_in = BurnIn::Seconds(burn_in);
+    let eval = Evaluator { spec, params, search: PeakSearch::default() };
+    // The start: the best feasible cell of the map.
+    let start_values = eval.values(&cells, map.runs)?;
+    let best = (0..cells.len())
+        .filter(|&i| start_values[i].2 && start_values[i].0.is_finite())
+        .min_by(|&a, &b| start_values[a].0.total_cmp(&start_values[b].0))
+        .ok_or_else(|| {
+            invalid(
+                "constraints",
+                map.constraints.describe(),
+                "admit no cell of the start map: loosen them or widen the grid",
+            )
+        })?;
+    let start = PointValue {
+        ks: cells[best].0,
+        cs: cells[best].1,
+        value: start_values[best].0,
+        se: start_values[best].1,
+    };
+    let (ks, cs) = (map.grid.ks, map.grid.cs);
+    let lo = [ks.at(0).ln(), cs.at(0).ln()];
+    let hi = [ks.at(ks.len() - 1).ln(), cs.at(cs.len() - 1).ln()];
+    let spacing =
+        ((hi[0] - lo[0]) / (ks.len() - 1) as f64).min((hi[1] - lo[1]) / (cs.len() - 1) as f64);
+    let mut solver = spec.solver.unwrap_or_else(|| RefineSpec::default_solver(spec.exact));
+    solver.step = spacing;
+    let known = [
+        vec![(start.ks.ln(), start.ks), (lo[0], ks.at(0)), (hi[0], ks.at(ks.len() - 1))],
+        vec![(start.cs.ln(), start.cs), (lo[1], cs.at(0)), (hi[1], cs.at(cs.len() - 1))],
+    ];
+    let mut problem = Search { eval: &eval, runs: map.runs, known };
+    let info = solver.minimize(&mut problem, [start.ks.ln(), start.cs.ln()], lo, hi)?;
+    let point = problem.point(info.x);
+    let optimum = if spec.exact {
+        PointValue { ks: point.0, cs: point.1, value: info.value, se: 0.0 }
+    } else {
+        let (v, se, _) = eval.values(&[point], final_runs)?[0];
+        PointValue { ks: point.0, cs: point.1, value: v, se }
+    };
+    let edge = |x: f64, a: f64, b: f64| (x - a).abs() < 1e-9 || (x - b).abs() < 1e-9;
+    Ok(Refined {
+        law: spec.law.law,
+        objective: o,
+        exact: spec.exact,
+        optimum,
+        search_value: info.value,
+        start,
+        start_cells: cells.len(),
+        evaluations: info.evaluations,
+        batches: info.batches,
+        iterations: info.iterations,
+        restarts: info.restarts,
+        termination: info.termination,
+        on_boundary: edge(info.x[0], lo[0], hi[0]) || edge(info.x[1], lo[1], hi[1]),
+        final_runs: if spec.exact { 0 } else { final_runs },
+        burn_in,
+        simulated_s: [
+            eval.cost(cells.len(), map.runs),
+            eval.cost(info.evaluations, map.runs),
+            if spec.exact { 0.0 } else { eval.cost(1, final_runs) },
+        ],
+    })
+}
+
+/// The exact objectives at a point, for callers that compare (the passive car).
+///
+/// # Errors
+/// Invalid parameters, or a Lyapunov equation that cannot be solved.
+pub fn exact_at(map: &MapSpec, ks: f64, cs: f64) -> Result<PerObjective<f64>, SimError> {
+    let car = map.vehicle.at(ks, cs).build()?;
+    PassiveSolution::new(car, &*map.road, &PeakSearch::default()).values()
+}
