@@ -279,6 +279,8 @@ fn map_settings() -> String {
                               corrected by the passive car on the same roads
   max_sag, max_travel         constraints on a physical road: static deflection (m),
   max_lift_off                working space for 3 × travel_rms (m), lift-off probability
+  refine = false              also refine every law's optima by simulation (the passive
+                              exact optima are refined in every map)
   out = \"ridemap-out\"         output directory
   [road]                      the road, by default the study's white one:
   model = \"white\"             white, iso8608:A … iso8608:H, or iso8608 (with gd0)
@@ -354,6 +356,12 @@ struct MapArgs {
     /// Most Gaussian probability that the tyre lifts off (constrained optima).
     #[arg(long, allow_negative_numbers = true)]
     max_lift_off: Option<f64>,
+    /// Also refine each law's optimum of each minimised objective by simulation:
+    /// Nelder–Mead over (ln k_s, ln c_s) from the best cell on the map's roads, then 4 ×
+    /// the runs at the optimum (refined.csv, summary.md). The passive car's exact optima
+    /// are refined in every map.
+    #[arg(long)]
+    refine: bool,
     /// Output directory (default ridemap-out); an existing one is refused without --force.
     #[arg(long)]
     out: Option<String>,
@@ -505,6 +513,9 @@ fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     }
     if let Some(v) = args.max_lift_off {
         cfg.max_lift_off = Some(v);
+    }
+    if args.refine {
+        cfg.refine = true;
     }
     Ok(cfg)
 }

@@ -52,6 +52,7 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
         ("resume", m.resume),
         ("shard", m.shard.is_some()),
         ("variance-reduction", m.variance_reduction.is_some()),
+        ("refine", m.refine),
     ] {
         if set {
             return Err(invalid(

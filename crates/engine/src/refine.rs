@@ -23,7 +23,9 @@ use ridemap_optimize::{BatchProblem, NelderMead, Termination};
 use crate::cells::estimate_cells;
 use crate::error::{SimError, invalid};
 use crate::exact::PassiveSolution;
+use crate::map::MapResult;
 use crate::objectives::{Objective, PerObjective, for_road};
+use crate::optima::{exact_optima, optima};
 use crate::simulate::{prepare, simulate};
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
 
@@ -210,13 +212,50 @@ impl BatchProblem<2> for Search<'_, '_> {
     }
 }
 
-/// The continuous optimum of `spec.objective` for `spec.law`.
+/// The continuous optimum of `spec.objective` for `spec.law`, from the best cell of a
+/// start map over `spec.map`'s grid.
 ///
 /// # Errors
 /// Invalid settings (an objective that is not minimised or not of the road's family;
 /// `exact` for a semi-active law; `final_runs` < 2); no feasible cell in the start map;
 /// the engine's errors at any evaluated point (an unstable point, a blow-up).
 pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
+    let (eval, final_runs) = prepare_search(spec)?;
+    let map = &spec.map;
+    let cells = map.grid.cells();
+    let start_values = eval.values(&cells, map.runs)?;
+    let best = (0..cells.len())
+        .filter(|&i| start_values[i].2 && start_values[i].0.is_finite())
+        .min_by(|&a, &b| start_values[a].0.total_cmp(&start_values[b].0))
+        .ok_or_else(|| {
+            invalid(
+                "constraints",
+                map.constraints.describe(),
+                "admit no cell of the start map: loosen them or widen the grid",
+            )
+        })?;
+    let start = PointValue {
+        ks: cells[best].0,
+        cs: cells[best].1,
+        value: start_values[best].0,
+        se: start_values[best].1,
+    };
+    let start_cost = eval.cost(cells.len(), map.runs);
+    search(spec, &eval, final_runs, start, cells.len(), start_cost)
+}
+
+/// As [`refine`], from a start found elsewhere (a map's best cell, which `start`
+/// describes as the map reported it): no start map is simulated.
+///
+/// # Errors
+/// As [`refine`].
+pub fn refine_from(spec: &RefineSpec, start: PointValue) -> Result<Refined, SimError> {
+    let (eval, final_runs) = prepare_search(spec)?;
+    search(spec, &eval, final_runs, start, 0, 0.0)
+}
+
+/// Checks `spec` and pins the simulation settings (the burn-in the map's cells share).
+fn prepare_search(spec: &RefineSpec) -> Result<(Evaluator<'_>, usize), SimError> {
     let (map, o) = (&spec.map, spec.objective);
     map.validate()?;
     map.constraints.validate()?;
@@ -236,29 +275,21 @@ pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
     if !spec.exact && final_runs < 2 {
         return Err(invalid("final_runs", final_runs, "must be a whole number ≥ 2"));
     }
-    let cells = map.grid.cells();
     let mut params = map.sim_params(spec.law);
-    let burn_in = if spec.exact { 0.0 } else { prepare(map.vehicle, &cells, &params)? };
+    let burn_in = if spec.exact { 0.0 } else { prepare(map.vehicle, &map.grid.cells(), &params)? };
     params.burn_in = BurnIn::Seconds(burn_in);
-    let eval = Evaluator { spec, params, search: PeakSearch::default() };
-    // The start: the best feasible cell of the map.
-    let start_values = eval.values(&cells, map.runs)?;
-    let best = (0..cells.len())
-        .filter(|&i| start_values[i].2 && start_values[i].0.is_finite())
-        .min_by(|&a, &b| start_values[a].0.total_cmp(&start_values[b].0))
-        .ok_or_else(|| {
-            invalid(
-                "constraints",
-                map.constraints.describe(),
-                "admit no cell of the start map: loosen them or widen the grid",
-            )
-        })?;
-    let start = PointValue {
-        ks: cells[best].0,
-        cs: cells[best].1,
-        value: start_values[best].0,
-        se: start_values[best].1,
-    };
+    Ok((Evaluator { spec, params, search: PeakSearch::default() }, final_runs))
+}
+
+fn search(
+    spec: &RefineSpec,
+    eval: &Evaluator<'_>,
+    final_runs: usize,
+    start: PointValue,
+    start_cells: usize,
+    start_cost: f64,
+) -> Result<Refined, SimError> {
+    let map = &spec.map;
     let (ks, cs) = (map.grid.ks, map.grid.cs);
     let lo = [ks.at(0).ln(), cs.at(0).ln()];
     let hi = [ks.at(ks.len() - 1).ln(), cs.at(cs.len() - 1).ln()];
@@ -270,7 +301,7 @@ pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
         vec![(start.ks.ln(), start.ks), (lo[0], ks.at(0)), (hi[0], ks.at(ks.len() - 1))],
         vec![(start.cs.ln(), start.cs), (lo[1], cs.at(0)), (hi[1], cs.at(cs.len() - 1))],
     ];
-    let mut problem = Search { eval: &eval, runs: map.runs, known };
+    let mut problem = Search { eval, runs: map.runs, known };
     let info = solver.minimize(&mut problem, [start.ks.ln(), start.cs.ln()], lo, hi)?;
     let point = problem.point(info.x);
     let optimum = if spec.exact {
@@ -280,14 +311,18 @@ pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
         PointValue { ks: point.0, cs: point.1, value: v, se }
     };
     let edge = |x: f64, a: f64, b: f64| (x - a).abs() < 1e-9 || (x - b).abs() < 1e-9;
+    let burn_in = match eval.params.burn_in {
+        BurnIn::Seconds(b) => b,
+        BurnIn::Auto => 0.0,
+    };
     Ok(Refined {
         law: spec.law.law,
-        objective: o,
+        objective: spec.objective,
         exact: spec.exact,
         optimum,
         search_value: info.value,
         start,
-        start_cells: cells.len(),
+        start_cells,
         evaluations: info.evaluations,
         batches: info.batches,
         iterations: info.iterations,
@@ -297,11 +332,58 @@ pub fn refine(spec: &RefineSpec) -> Result<Refined, SimError> {
         final_runs: if spec.exact { 0 } else { final_runs },
         burn_in,
         simulated_s: [
-            eval.cost(cells.len(), map.runs),
+            start_cost,
             eval.cost(info.evaluations, map.runs),
             if spec.exact { 0.0 } else { eval.cost(1, final_runs) },
         ],
     })
+}
+
+/// A map's optimum refined: which law, objective and constraint, from which cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefinedRow {
+    /// Whether over the feasible points only (the map's constraints).
+    pub constrained: bool,
+    /// What the search found, `start` the map's best cell as the map reported it.
+    pub refined: Refined,
+}
+
+/// The optima of a map refined from its best cells: the passive car's exact optima of
+/// every minimised objective (from the exact map's best cells) always; with `simulated`,
+/// every mapped law's too (from its map's best cells, on the map's roads, without variance
+/// reduction). Constrained ones beside the others where the map has constraints.
+///
+/// # Errors
+/// The engine's errors at an evaluated point.
+pub fn refine_map(result: &MapResult, simulated: bool) -> Result<Vec<RefinedRow>, SimError> {
+    let spec = &result.spec;
+    let mut out = Vec::new();
+    let constrained_too: &[bool] =
+        if spec.constraints.is_empty() { &[false] } else { &[false, true] };
+    for &constrained in constrained_too {
+        let mut map = spec.clone();
+        if !constrained {
+            map.constraints = Default::default();
+        }
+        let passive = spec.laws.iter().find(|r| r.law == Control::Passive).copied();
+        let exact_law = passive.unwrap_or(LawRun { law: Control::Passive, duration: 1.0 });
+        for (o, cell) in exact_optima(result, constrained) {
+            let rs = RefineSpec::new(map.clone(), exact_law, o, true);
+            let start = PointValue { ks: cell.ks, cs: cell.cs, value: cell.value, se: 0.0 };
+            out.push(RefinedRow { constrained, refined: refine_from(&rs, start)? });
+        }
+        if !simulated {
+            continue;
+        }
+        for row in optima(result).into_iter().filter(|r| r.constrained == constrained) {
+            let law = *spec.laws.iter().find(|r| r.law == row.control).expect("a mapped law");
+            let rs = RefineSpec::new(map.clone(), law, row.objective, false);
+            let start =
+                PointValue { ks: row.k_s, cs: row.c_s, value: row.value.value, se: row.value.se };
+            out.push(RefinedRow { constrained, refined: refine_from(&rs, start)? });
+        }
+    }
+    Ok(out)
 }
 
 /// The exact objectives at a point, for callers that compare (the passive car).

@@ -78,6 +78,10 @@ pub struct MapConfig {
     /// Most Gaussian lift-off probability `lift_off` (a physical road's constraint). By
     /// default, none.
     pub max_lift_off: Option<f64>,
+    /// Also refine each law's optimum of each minimised objective by simulation
+    /// (Nelder–Mead on the map's roads, then 4 × the runs at the optimum); the passive
+    /// car's exact optima are refined in every map. By default, false.
+    pub refine: bool,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
 }
@@ -203,6 +207,7 @@ impl Default for MapConfig {
             max_sag: None,
             max_travel: None,
             max_lift_off: None,
+            refine: false,
             out: "ridemap-out".into(),
         }
     }

@@ -11,6 +11,8 @@ use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::{ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS};
 use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
+use ridemap_engine::optimize::Termination;
+use ridemap_engine::refine::{RefinedRow, refine_map};
 use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
 
@@ -54,7 +56,7 @@ pub fn write_all(
 ) -> Result<Vec<String>, SimError> {
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
-    files.extend(write_optimum(result, dir)?);
+    files.extend(write_optimum(result, config.refine, dir)?);
     files.extend(write_figures(result, dir)?);
     files.push(write_manifest(result, config, provenance, dir)?);
     Ok(files)
@@ -169,8 +171,12 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
     Ok(files)
 }
 
-fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<String>, SimError> {
     let rows = optima(result);
+    if refine {
+        eprintln!("ridemap map: refining every law's optima by simulation (--refine)");
+    }
+    let refined = result.spec.parallelism.install(|| refine_map(result, refine))??;
     let path = dir.join("optimum.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
     w.write_record([
@@ -205,9 +211,109 @@ fn write_optimum(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
         .map_err(|e| io_err(&path, e))?;
     }
     w.flush().map_err(|e| io_err(&path, e))?;
+    write_refined(&refined, dir)?;
     let path = dir.join("summary.md");
-    fs::write(&path, summary(result, &rows)).map_err(|e| io_err(&path, e))?;
-    Ok(vec!["optimum.csv".into(), "summary.md".into()])
+    let mut md = summary(result, &rows);
+    refined_table(&mut md, result, &refined);
+    fs::write(&path, md).map_err(|e| io_err(&path, e))?;
+    Ok(vec!["optimum.csv".into(), "refined.csv".into(), "summary.md".into()])
+}
+
+/// refined.csv: each refined optimum beside the map's best cell it started from.
+fn write_refined(rows: &[RefinedRow], dir: &Path) -> Result<(), SimError> {
+    let path = dir.join("refined.csv");
+    let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
+    w.write_record([
+        "controller",
+        "objective",
+        "constrained",
+        "exact",
+        "k_s",
+        "c_s",
+        "value",
+        "value_se",
+        "cell_k_s",
+        "cell_c_s",
+        "cell_value",
+        "cell_value_se",
+        "points",
+        "converged",
+        "on_boundary",
+        "final_runs",
+        "simulated_s",
+    ])
+    .map_err(|e| io_err(&path, e))?;
+    for row in rows {
+        let r = &row.refined;
+        w.write_record([
+            r.law.name().to_string(),
+            r.objective.name.to_string(),
+            row.constrained.to_string(),
+            r.exact.to_string(),
+            format!("{:e}", r.optimum.ks),
+            format!("{:e}", r.optimum.cs),
+            format!("{:e}", r.optimum.value),
+            format!("{:e}", r.optimum.se),
+            format!("{:e}", r.start.ks),
+            format!("{:e}", r.start.cs),
+            format!("{:e}", r.start.value),
+            format!("{:e}", r.start.se),
+            r.evaluations.to_string(),
+            (r.termination == Termination::Converged).to_string(),
+            r.on_boundary.to_string(),
+            r.final_runs.to_string(),
+            format!("{:e}", r.simulated_s.iter().sum::<f64>()),
+        ])
+        .map_err(|e| io_err(&path, e))?;
+    }
+    w.flush().map_err(|e| io_err(&path, e))
+}
+
+/// The summary's table of refined optima beside the best cells.
+fn refined_table(md: &mut String, result: &MapResult, rows: &[RefinedRow]) {
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Refined optima: Nelder–Mead over (ln k_s, ln c_s) inside the grid's box from the \
+         best cell\n\nExact rows minimise the passive car's exact value; simulated rows minimise \
+         the estimate over the map's {} roads (the same roads at every point, no variance \
+         reduction) and report the value over {} roads (the map's and more) at the optimum \
+         found: the best cell's value is the least of many noisy cells and so biased low, the \
+         refined one much less so. An optimum on the grid's edge is marked \"edge\".\n",
+        result.spec.runs,
+        4 * result.spec.runs
+    );
+    let _ = writeln!(
+        md,
+        "| controller | objective | best cell (k_s, c_s): value | refined (k_s, c_s): value | points |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for row in rows {
+        let r = &row.refined;
+        let se = |v: f64| if r.exact { String::new() } else { format!(" ± {}", sig(v, 2)) };
+        let law = if r.exact { format!("{}, exact", r.law) } else { r.law.to_string() };
+        let what = if row.constrained {
+            format!("{} (constrained)", r.objective.name)
+        } else {
+            r.objective.name.to_string()
+        };
+        let _ = writeln!(
+            md,
+            "| {law} | {what} | ({}, {}): {}{} | ({}, {}): {}{}{} | {} |",
+            sig(r.start.ks, 4),
+            sig(r.start.cs, 4),
+            sig(r.start.value, 6),
+            se(r.start.se),
+            sig(r.optimum.ks, 6),
+            sig(r.optimum.cs, 6),
+            sig(r.optimum.value, 6),
+            se(r.optimum.se),
+            if r.on_boundary { ", edge" } else { "" },
+            r.evaluations
+        );
+    }
 }
 
 /// ISO 2631-1:1997 Annex C's likely reactions of passengers to a weighted RMS acceleration
