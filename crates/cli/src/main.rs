@@ -52,7 +52,7 @@ enum Command {
     Simulate(SimulateArgs),
     /// Response maps over a (k_s, c_s) grid. With no arguments, the study's configuration:
     /// 41 × 41 log grid over [1e2, 1e5]², Euler at dt = 1e-4 s, 7 runs × 600 s (Groundhook
-    /// 1200 s), bounds 0.5 / 1.5, every law.
+    /// 1200 s), bounds 0.5 / 1.5, the study's three laws (passive, skyhook, groundhook).
     #[command(after_long_help = map_settings())]
     Map(MapArgs),
     /// Puts the shards of one map (`map --shard I/N`) together: the same products as one
@@ -223,6 +223,9 @@ struct SimulateArgs {
     /// Semi-active ceiling, as a factor of c_s.
     #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
     ceiling: f64,
+    /// The hybrid law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook.
+    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    alpha: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -273,6 +276,7 @@ fn map_settings() -> String {
   integrator = \"euler\"        euler or rk4
   controllers = [{}]
   floor = 0.5, ceiling = 1.5  semi-active bounds, factors of c_s
+  alpha = 0.5                 the hybrid law's blend: α Skyhook + (1 − α) Groundhook
   seed = 1                    road streams
   ms = 250, mu = 25, kt = 1e5 masses (kg) and tyre stiffness (N/m)
   variance_reduction = \"none\" none or control-variate: semi-active {}
@@ -294,7 +298,7 @@ An unknown key or an out-of-range value is an error naming the key, the value, t
 allowed range and its line in the file.
 
 Laws:{laws}",
-        Control::ALL.iter().map(|l| format!("\"{l}\"")).collect::<Vec<_>>().join(", "),
+        Control::STUDY.iter().map(|l| format!("\"{l}\"")).collect::<Vec<_>>().join(", "),
         corrected.join(", ")
     )
 }
@@ -319,7 +323,7 @@ struct MapArgs {
     /// Groundhook's simulated time per run, s (the same as --law-duration groundhook=S).
     #[arg(long, allow_negative_numbers = true)]
     groundhook_duration: Option<f64>,
-    /// Comma-separated laws (default: every law, see `map --help`).
+    /// Comma-separated laws (default: the study's passive, skyhook, groundhook; `map --help` lists every law).
     #[arg(long, value_delimiter = ',')]
     controllers: Option<Vec<String>>,
     /// Seed of the road streams (default 1).
@@ -347,6 +351,9 @@ struct MapArgs {
     /// 1 … 3.5 for a measured road (a bank of first-order states).
     #[arg(long, allow_negative_numbers = true)]
     waviness: Option<f64>,
+    /// The hybrid law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook (default 0.5).
+    #[arg(long, allow_negative_numbers = true)]
+    alpha: Option<f64>,
     /// Most static deflection M_s g / k_s, m: constrained optima beside the others.
     #[arg(long, allow_negative_numbers = true)]
     max_sag: Option<f64>,
@@ -516,6 +523,9 @@ fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     }
     if args.refine {
         cfg.refine = true;
+    }
+    if let Some(v) = args.alpha {
+        cfg.alpha = v;
     }
     Ok(cfg)
 }
@@ -985,7 +995,7 @@ fn simulate(
     };
     let params = SimParams {
         control: args.control,
-        bounds: Bounds::new(args.floor, args.ceiling)?,
+        bounds: Bounds::new(args.floor, args.ceiling)?.with_alpha(args.alpha)?,
         scheme: args.integrator,
         dt: args.dt,
         duration: args.duration,

@@ -47,17 +47,19 @@ pub enum ControlError {
     },
 }
 
-/// Floor and ceiling of a semi-active damper as factors of the nominal coefficient.
+/// Floor and ceiling of a semi-active damper as factors of the nominal coefficient, and
+/// the `hybrid` law's blend `α` (the other laws ignore it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
     floor: f64,
     ceiling: f64,
+    alpha: f64,
 }
 
 impl Default for Bounds {
-    /// The study's bounds, 0.5 and 1.5.
+    /// The study's bounds, 0.5 and 1.5; `α` = 0.5.
     fn default() -> Self {
-        Self { floor: 0.5, ceiling: 1.5 }
+        Self { floor: 0.5, ceiling: 1.5, alpha: 0.5 }
     }
 }
 
@@ -81,7 +83,28 @@ impl Bounds {
                 allowed: format!("must be finite and ≥ floor ({floor})"),
             });
         }
-        Ok(Self { floor, ceiling })
+        Ok(Self { floor, ceiling, alpha: 0.5 })
+    }
+
+    /// The same bounds with the `hybrid` law's blend `α` in `[0, 1]` (1: Skyhook, 0:
+    /// Groundhook).
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidBound`] naming `alpha`.
+    pub fn with_alpha(self, alpha: f64) -> Result<Self, ControlError> {
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(ControlError::InvalidBound {
+                field: "alpha",
+                value: alpha,
+                allowed: "must be in [0, 1] (1: Skyhook, 0: Groundhook)".into(),
+            });
+        }
+        Ok(Self { alpha, ..self })
+    }
+
+    /// The `hybrid` law's blend `α`.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
     }
     /// Floor factor (of `c_nom`).
     pub fn floor(&self) -> f64 {
@@ -102,12 +125,19 @@ pub struct Coefficients {
     pub low: f64,
     /// `ceiling · c_nom`.
     pub high: f64,
+    /// The `hybrid` law's blend `α` (dimensionless: the kernel's scaling leaves it).
+    pub alpha: f64,
 }
 
 impl Coefficients {
     /// Coefficients for nominal `c_nom` and `bounds`.
     pub fn new(c_nom: f64, bounds: Bounds) -> Self {
-        Self { nominal: c_nom, low: bounds.floor * c_nom, high: bounds.ceiling * c_nom }
+        Self {
+            nominal: c_nom,
+            low: bounds.floor * c_nom,
+            high: bounds.ceiling * c_nom,
+            alpha: bounds.alpha,
+        }
     }
 }
 
@@ -160,6 +190,11 @@ pub trait WithLaw {
     fn run<L: DamperLaw>(self) -> Self::Output;
 }
 
+impl Control {
+    /// The study's three laws, in report order: what a map runs by default.
+    pub const STUDY: [Control; 3] = [Control::Passive, Control::Skyhook, Control::Groundhook];
+}
+
 /// `desired` clamped between `a` and `b`, whichever order they come in.
 ///
 /// Written with comparisons rather than `f64::max`/`min`: those must return the non-NaN
@@ -176,6 +211,9 @@ registry! {
     Passive => laws::Passive,
     Skyhook => laws::Skyhook,
     Groundhook => laws::Groundhook,
+    SkyhookOnOff => laws::SkyhookOnOff,
+    GroundhookOnOff => laws::GroundhookOnOff,
+    Hybrid => laws::Hybrid,
 }
 
 #[cfg(test)]
@@ -215,8 +253,12 @@ mod tests {
             for (a, b) in [(0.25, 8.0), (1024.0, 1.0 / 64.0), (2.0f64.powi(-30), 2.0f64.powi(-12))]
             {
                 let c = Coefficients::new(1000.0, Bounds::default());
-                let scaled =
-                    Coefficients { nominal: a * c.nominal, low: a * c.low, high: a * c.high };
+                let scaled = Coefficients {
+                    nominal: a * c.nominal,
+                    low: a * c.low,
+                    high: a * c.high,
+                    alpha: c.alpha,
+                };
                 for &vs in &vals {
                     for &vu in &vals {
                         let want = a * b * law.force(&c, vs, vu);
@@ -236,5 +278,10 @@ mod tests {
         assert!(Bounds::new(0.0, 1.0).unwrap_err().to_string().contains("`floor` = 0"));
         assert!(Bounds::new(0.8, 0.5).unwrap_err().to_string().contains("`ceiling` = 0.5"));
         assert_eq!(Bounds::new(0.5, 1.5).unwrap(), Bounds::default());
+        assert!(
+            Bounds::default().with_alpha(1.5).unwrap_err().to_string().contains("`alpha` = 1.5")
+        );
+        assert!(Bounds::default().with_alpha(f64::NAN).is_err());
+        assert_eq!(Bounds::default().with_alpha(0.25).unwrap().alpha(), 0.25);
     }
 }

@@ -285,7 +285,8 @@ impl MapPlan {
         }
         let v = s.vehicle;
         words.extend(
-            [v.ms, v.mu, v.kt, s.dt, s.bounds.floor(), s.bounds.ceiling()].map(f64::to_bits),
+            [v.ms, v.mu, v.kt, s.dt, s.bounds.floor(), s.bounds.ceiling(), s.bounds.alpha()]
+                .map(f64::to_bits),
         );
         words.extend([s.spectral.record_hz, s.spectral.band_hz].map(f64::to_bits));
         words.push(s.spectral.max_segment as u64);

@@ -369,8 +369,8 @@ pub struct MapSpec {
     pub grid: Grid,
     /// Masses and tyre. By default, the study's.
     pub vehicle: Vehicle,
-    /// The laws mapped, in report order, each with its run duration. By default, every
-    /// registered law, 600 s per run unless the law's study duration says otherwise
+    /// The laws mapped, in report order, each with its run duration. By default, the
+    /// study's three (passive, Skyhook, Groundhook), 600 s per run unless the law's study duration says otherwise
     /// (Groundhook 1200 s).
     pub laws: Vec<LawRun>,
     /// Independent runs (roads) per cell, shared by every law. By default, 7.
@@ -405,7 +405,7 @@ impl Default for MapSpec {
         Self {
             grid: Grid { ks: axis, cs: axis },
             vehicle: Vehicle::default(),
-            laws: Control::ALL
+            laws: Control::STUDY
                 .iter()
                 .map(|&law| LawRun {
                     law,

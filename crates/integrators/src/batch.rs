@@ -82,6 +82,7 @@ impl LaneBatch {
                 ch.nominal[l] = w * co.nominal;
                 ch.low[l] = w * co.low;
                 ch.high[l] = w * co.high;
+                ch.alpha = co.alpha;
             }
         }
         let records = vec![ChunkRecord::default(); nchunks];

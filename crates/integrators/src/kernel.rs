@@ -27,6 +27,8 @@ pub(crate) struct Chunk {
     pub(crate) nominal: V,
     pub(crate) low: V,
     pub(crate) high: V,
+    /// The `hybrid` law's blend `α` (dimensionless), the same in every lane.
+    pub(crate) alpha: f64,
     pub(crate) xs: V,
     pub(crate) xu: V,
     /// `dt · v_s`.
@@ -82,7 +84,8 @@ pub(crate) fn suspension<L: DamperLaw, M: Madd>(
     ws: f64,
     wu: f64,
 ) -> f64 {
-    let co = Coefficients { nominal: ch.nominal[l], low: ch.low[l], high: ch.high[l] };
+    let co =
+        Coefficients { nominal: ch.nominal[l], low: ch.low[l], high: ch.high[l], alpha: ch.alpha };
     // The laws' forces are products of a coefficient and a velocity (clamped between
     // such products), so `dt / M_s` coefficients times `dt`-scaled velocities give
     // `dt² F / M_s`: both factors are positive.

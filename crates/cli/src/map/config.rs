@@ -46,12 +46,14 @@ pub struct MapConfig {
     pub dt: f64,
     /// Integrator, `euler` or `rk4`. By default, `euler` (the study's).
     pub integrator: String,
-    /// Laws to map, in report order. By default, every law.
+    /// Laws to map, in report order. By default, the study's three: passive, skyhook, groundhook.
     pub controllers: Vec<String>,
     /// Semi-active floor, factor of c_s. By default, 0.5.
     pub floor: f64,
     /// Semi-active ceiling, factor of c_s. By default, 1.5.
     pub ceiling: f64,
+    /// The `hybrid` law's blend α in [0, 1]. By default, 0.5.
+    pub alpha: f64,
     /// Seed of the road streams. By default, 1.
     pub seed: u64,
     /// Sprung mass, kg. By default, 250.
@@ -195,9 +197,10 @@ impl Default for MapConfig {
             groundhook_duration: None,
             dt: spec.dt,
             integrator: spec.scheme.name().into(),
-            controllers: Control::ALL.iter().map(|c| c.name().to_string()).collect(),
+            controllers: Control::STUDY.iter().map(|c| c.name().to_string()).collect(),
             floor: spec.bounds.floor(),
             ceiling: spec.bounds.ceiling(),
+            alpha: spec.bounds.alpha(),
             seed: spec.seed,
             ms: spec.vehicle.ms,
             mu: spec.vehicle.mu,
@@ -366,7 +369,7 @@ impl MapConfig {
                 "must be `none` or `control-variate`",
             ));
         }
-        Bounds::new(self.floor, self.ceiling)?;
+        Bounds::new(self.floor, self.ceiling)?.with_alpha(self.alpha)?;
         Vehicle { ms: self.ms, mu: self.mu, kt: self.kt }.validate()?;
         let speeds = self.speeds()?;
         for (i, (v, label)) in speeds.iter().enumerate() {
@@ -493,7 +496,7 @@ impl MapConfig {
             runs: self.runs,
             scheme: self.integrator.parse().expect("validated"),
             dt: self.dt,
-            bounds: Bounds::new(self.floor, self.ceiling)?,
+            bounds: Bounds::new(self.floor, self.ceiling)?.with_alpha(self.alpha)?,
             road: self.road_at(i)?,
             spectral: SpectralSpec::default(),
             seed: self.seed,
@@ -540,12 +543,12 @@ mod tests {
             "m.toml",
         )
         .unwrap();
-        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [300.0, 450.0, 700.0]);
+        assert_eq!(Control::STUDY.map(|l| c.duration_of(l)), [300.0, 450.0, 700.0]);
         let c = MapConfig::from_toml("duration = 300\n", "m.toml").unwrap();
-        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [300.0, 300.0, 1200.0]);
+        assert_eq!(Control::STUDY.map(|l| c.duration_of(l)), [300.0, 300.0, 1200.0]);
         let mut c = c;
         c.set_every_duration(50.0);
-        assert_eq!(Control::ALL.map(|l| c.duration_of(l)), [50.0; 3]);
+        assert_eq!(Control::STUDY.map(|l| c.duration_of(l)), [50.0; 3]);
         let e =
             MapConfig::from_toml("[durations]\nskyhok = 10\n", "m.toml").unwrap_err().to_string();
         assert!(e.contains("`durations.skyhok` = 10") && e.contains("line 2"), "{e}");

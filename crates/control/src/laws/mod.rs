@@ -1,10 +1,14 @@
 //! The damper laws, one file each.
 
 mod groundhook;
+mod hybrid;
+mod onoff;
 mod passive;
 mod skyhook;
 
 pub use groundhook::Groundhook;
+pub use hybrid::Hybrid;
+pub use onoff::{GroundhookOnOff, SkyhookOnOff};
 pub use passive::Passive;
 pub use skyhook::Skyhook;
 
