@@ -17,6 +17,7 @@ use ridemap_engine::objectives::ACC_W_RMS;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, invalid};
 use serde_json::json;
 
+mod bounds;
 mod optimize;
 mod output;
 
@@ -63,6 +64,10 @@ enum Command {
     /// on the map's roads (common random numbers) and then a final evaluation with more
     /// roads; or on the exact values of the passive car (--exact).
     Optimize(optimize::OptimizeArgs),
+    /// The bounds study: a semi-active law's floor and ceiling factors swept at one design
+    /// point (or at the law's refined comfort optimum), every objective as a percentage of
+    /// the passive car on the same roads; bounds.csv, summary.md and figures in --out.
+    Bounds(bounds::BoundsArgs),
     /// The kernel alone over one shared road: lane-steps per second.
     Bench {
         /// Damper law.
@@ -417,6 +422,7 @@ fn main() -> ExitCode {
             Command::Map(args) => run_map(&args, parallelism, memory),
             Command::Merge(args) => merge(&args, parallelism),
             Command::Optimize(args) => optimize::run(&args, parallelism),
+            Command::Bounds(args) => bounds::run(&args, parallelism),
         }
     });
     match result {

@@ -100,3 +100,73 @@ fn optimize_refuses_bad_settings() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `ridemap bounds` writes its CSV (a passive row and one per pair), summary and figures,
+/// and refuses bad settings with exit 2 and nothing written.
+#[test]
+fn bounds_writes_csv_and_figures() {
+    let d = scratch("optimize", "bounds");
+    let out = ridemap_in(
+        &d,
+        &[
+            "bounds",
+            "--control",
+            "skyhook",
+            "--ks",
+            "2e4",
+            "--cs",
+            "1500",
+            "--runs",
+            "3",
+            "--duration",
+            "30",
+            "--floors",
+            "0.25,1,3",
+            "--ceilings",
+            "1,2,2",
+            "--out",
+            "b",
+        ],
+    );
+    ok(&out);
+    let csv = std::fs::read_to_string(d.join("b/bounds.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 1 + 6, "{csv}");
+    assert!(
+        lines[0].starts_with("controller,floor,ceiling,rms_h1,rms_h1_se,rms_h1_percent_of_passive")
+    );
+    assert!(lines[1].starts_with("passive,,,"));
+    // floor = ceiling = 1: the passive damper.
+    let unit = lines.iter().find(|l| l.starts_with("skyhook,1e0,1e0,")).unwrap();
+    assert!(
+        unit.split(',').nth(5) == Some("1e2") && unit.split(',').nth(6) == Some("0e0"),
+        "{unit}"
+    );
+    for f in
+        ["summary.md", "figures/bounds_rms_h1_percent.png", "figures/bounds_roadhold_percent.svg"]
+    {
+        assert!(d.join("b").join(f).exists(), "{f}");
+    }
+    for (args, want) in [
+        (
+            vec!["bounds", "--control", "passive", "--ks", "1e4", "--cs", "1e3", "--out", "x"],
+            "`control` = passive",
+        ),
+        (vec!["bounds", "--ks", "1e4", "--out", "x"], "`cs` = missing"),
+        (
+            vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--floors", "0.5,2,3", "--out", "x"],
+            "`floors` = 0.5,2,3",
+        ),
+        (
+            vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--ceilings", "1,5", "--out", "x"],
+            "`ceilings` = 1,5",
+        ),
+    ] {
+        let o = ridemap_in(&d, &args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!d.join("x").exists());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -28,6 +28,7 @@
 //! are the physics crates, faer, num-complex, rayon and thiserror.
 
 pub mod bench;
+pub mod bounds;
 pub mod cells;
 pub mod drive;
 mod error;

@@ -26,7 +26,7 @@ use crate::exact::PassiveSolution;
 use crate::map::MapResult;
 use crate::objectives::{Objective, PerObjective, for_road};
 use crate::optima::{exact_optima, optima};
-use crate::simulate::{prepare, simulate};
+use crate::simulate::{ObjectiveEstimate, prepare, simulate};
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
 
 /// What to refine.
@@ -149,23 +149,9 @@ impl Evaluator<'_> {
             })?;
         }
         let params = SimParams { runs, ..self.params.clone() };
-        if map.road.physical() {
-            let info = simulate(map.vehicle, points, &params)?;
-            return Ok(info
-                .points
-                .iter()
-                .map(|p| {
-                    let get = |x: &Objective| p.estimates[x].as_ref().map_or(f64::NAN, |e| e.value);
-                    let e = p.estimates[o].as_ref().expect("a physical objective");
-                    (e.value, e.se, c.admits(get))
-                })
-                .collect());
-        }
-        let info = estimate_cells(map.vehicle, points, &params, &map.spectral)?;
-        Ok(info
-            .cells
+        Ok(estimates_at(map, &params, points)?
             .iter()
-            .map(|cell| (cell.get(o).value, cell.get(o).se, c.feasible(cell)))
+            .map(|e| (e[o].value, e[o].se, c.admits(|x| e[x].value)))
             .collect())
     }
 
@@ -384,6 +370,33 @@ pub fn refine_map(result: &MapResult, simulated: bool) -> Result<Vec<RefinedRow>
         }
     }
     Ok(out)
+}
+
+/// Every objective of the road's family at each point, simulated with `params` on `map`'s
+/// settings: the map's cell estimates (Welch and time-domain) on the white road, the
+/// physical objectives on a physical one.
+///
+/// # Errors
+/// The engine's errors at a point.
+pub(crate) fn estimates_at(
+    map: &MapSpec,
+    params: &SimParams,
+    points: &[(f64, f64)],
+) -> Result<Vec<PerObjective<ObjectiveEstimate>>, SimError> {
+    if map.road.physical() {
+        let info = simulate(map.vehicle, points, params)?;
+        return Ok(info
+            .points
+            .into_iter()
+            .map(|p| {
+                PerObjective::from_fn(for_road(&*map.road), |o| {
+                    p.estimates[o].clone().expect("every physical objective is time-domain")
+                })
+            })
+            .collect());
+    }
+    let info = estimate_cells(map.vehicle, points, params, &map.spectral)?;
+    Ok(info.cells.into_iter().map(|c| c.objectives).collect())
 }
 
 /// The exact objectives at a point, for callers that compare (the passive car).

@@ -43,7 +43,12 @@ pub struct Figure<'a> {
     /// The cells that meet the design's constraints, in grid order: the others are
     /// dimmed, the feasible region outlined, and its minimum marked (○).
     pub feasible: Option<&'a [bool]>,
+    /// The axes' names and labels with units, `[(x), (y)]` ([`KS_CS`] for a map).
+    pub axes: [(&'a str, &'a str); 2],
 }
+
+/// A map's axes.
+pub const KS_CS: [(&str, &str); 2] = [("k_s", "k_s (N/m)"), ("c_s", "c_s (N·s/m)")];
 
 /// Why a figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -277,9 +282,11 @@ fn caption(fig: &Figure) -> String {
     let nc = fig.grid.cs.len();
     let at = |(idx, v): (usize, f64)| {
         format!(
-            "{} at k_s = {}, c_s = {}",
+            "{} at {} = {}, {} = {}",
             crate::format::sig(v, 4),
+            fig.axes[0].0,
             crate::format::sig(fig.grid.ks.at(idx / nc), 3),
+            fig.axes[1].0,
             crate::format::sig(fig.grid.cs.at(idx % nc), 3)
         )
     };
@@ -336,8 +343,8 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc("k_s (N/m)")
-        .y_desc("c_s (N·s/m)")
+        .x_desc(fig.axes[0].1)
+        .y_desc(fig.axes[1].1)
         .label_style((FAMILY, 14))
         .x_label_formatter(&|v| format!("{v:.0e}"))
         .y_label_formatter(&|v| format!("{v:.0e}"))
@@ -510,6 +517,7 @@ mod tests {
             linear: false,
             range: None,
             feasible: None,
+            axes: KS_CS,
         };
         heatmap(&fig, &dir, "top").unwrap();
         // With a feasible region (k_s ≥ 1e3 N/m): the caption names both minima.

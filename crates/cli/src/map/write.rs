@@ -583,6 +583,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     linear: false,
                     range: None,
                     feasible: feasible.as_deref(),
+                    axes: figures::KS_CS,
                 },
                 &format!("{}_{name}", m.control.name()),
             )?;
@@ -599,6 +600,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                         linear: false,
                         range: None,
                         feasible: exact_feasible.as_deref(),
+                        axes: figures::KS_CS,
                     },
                     &format!("passive_{name}_exact"),
                 )?;
@@ -611,6 +613,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     linear: false,
                     range: None,
                     feasible: None,
+                    axes: figures::KS_CS,
                 };
                 let analytic = Figure {
                     title: format!("passive {name}, exact (analytic)"),
@@ -634,6 +637,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                         linear: true,
                         range: None,
                         feasible: None,
+                        axes: figures::KS_CS,
                     },
                     &format!("passive_{name}_reldiff"),
                 )?;
