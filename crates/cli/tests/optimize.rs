@@ -170,3 +170,34 @@ fn bounds_writes_csv_and_figures() {
     }
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// Every map writes refined.csv (the passive exact optima refined) and pareto.csv with each
+/// law's front and the passive car's exact one, whose points are the exact values there,
+/// and figures/pareto.
+#[test]
+fn a_map_writes_refined_optima_and_pareto_fronts() {
+    let d = scratch("optimize", "pareto");
+    ok(&ridemap_in(&d, &["map", "--points", "3", "--runs", "2", "--duration", "20", "--out", "m"]));
+    let refined = std::fs::read_to_string(d.join("m/refined.csv")).unwrap();
+    assert!(refined.lines().any(|l| l.starts_with("passive,roadhold,false,true,")), "{refined}");
+    let pareto = std::fs::read_to_string(d.join("m/pareto.csv")).unwrap();
+    let mut lines = pareto.lines();
+    assert_eq!(
+        lines.next(),
+        Some("controller,exact,k_s,c_s,rms_h1,rms_h1_se,roadhold,roadhold_se")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for law in ["passive", "skyhook", "groundhook"] {
+        assert!(rows.iter().any(|r| r[0] == law && r[1] == "false"), "{law}");
+    }
+    let exact: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "true").collect();
+    assert!(exact.len() > 3);
+    for r in exact.iter().step_by(exact.len() / 3) {
+        let a = json(&d, &["analytic", "--ks", r[2], "--cs", r[3], "--json"]);
+        let v = |s: &str| s.parse::<f64>().unwrap();
+        assert!((a["rms_h1"].as_f64().unwrap() / v(r[4]) - 1.0).abs() < 1e-12, "{r:?}");
+        assert!((a["roadhold"].as_f64().unwrap() / v(r[6]) - 1.0).abs() < 1e-12, "{r:?}");
+    }
+    assert!(d.join("m/figures/pareto.png").exists() && d.join("m/figures/pareto.svg").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -37,6 +37,7 @@ pub mod map;
 pub mod objectives;
 pub mod optima;
 mod parallel;
+pub mod pareto;
 pub mod physical;
 pub mod refine;
 pub mod simulate;

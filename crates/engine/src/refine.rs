@@ -108,8 +108,8 @@ pub struct Refined {
     pub restarts: usize,
     /// Why it stopped.
     pub termination: Termination,
-    /// Whether the optimum lies on the grid box's edge (the objective may fall further
-    /// outside it).
+    /// Whether the optimum lies on the grid box's edge, within ten of the solver's `x_tol`
+    /// (the objective may fall further outside it).
     pub on_boundary: bool,
     /// Roads of the final evaluation (simulated), or 0.
     pub final_runs: usize,
@@ -296,7 +296,9 @@ fn search(
         let (v, se, _) = eval.values(&[point], final_runs)?[0];
         PointValue { ks: point.0, cs: point.1, value: v, se }
     };
-    let edge = |x: f64, a: f64, b: f64| (x - a).abs() < 1e-9 || (x - b).abs() < 1e-9;
+    // Within ten tolerances of the edge: the search approaches an edge from inside.
+    let near = 10.0 * solver.x_tol;
+    let edge = |x: f64, a: f64, b: f64| (x - a).abs() <= near || (x - b).abs() <= near;
     let burn_in = match eval.params.burn_in {
         BurnIn::Seconds(b) => b,
         BurnIn::Auto => 0.0,

@@ -14,7 +14,10 @@
 //! such as lanes of a SIMD kernel, four candidates cost what one does), then keeps what
 //! Nelder and Mead's rules keep (Lagarias et al. 1998's order of tests); a failed
 //! contraction shrinks the simplex halfway towards the best point (one batch of `n`).
-//! Candidates are projected onto the box `[lo, hi]`. It stops when the simplex is within
+//! Candidates outside the box `[lo, hi]` count as infinitely bad without being evaluated
+//! (an extreme barrier: projecting them onto the box instead can collapse the simplex onto
+//! an edge or a corner, where it stops short), so a minimum on the box's edge is
+//! approached to within the tolerance. It stops when the simplex is within
 //! `x_tol` of its best point in every coordinate and the values within `f_tol` (relative)
 //! of the best, or at `max_evaluations`; then it restarts from the best point with a
 //! fresh simplex of the initial size, up to `restarts` times, while a restart still
@@ -113,13 +116,14 @@ impl NelderMead {
             }
             x
         };
-        let mut run = Run { problem, evaluations: 0, batches: 0 };
+        let mut run = Run { problem, evaluations: 0, batches: 0, lo, hi };
         let mut best = (clip(x0), f64::INFINITY);
         let (mut iterations, mut restarts) = (0, 0);
         let termination = loop {
-            let (found, its, out_of_budget) = self.descend(&mut run, best.0, &clip)?;
+            let (found, its, out_of_budget) = self.descend(&mut run, best.0)?;
             iterations += its;
-            let improved = found.1 < best.1 - self.f_tol * best.1.abs().max(1.0);
+            let improved =
+                best.1 == f64::INFINITY || found.1 < best.1 - self.f_tol * best.1.abs().max(1.0);
             if found.1 <= best.1 {
                 best = found;
             }
@@ -147,21 +151,19 @@ impl NelderMead {
     #[allow(clippy::type_complexity)]
     fn descend<const N: usize, P: BatchProblem<N>>(
         &self,
-        run: &mut Run<'_, P>,
+        run: &mut Run<'_, P, N>,
         x0: [f64; N],
-        clip: &impl Fn([f64; N]) -> [f64; N],
     ) -> Result<(([f64; N], f64), usize, bool), P::Error> {
         // The initial simplex: x0 and a step along each coordinate (backwards where the
-        // box ends).
+        // box ends first that way; shorter where the box is narrower than the step).
         let mut pts: Vec<[f64; N]> = vec![x0];
         for i in 0..N {
             let mut p = x0;
-            p[i] += self.step;
-            let q = clip(p);
-            if q[i] == x0[i] {
-                p[i] = x0[i] - self.step;
-            }
-            pts.push(clip(p));
+            let (up, down) = (run.hi[i] - x0[i], x0[i] - run.lo[i]);
+            let room = up.max(down);
+            let step = if room > 0.0 { self.step.min(room) } else { self.step };
+            p[i] += if up >= step || up >= down { step } else { -step };
+            pts.push(p);
         }
         let vals = run.eval(&pts)?;
         let mut simplex: Vec<([f64; N], f64)> = pts.into_iter().zip(vals).collect();
@@ -193,7 +195,7 @@ impl NelderMead {
                 for i in 0..N {
                     p[i] = c[i] + t * (c[i] - xw[i]);
                 }
-                clip(p)
+                p
             };
             let cand = [along(1.0), along(2.0), along(0.5), along(-0.5)];
             let f = run.eval(&cand)?;
@@ -218,7 +220,7 @@ impl NelderMead {
                             for i in 0..N {
                                 p[i] = xb[i] + 0.5 * (x[i] - xb[i]);
                             }
-                            clip(p)
+                            p
                         })
                         .collect();
                     let f = run.eval(&moved)?;
@@ -231,23 +233,42 @@ impl NelderMead {
     }
 }
 
-struct Run<'p, P> {
+struct Run<'p, P, const N: usize> {
     problem: &'p mut P,
     evaluations: usize,
     batches: usize,
+    lo: [f64; N],
+    hi: [f64; N],
 }
 
-impl<P> Run<'_, P> {
-    fn eval<const N: usize>(&mut self, pts: &[[f64; N]]) -> Result<Vec<f64>, P::Error>
-    where
-        P: BatchProblem<N>,
-    {
-        self.evaluations += pts.len();
-        self.batches += 1;
-        let v = self.problem.evaluate(pts)?;
-        assert_eq!(v.len(), pts.len(), "one value per point");
+impl<P: BatchProblem<N>, const N: usize> Run<'_, P, N> {
+    /// The values of `pts`: those inside the box evaluated in one batch, the others
+    /// infinite.
+    fn eval(&mut self, pts: &[[f64; N]]) -> Result<Vec<f64>, P::Error> {
+        let inside: Vec<bool> =
+            pts.iter().map(|p| (0..N).all(|i| p[i] >= self.lo[i] && p[i] <= self.hi[i])).collect();
+        let todo: Vec<[f64; N]> =
+            pts.iter().zip(&inside).filter(|(_, ok)| **ok).map(|(p, _)| *p).collect();
+        let mut got = if todo.is_empty() {
+            Vec::new().into_iter()
+        } else {
+            self.evaluations += todo.len();
+            self.batches += 1;
+            let v = self.problem.evaluate(&todo)?;
+            assert_eq!(v.len(), todo.len(), "one value per point");
+            v.into_iter()
+        };
         // NaN would break the ordering: it is no better than infeasible.
-        Ok(v.into_iter().map(|f| if f.is_nan() { f64::INFINITY } else { f }).collect())
+        Ok(inside
+            .iter()
+            .map(|&ok| {
+                if ok {
+                    got.next().map_or(f64::INFINITY, |f| if f.is_nan() { f64::INFINITY } else { f })
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect())
     }
 }
 
@@ -296,6 +317,21 @@ mod tests {
         let mut p = F(|x: [f64; 2]| (x[0] - 20.0).powi(2) + (x[1] - 1.0).powi(2));
         let info = NelderMead::default().minimize(&mut p, [0.0, 0.0], BOX.0, BOX.1).unwrap();
         assert!((info.x[0] - 10.0).abs() < 1e-6 && (info.x[1] - 1.0).abs() < 1e-6, "{info:?}");
+    }
+
+    /// Started in a corner, with the minimum on the edge beside it (the case that made
+    /// projection collapse the simplex onto the corner): found from inside the box.
+    #[test]
+    fn from_a_corner_to_the_edge() {
+        // Minimum over the box at x = −10 (its edge), y = −9.6.
+        let mut p = F(|x: [f64; 2]| (x[0] + 12.0).powi(2) + (x[1] + 9.6).powi(2));
+        let nm = NelderMead { step: 2.3, ..NelderMead::default() };
+        let info = nm.minimize(&mut p, [-10.0, -10.0], BOX.0, BOX.1).unwrap();
+        // The value to the tolerance; the point as well as a simplex flattened against the
+        // edge allows (the value is quadratic in the distance along it).
+        assert!(info.value - 4.0 < 1e-9 && info.value >= 4.0, "{info:?}");
+        assert!((info.x[0] + 10.0).abs() < 1e-6 && (info.x[1] + 9.6).abs() < 1e-4, "{info:?}");
+        assert!(info.x[0] >= -10.0 && info.restarts >= 1);
     }
 
     /// Infeasible points (infinite values, or NaN) are avoided; the problem's error ends

@@ -12,6 +12,7 @@ use ridemap_engine::control::Control;
 use ridemap_engine::objectives::{ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS};
 use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
 use ridemap_engine::optimize::Termination;
+use ridemap_engine::pareto::{Front, exact_front, map_fronts, pair};
 use ridemap_engine::refine::{RefinedRow, refine_map};
 use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
@@ -212,11 +213,84 @@ fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<Str
     }
     w.flush().map_err(|e| io_err(&path, e))?;
     write_refined(&refined, dir)?;
+    let mut fronts = map_fronts(result);
+    fronts.pop();
+    fronts.push(result.spec.parallelism.install(|| exact_front(result, 8))??);
+    write_fronts(result, &fronts, dir)?;
     let path = dir.join("summary.md");
     let mut md = summary(result, &rows);
     refined_table(&mut md, result, &refined);
     fs::write(&path, md).map_err(|e| io_err(&path, e))?;
-    Ok(vec!["optimum.csv".into(), "refined.csv".into(), "summary.md".into()])
+    Ok(vec![
+        "optimum.csv".into(),
+        "refined.csv".into(),
+        "pareto.csv".into(),
+        "figures/pareto.png".into(),
+        "figures/pareto.svg".into(),
+        "summary.md".into(),
+    ])
+}
+
+/// pareto.csv and figures/pareto.{png,svg}: every law's front of comfort against road
+/// holding from its cells, and the passive car's exact front refined between them.
+fn write_fronts(result: &MapResult, fronts: &[Front], dir: &Path) -> Result<(), SimError> {
+    let (c, r) = pair(&result.spec);
+    let physical = result.spec.road.physical();
+    let path = dir.join("pareto.csv");
+    let mut text = format!("controller,exact,k_s,c_s,{0},{0}_se,{1},{1}_se", c.name, r.name);
+    if physical {
+        text += ",travel_rms";
+    }
+    text.push('\n');
+    for f in fronts {
+        for p in &f.points {
+            let _ = write!(
+                text,
+                "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                f.law, f.exact, p.ks, p.cs, p.comfort.value, p.comfort.se, p.road.value, p.road.se
+            );
+            if let Some(t) = p.travel {
+                let _ = write!(text, ",{t:e}");
+            }
+            text.push('\n');
+        }
+    }
+    fs::write(&path, text).map_err(|e| io_err(&path, e))?;
+    let sub = dir.join("figures");
+    fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
+    let lines = fronts
+        .iter()
+        .map(|f| {
+            let name = if f.exact { format!("{}, exact", f.law) } else { f.law.to_string() };
+            // At most 200 markers a line.
+            let every = f.points.len().div_ceil(200).max(1);
+            let pts: Vec<(f64, f64)> = f
+                .points
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| i % every == 0 || *i + 1 == f.points.len())
+                .map(|(_, p)| (p.comfort.value, p.road.value))
+                .collect();
+            (name, pts)
+        })
+        .collect();
+    let panel = figures::Panel { label: format!("{} ({})", r.name, r.unit), log: true, lines };
+    let constrained = if result.spec.constraints.is_empty() {
+        String::new()
+    } else {
+        format!(", {}", result.spec.constraints.describe())
+    };
+    figures::lines(
+        &format!(
+            "Pareto fronts: {} against {}{constrained} (lower left is better)",
+            r.name, c.name
+        ),
+        &format!("{} ({})", c.name, c.unit),
+        &[panel],
+        &sub,
+        "pareto",
+    )
+    .map_err(|e| io_err(&sub, e))
 }
 
 /// refined.csv: each refined optimum beside the map's best cell it started from.

@@ -1,0 +1,81 @@
+//! Pareto fronts (MISSION §11): the non-dominated set by hand, and the passive car's exact
+//! front refined between the cells against the exact optima of each objective.
+
+use ridemap_engine::control::Control;
+use ridemap_engine::objectives::{RMS_H1, ROADHOLD};
+use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::pareto::{exact_front, map_fronts, non_dominated};
+use ridemap_engine::refine::{RefineSpec, exact_at, refine};
+use ridemap_engine::{LawRun, MapSpec, evaluate};
+
+#[test]
+fn non_dominated_by_hand() {
+    // (1, 5) (2, 3) (3, 4) (4, 1) (2, 3.5) (NaN, 0) (5, 1): the front is (1,5), (2,3), (4,1).
+    let v =
+        [(1.0, 5.0), (2.0, 3.0), (3.0, 4.0), (4.0, 1.0), (2.0, 3.5), (f64::NAN, 0.0), (5.0, 1.0)];
+    assert_eq!(non_dominated(&v), vec![0, 1, 3]);
+    assert!(non_dominated(&[]).is_empty());
+}
+
+/// On a coarse 4 × 4 map over the study's box: the refined exact front reaches both
+/// objectives' exact optima (refined on their own, checked against dense scans in
+/// tests/refine.rs) to 1e-6, every one of its points is the exact value there, it is
+/// non-dominated, and it is no worse anywhere than the grid's exact front.
+#[test]
+fn the_exact_front_spans_the_exact_optima() {
+    let sky = LawRun { law: Control::Skyhook, duration: 20.0 };
+    let passive = LawRun { law: Control::Passive, duration: 20.0 };
+    let spec = MapSpec {
+        grid: Grid {
+            ks: LogAxis::new(1e2, 1e5, 4).unwrap(),
+            cs: LogAxis::new(1e2, 1e5, 4).unwrap(),
+        },
+        laws: vec![passive, sky],
+        runs: 2,
+        ..MapSpec::default()
+    };
+    let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
+    let fronts = map_fronts(&result);
+    assert_eq!(
+        fronts.iter().map(|f| (f.law, f.exact)).collect::<Vec<_>>(),
+        [(Control::Passive, false), (Control::Skyhook, false), (Control::Passive, true)]
+    );
+    let grid = fronts.last().unwrap();
+    let front = exact_front(&result, 8).unwrap();
+    assert!(front.refined && front.points.len() > grid.points.len());
+    let ends = [&RMS_H1, &ROADHOLD]
+        .map(|o| refine(&RefineSpec::new(spec.clone(), passive, o, true)).unwrap().optimum.value);
+    let (first, last) = (front.points.first().unwrap(), front.points.last().unwrap());
+    assert!(
+        (first.comfort.value / ends[0] - 1.0).abs() < 1e-6,
+        "{} vs {}",
+        first.comfort.value,
+        ends[0]
+    );
+    assert!((last.road.value / ends[1] - 1.0).abs() < 1e-6, "{} vs {}", last.road.value, ends[1]);
+    for w in front.points.windows(2) {
+        assert!(w[0].comfort.value < w[1].comfort.value && w[0].road.value > w[1].road.value);
+    }
+    for p in &front.points {
+        let e = exact_at(&spec, p.ks, p.cs).unwrap();
+        assert_eq!((e[&RMS_H1], e[&ROADHOLD]), (p.comfort.value, p.road.value));
+    }
+    for g in &grid.points {
+        assert!(
+            front
+                .points
+                .iter()
+                .any(|p| p.comfort.value <= g.comfort.value && p.road.value <= g.road.value)
+        );
+    }
+    eprintln!(
+        "{} points from {:.5} at ({:.4e}, {:.4e}) to {:.5} at ({:.4e}, {:.4e})",
+        front.points.len(),
+        first.comfort.value,
+        first.ks,
+        first.cs,
+        last.road.value,
+        last.ks,
+        last.cs
+    );
+}
