@@ -14,10 +14,10 @@
 //! such as lanes of a SIMD kernel, four candidates cost what one does), then keeps what
 //! Nelder and Mead's rules keep (Lagarias et al. 1998's order of tests); a failed
 //! contraction shrinks the simplex halfway towards the best point (one batch of `n`).
-//! Candidates outside the box `[lo, hi]` count as infinitely bad without being evaluated
-//! (an extreme barrier: projecting them onto the box instead can collapse the simplex onto
-//! an edge or a corner, where it stops short), so a minimum on the box's edge is
-//! approached to within the tolerance. It stops when the simplex is within
+//! Candidates are projected onto the box `[lo, hi]`, so that a minimum on its edge is
+//! reached exactly; a projected candidate that lands on a vertex of the simplex (or on
+//! another candidate) counts as infinitely bad, since keeping it would collapse the
+//! simplex (in a corner, onto the corner itself). It stops when the simplex is within
 //! `x_tol` of its best point in every coordinate and the values within `f_tol` (relative)
 //! of the best, or at `max_evaluations`; then it restarts from the best point with a
 //! fresh simplex of the initial size, up to `restarts` times, while a restart still
@@ -197,8 +197,17 @@ impl NelderMead {
                 }
                 p
             };
-            let cand = [along(1.0), along(2.0), along(0.5), along(-0.5)];
-            let f = run.eval(&cand)?;
+            // Candidates projected onto the box; one that lands on a vertex of the simplex
+            // (or on another candidate) would collapse it, and counts as infeasible.
+            let cand = [along(1.0), along(2.0), along(0.5), along(-0.5)].map(|p| run.clip(p));
+            let mut f = run.eval(&cand)?;
+            for k in 0..4 {
+                let dup =
+                    simplex.iter().any(|(x, _)| *x == cand[k]) || cand[..k].contains(&cand[k]);
+                if dup {
+                    f[k] = f64::INFINITY;
+                }
+            }
             let (fr, fe, foc, fic) = (f[0], f[1], f[2], f[3]);
             let keep = if fr < fb {
                 Some(if fe < fr { (cand[1], fe) } else { (cand[0], fr) })
@@ -242,6 +251,14 @@ struct Run<'p, P, const N: usize> {
 }
 
 impl<P: BatchProblem<N>, const N: usize> Run<'_, P, N> {
+    /// `p` projected onto the box.
+    fn clip(&self, mut p: [f64; N]) -> [f64; N] {
+        for i in 0..N {
+            p[i] = p[i].clamp(self.lo[i], self.hi[i]);
+        }
+        p
+    }
+
     /// The values of `pts`: those inside the box evaluated in one batch, the others
     /// infinite.
     fn eval(&mut self, pts: &[[f64; N]]) -> Result<Vec<f64>, P::Error> {
