@@ -623,6 +623,85 @@ mod tests {
         }
     }
 
+    /// The LQR car: its gains minimise its cost among linear state feedbacks (every gain
+    /// perturbed by ±1 % of the largest, one at a time and all together at random, raises
+    /// `J`), it beats the passive car at every damping on a grid (the passive damper is one
+    /// such feedback), its reported values are those of its closed loop, and it needs a
+    /// physical road.
+    #[test]
+    fn active_lqr_is_optimal_among_feedbacks() {
+        let search = PeakSearch::default();
+        for nc in [0.011, 0.0] {
+            let road = Iso8608Road::class('C', 80.0 / 3.6, nc).unwrap();
+            for p in CARS {
+                let c = car(p);
+                let lqr = active_lqr(&c, &road).unwrap();
+                assert!(lqr.iterations < 30, "{}", lqr.iterations);
+                let again = active_with(&c, &road, Some(lqr.gains.clone())).unwrap();
+                assert!((again.cost / lqr.cost - 1.0).abs() < 1e-12);
+                let big = lqr.gains.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                // A fixed-seed LCG (Knuth's MMIX constants) for the random directions.
+                let mut state: u64 = 7;
+                let mut next = || {
+                    state =
+                        state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                };
+                for trial in 0..(2 * lqr.gains.len() + 10) {
+                    let mut g = lqr.gains.clone();
+                    if trial < 2 * g.len() {
+                        g[trial / 2] += if trial % 2 == 0 { 0.01 } else { -0.01 } * big;
+                    } else {
+                        for v in &mut g {
+                            *v += 0.01 * big * (next() - 0.5);
+                        }
+                    }
+                    if let Ok(other) = active_with(&c, &road, Some(g)) {
+                        assert!(
+                            other.cost > lqr.cost,
+                            "{p:?}, trial {trial}: {} ≤ {}",
+                            other.cost,
+                            lqr.cost
+                        );
+                    }
+                }
+                for cs in [100.0, 300.0, 1000.0, 3000.0, 1e4] {
+                    let passive = PassiveSolution::new(
+                        QuarterCarParams { cs, ..params(p) }.build().unwrap(),
+                        &road,
+                        &search,
+                    );
+                    let v = passive.values().unwrap();
+                    let scale = c.kt() / ((c.ms() + c.mu()) * 9.81);
+                    let j = active_cost(
+                        &c,
+                        v[&ACC_RMS].powi(2),
+                        (v[&crate::objectives::TYRE_LOAD_RMS] / scale).powi(2),
+                        v[&TRAVEL_RMS].powi(2),
+                    );
+                    assert!(lqr.cost < j, "{p:?} at c_s {cs}: {} ≥ {j}", lqr.cost);
+                }
+                // The passive damper as a feedback reproduces the passive car's values.
+                let mut g = vec![0.0; lqr.gains.len()];
+                (g[2], g[3]) = (-c.cs(), c.cs());
+                let as_feedback = active_with(&c, &road, Some(g)).unwrap();
+                let v = PassiveSolution::new(c, &road, &search).values().unwrap();
+                assert!((as_feedback.acc_rms / v[&ACC_RMS] - 1.0).abs() < 1e-9);
+                assert!((as_feedback.acc_w_rms / v[&ACC_W_RMS] - 1.0).abs() < 1e-9);
+                assert!((as_feedback.travel_rms / v[&TRAVEL_RMS] - 1.0).abs() < 1e-9);
+                assert!(
+                    (as_feedback.tyre_load_rms / v[&crate::objectives::TYRE_LOAD_RMS] - 1.0).abs()
+                        < 1e-9
+                );
+            }
+        }
+        assert!(active_lqr(&car(CARS[0]), &WhiteRoad::new(0.01).unwrap()).is_err());
+    }
+
+    fn params((ks, cs, ms, mu, kt): (f64, f64, f64, f64, f64)) -> QuarterCarParams {
+        QuarterCarParams { ms, mu, kt, ks, cs }
+    }
+
     /// On the white road every exact value is the model's own, bit for bit: the road's
     /// filter adds no state and scales by one.
     #[test]
@@ -738,4 +817,166 @@ mod tests {
         assert_eq!(got[1], Some(norm * linalg::quadratic_form(&ss.c_acc, &m)));
         assert_eq!(got[2..], [None, None], "outputs the study's set leaves out");
     }
+}
+
+/// The ideal active suspension (`active-lqr`, MISSION §11): the damper replaced by a force
+/// `u` between body and wheel (on the wheel, positive up; the spring stays), chosen by
+/// full-state feedback `u = −K ξ` over the car and the road filter's states (relative
+/// coordinates, as [`PassiveSolution`]) to minimise the quadratic cost
+/// `J = E[a_s²] + E[(k_t (x_u − z) / M_s)²] + E[(k_s (x_s − x_u) / M_s)²]`: body
+/// acceleration, and the tyre and spring forces per unit body mass, all in (m/s²)². The
+/// cost is finite on a physical road (the road velocity white or coloured); `u` enters
+/// `a_s` directly, so the weight on `u²` is `1/M_s²` and the problem is regular. `K` by
+/// Kleinman's iteration (Lyapunov solves, from the passive damper at `c_s`), to 1e-12.
+/// Being linear, the closed loop's objectives are exact (Lyapunov); no causal law that
+/// sees the same state, linear or not, has a smaller `J` (LQG with full state).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveSolution {
+    /// The gains over the composite state (the car's four, then the kept road states).
+    pub gains: Vec<f64>,
+    /// `J`, (m/s²)².
+    pub cost: f64,
+    /// `acc_rms`, `travel_rms`, `tyre_load_rms` and `acc_w_rms` of the closed loop.
+    pub acc_rms: f64,
+    /// RMS travel, m.
+    pub travel_rms: f64,
+    /// RMS dynamic tyre load over the static load.
+    pub tyre_load_rms: f64,
+    /// RMS Wk-weighted body acceleration, m/s².
+    pub acc_w_rms: f64,
+    /// RMS active force, N.
+    pub force_rms: f64,
+    /// Kleinman iterations.
+    pub iterations: usize,
+}
+
+/// The cost `J` of [`ActiveSolution`] for values of `E[a_s²]`, `E[(x_u − z)²]`,
+/// `E[(x_s − x_u)²]`.
+pub fn active_cost(car: &QuarterCar, acc_ms: f64, tyre_ms: f64, travel_ms: f64) -> f64 {
+    let m = car.ms();
+    acc_ms + (car.kt() / m).powi(2) * tyre_ms + (car.ks() / m).powi(2) * travel_ms
+}
+
+/// The LQR car at `car`'s `(k_s, M_s, M_u, k_t)` on `road` (its `c_s` only starts the
+/// iteration).
+///
+/// # Errors
+/// A road whose objectives are not physical, or a Lyapunov solve that fails.
+pub fn active_lqr(car: &QuarterCar, road: &dyn RoadModel) -> Result<ActiveSolution, SimError> {
+    active_with(car, road, None)
+}
+
+/// The closed loop of `car` on `road` with the LQR gains, or with `gains` given (the same
+/// composite state), and its objectives.
+fn active_with(
+    car: &QuarterCar,
+    road: &dyn RoadModel,
+    gains: Option<Vec<f64>>,
+) -> Result<ActiveSolution, SimError> {
+    if !road.physical() {
+        return Err(invalid(
+            "road",
+            road.name(),
+            "must be a physical road for active-lqr (on the white displacement road its cost is infinite)",
+        ));
+    }
+    let (ms, mu, kt, ks) = (car.ms(), car.mu(), car.kt(), car.ks());
+    // The open-loop car without damper.
+    let rows: [[f64; 4]; 4] = [
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        [-ks / ms, ks / ms, 0.0, 0.0],
+        [ks / mu, -(ks + kt) / mu, 0.0, 0.0],
+    ];
+    let a0 = Mat::from_fn(4, 4, |i, j| rows[i][j]);
+    let b0 = [0.0, 0.0, 0.0, kt / mu];
+    let sys = Composite::new(&a0, &b0, &road.continuous(), false);
+    let n = sys.states();
+    let bu: Vec<f64> =
+        (0..n).map(|i| [0.0, 0.0, -1.0 / ms, 1.0 / mu].get(i).copied().unwrap_or(0.0)).collect();
+    // Outputs y = C ξ + D u, weighted: a_s (D = −1/M_s), tyre and spring forces per M_s.
+    let ss = StateSpace { a: a0.clone(), b: b0, c_disp: [1.0, 0.0, 0.0, 0.0], c_acc: rows[2] };
+    let row = |out: &QuadraticOutput| {
+        let (c, d) = out.physical(&ss);
+        sys.row(c, d).map(|(r, _)| r).expect("a relative output")
+    };
+    use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
+    let acc = row(&BODY_ACCELERATION);
+    let tyre = row(&TYRE_DEFLECTION);
+    let travel = row(&TRAVEL);
+    let outputs: [(Vec<f64>, f64, f64); 3] = [
+        (acc.clone(), -1.0 / ms, 1.0),
+        (tyre.clone(), 0.0, (kt / ms).powi(2)),
+        (travel.clone(), 0.0, (ks / ms).powi(2)),
+    ];
+    let q: Mat<f64> =
+        Mat::from_fn(n, n, |i, j| outputs.iter().map(|(c, _, w)| w * c[i] * c[j]).sum::<f64>());
+    let nn: Vec<f64> = (0..n).map(|i| outputs.iter().map(|(c, d, w)| w * c[i] * d).sum()).collect();
+    let r: f64 = outputs.iter().map(|(_, d, w)| w * d * d).sum();
+    // K₀: the passive damper at c_s, u = c_s (v_s − v_u).
+    let mut k: Vec<f64> = (0..n)
+        .map(|i| match i {
+            2 => -car.cs(),
+            3 => car.cs(),
+            _ => 0.0,
+        })
+        .collect();
+    let closed = |k: &[f64]| Mat::from_fn(n, n, |i, j| sys.a[(i, j)] - bu[i] * k[j]);
+    let mut iterations = 0;
+    if let Some(g) = gains {
+        assert_eq!(g.len(), n, "one gain per composite state");
+        k = g;
+    } else {
+        loop {
+            iterations += 1;
+            let acl = closed(&k);
+            let qk = Mat::from_fn(n, n, |i, j| {
+                q[(i, j)] - nn[i] * k[j] - k[i] * nn[j] + r * k[i] * k[j]
+            });
+            // A_kᵀ P + P A_k + Q_k = 0.
+            let p = linalg::continuous(&acl.transpose().to_owned(), &qk)?;
+            let next: Vec<f64> = (0..n)
+                .map(|j| ((0..n).map(|i| bu[i] * p[(i, j)]).sum::<f64>() + nn[j]) / r)
+                .collect();
+            let change = next.iter().zip(&k).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let scale = next.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            k = next;
+            if change <= 1e-12 * scale || iterations == 100 {
+                break;
+            }
+        }
+    }
+    let acl = closed(&k);
+    let sigma = linalg::continuous(&acl, &sys.q())?;
+    let ms_of = |c: &[f64]| sys.noise * linalg::quadratic_form(c, &sigma);
+    let acc_cl: Vec<f64> = (0..n).map(|j| acc[j] + (1.0 / ms) * k[j]).collect();
+    let (acc_ms, tyre_ms, travel_ms, force_ms) =
+        (ms_of(&acc_cl), ms_of(&tyre), ms_of(&travel), ms_of(&k));
+    // The weighted acceleration: the closed loop with the Wk filter on a_s appended.
+    let w = Weighting::wk();
+    let f = w.state_space();
+    let m = f.b.len();
+    let big = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
+        (true, true) => acl[(i, j)],
+        (true, false) => 0.0,
+        (false, true) => f.b[i - n] * acc_cl[j],
+        (false, false) => f.a[(i - n) * m + (j - n)],
+    });
+    let bq = Mat::from_fn(n + m, sys.b.ncols(), |i, j| if i < n { sys.b[(i, j)] } else { 0.0 });
+    let qbig = &bq * bq.transpose();
+    let sig_w = linalg::continuous(&big, &qbig)?;
+    let wrow: Vec<f64> =
+        (0..n + m).map(|j| if j < n { f.d * acc_cl[j] } else { f.c[j - n] }).collect();
+    let aw_ms = sys.noise * linalg::quadratic_form(&wrow, &sig_w);
+    let scale = kt / ((ms + mu) * 9.81);
+    Ok(ActiveSolution {
+        cost: active_cost(car, acc_ms, tyre_ms, travel_ms),
+        acc_rms: acc_ms.sqrt(),
+        travel_rms: travel_ms.sqrt(),
+        tyre_load_rms: scale * tyre_ms.sqrt(),
+        acc_w_rms: aw_ms.sqrt(),
+        force_rms: force_ms.sqrt(),
+        gains: k,
+        iterations,
+    })
 }

@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 
 use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::{ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS};
+use ridemap_engine::exact::{active_cost, active_lqr};
+use ridemap_engine::objectives::{
+    ACC_RMS, ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
+};
 use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
 use ridemap_engine::optimize::Termination;
 use ridemap_engine::pareto::{Front, exact_front, map_fronts, pair};
@@ -562,7 +565,71 @@ fn summary(result: &MapResult, rows: &[OptimumRow]) -> String {
     if physical {
         comfort_table(&mut md, result, rows);
     }
+    active_table(&mut md, result, rows);
     md
+}
+
+/// The law's (constrained) comfort optimum, the minimum of `acc_w_rms`.
+fn comfort_row(rows: &[OptimumRow], law: Control, constrained: bool) -> Option<&OptimumRow> {
+    rows.iter().find(|r| {
+        r.control == law && r.objective.name == ACC_W_RMS.name && r.constrained == constrained
+    })
+}
+
+/// The ideal active suspension (`active-lqr`, exact) as the upper reference: at each law's
+/// (constrained) comfort optimum's `k_s`, the LQR car's cost `J` beside the law's own, and
+/// its a_w, travel and tyre load. Not defined on the white displacement road.
+fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
+    let _ = writeln!(md, "\n## Reference: the ideal active suspension (active-lqr, exact)\n");
+    if !result.spec.road.physical() {
+        let _ = writeln!(
+            md,
+            "Not defined on the white displacement road: its quadratic cost (body acceleration, \
+             tyre and spring forces) is infinite there. Map a physical road (`--road \
+             iso8608:C`) for it."
+        );
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "Full-state feedback over the car and the road filter (the damper replaced by an \
+         ideal force), minimising J = E[a_s²] + E[(k_t (x_u − z)/M_s)²] + E[(k_s (x_s − x_u)/M_s)²] \
+         ((m/s²)²); no law that sees the same state does better on J. Each row: a law's \
+         comfort optimum{} and the LQR car with the same k_s.\n",
+        if result.spec.constraints.is_empty() { "" } else { " within the constraints" }
+    );
+    let _ = writeln!(
+        md,
+        "| controller | k_s (N/m) | J of the law ((m/s²)²) | J of active-lqr | active-lqr a_w (m/s²) | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | RMS force (N) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let constrained = !result.spec.constraints.is_empty();
+    let v = result.spec.vehicle;
+    for m in &result.maps {
+        let Some(r) = comfort_row(rows, m.control, constrained) else { continue };
+        let Some(cell) = cell_at(m, r) else { continue };
+        let Ok(car) = v.at(r.k_s, r.c_s).build() else { continue };
+        let Ok(lqr) = active_lqr(&car, &*result.spec.road) else { continue };
+        let scale = car.kt() / ((car.ms() + car.mu()) * 9.81);
+        let j = active_cost(
+            &car,
+            cell.get(&ACC_RMS).value.powi(2),
+            (cell.get(&TYRE_LOAD_RMS).value / scale).powi(2),
+            cell.get(&TRAVEL_RMS).value.powi(2),
+        );
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            m.control,
+            sig(r.k_s, 4),
+            sig(j, 4),
+            sig(lqr.cost, 4),
+            sig(lqr.acc_w_rms, 4),
+            sig(TRAVEL_SIGMAS * lqr.travel_rms, 4),
+            sig(lqr.tyre_load_rms, 4),
+            sig(lqr.force_rms, 4),
+        );
+    }
 }
 
 /// At each law's (constrained, where there are constraints) comfort optimum — the minimum of
@@ -584,11 +651,7 @@ fn comfort_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
         format!("{} ± {}", sig(k * e.value, 4), sig(k * e.se, 2))
     };
     for m in &result.maps {
-        let Some(r) = rows.iter().find(|r| {
-            r.control == m.control
-                && r.objective.name == ACC_W_RMS.name
-                && r.constrained == constrained
-        }) else {
+        let Some(r) = comfort_row(rows, m.control, constrained) else {
             let _ = writeln!(md, "| {} | no feasible cell | | | | | | | |", m.control);
             continue;
         };
