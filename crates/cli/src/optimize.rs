@@ -30,6 +30,10 @@ pub struct OptimizeArgs {
     /// Roads of the final evaluation at the optimum (default 4 × --runs).
     #[arg(long, allow_negative_numbers = true)]
     pub final_runs: Option<i64>,
+    /// Octave-band limits on the body's transmissibility |x_s / z| with --exact, as
+    /// CENTRE_HZ=GAIN pairs, e.g. 1=1.5,2=1.2 (max |H1| over [f_c/√2, f_c √2] ≤ GAIN).
+    #[arg(long, value_delimiter = ',')]
+    pub octave_limits: Vec<String>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -90,6 +94,15 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
             ));
         }
         rs.final_runs = Some(n as usize);
+    }
+    for pair in &args.octave_limits {
+        let bad = || invalid("octave-limits", pair, "must be CENTRE_HZ=GAIN, e.g. 2=1.2");
+        let (f, g) = pair.split_once('=').ok_or_else(bad)?;
+        let (Ok(centre_hz), Ok(max_gain)) = (f.trim().parse::<f64>(), g.trim().parse::<f64>())
+        else {
+            return Err(bad());
+        };
+        rs.octave_limits.push(ridemap_engine::refine::OctaveLimit { centre_hz, max_gain });
     }
     let t0 = std::time::Instant::now();
     let r = refine(&rs)?;

@@ -80,6 +80,18 @@ fn optimize_refuses_bad_settings() {
         (vec!["optimize", "--objective", "rms_h1", "--final-runs", "1"], "`final-runs` = 1"),
         (vec!["optimize", "--objective", "rms_h1", "--out", "x"], "`out` = given"),
         (
+            vec!["optimize", "--objective", "roadhold", "--exact", "--octave-limits", "2:1.9"],
+            "`octave-limits` = 2:1.9",
+        ),
+        (
+            vec!["optimize", "--objective", "roadhold", "--octave-limits", "2=1.9"],
+            "`octave_limits` = 1 bands",
+        ),
+        (
+            vec!["optimize", "--objective", "roadhold", "--exact", "--octave-limits", "2=-1"],
+            "`octave_limits` = -1",
+        ),
+        (
             vec![
                 "optimize",
                 "--objective",

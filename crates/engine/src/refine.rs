@@ -46,12 +46,77 @@ pub struct RefineSpec {
     pub final_runs: Option<usize>,
     /// The solver. By default, [`RefineSpec::default_solver`] for the mode.
     pub solver: Option<NelderMead>,
+    /// Octave-band limits on the body's transmissibility `|H1| = |x_s / z|` (exact mode
+    /// only). By default, none.
+    pub octave_limits: Vec<OctaveLimit>,
+}
+
+/// A limit on the body's transmissibility `|H1(f)| = |x_s / z|` over one octave band
+/// `[f_c/√2, f_c √2]` (Shirahatti et al.'s form of a ride requirement): `max |H1| ≤ max_gain`
+/// there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OctaveLimit {
+    /// The band's centre frequency `f_c`, Hz.
+    pub centre_hz: f64,
+    /// The most `|H1|` may be in the band.
+    pub max_gain: f64,
+}
+
+impl OctaveLimit {
+    /// The largest `|H1|` of `car` in the band: 64 log-spaced frequencies across it, then
+    /// a golden-section search around the largest (a resonance inside the band is found
+    /// to 1e-10 in frequency).
+    pub fn band_max(&self, car: &ridemap_model::QuarterCar) -> f64 {
+        let (lo, hi) =
+            (self.centre_hz / std::f64::consts::SQRT_2, self.centre_hz * std::f64::consts::SQRT_2);
+        let g = |hz: f64| car.h1(2.0 * std::f64::consts::PI * hz).norm();
+        let n = 64;
+        let at = |i: usize| lo * (hi / lo).powf(i as f64 / n as f64);
+        let best = (0..=n).max_by(|&a, &b| g(at(a)).total_cmp(&g(at(b)))).expect("points");
+        let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(n)));
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..80 {
+            let (x1, x2) = (b - phi * (b - a), a + phi * (b - a));
+            if g(x1) >= g(x2) { b = x2 } else { a = x1 }
+        }
+        g(at(best)).max(g(0.5 * (a + b)))
+    }
+
+    /// Checks the limit, naming the field.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `octave_limits`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.centre_hz.is_finite() && self.centre_hz > 0.0 && self.centre_hz <= 1000.0) {
+            return Err(invalid(
+                "octave_limits",
+                self.centre_hz,
+                "a band's centre must be finite, > 0 and ≤ 1000 Hz",
+            ));
+        }
+        if !(self.max_gain.is_finite() && self.max_gain > 0.0) {
+            return Err(invalid(
+                "octave_limits",
+                self.max_gain,
+                "a band's gain limit must be finite and > 0",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl RefineSpec {
     /// The spec for `law` and `objective` on `map`'s settings.
     pub fn new(map: MapSpec, law: LawRun, objective: &'static Objective, exact: bool) -> Self {
-        Self { map, law, objective, exact, final_runs: None, solver: None }
+        Self {
+            map,
+            law,
+            objective,
+            exact,
+            final_runs: None,
+            solver: None,
+            octave_limits: Vec::new(),
+        }
     }
 
     /// The solver by mode: exact, tight (x to 1e-9 in ln k_s and ln c_s, values to 1e-12,
@@ -143,7 +208,9 @@ impl Evaluator<'_> {
                     .map(|&(ks, cs)| {
                         let car = map.vehicle.at(ks, cs).build()?;
                         let v = PassiveSolution::new(car, &*map.road, &self.search).values()?;
-                        Ok((v[o], 0.0, c.feasible_exact(&v)))
+                        let bands =
+                            self.spec.octave_limits.iter().all(|l| l.band_max(&car) <= l.max_gain);
+                        Ok((v[o], 0.0, c.feasible_exact(&v) && bands))
                     })
                     .collect::<Result<Vec<_>, SimError>>()
             })?;
@@ -255,6 +322,16 @@ fn prepare_search(spec: &RefineSpec) -> Result<(Evaluator<'_>, usize), SimError>
             "control",
             spec.law.law,
             "must be passive with --exact (exact values are the passive car's)",
+        ));
+    }
+    for l in &spec.octave_limits {
+        l.validate()?;
+    }
+    if !spec.octave_limits.is_empty() && !spec.exact {
+        return Err(invalid(
+            "octave_limits",
+            format!("{} bands", spec.octave_limits.len()),
+            "apply with --exact only (the passive car's exact transmissibility)",
         ));
     }
     let final_runs = spec.final_runs.unwrap_or(4 * map.runs);

@@ -160,3 +160,90 @@ fn bad_settings_are_refused() {
     let e = refine(&RefineSpec::new(map, sky, &RMS_H1, true)).unwrap_err().to_string();
     assert!(e.starts_with("`control` = skyhook is out of range: must be passive"), "{e}");
 }
+
+/// Octave-band limits on `|H1|` (exact mode): the band maximum against brute force, and
+/// the passive roadhold optimum under a limit that binds in the 2 Hz band against a dense
+/// scan of the feasible points, to 1e-6.
+#[test]
+fn octave_band_limits_bind_and_agree_with_a_scan() {
+    use ridemap_engine::model::QuarterCar;
+    use ridemap_engine::refine::OctaveLimit;
+    let car = QuarterCar::new(4.4e4, 4.3e3).unwrap();
+    for centre in [0.5, 1.0, 2.0, 4.0, 8.0, 16.0] {
+        let l = OctaveLimit { centre_hz: centre, max_gain: 1.0 };
+        let brute = (0..=20_000)
+            .map(|i| centre / 2f64.sqrt() * 2f64.powf(i as f64 / 20_000.0))
+            .map(|hz| car.h1(2.0 * std::f64::consts::PI * hz).norm())
+            .fold(0.0, f64::max);
+        let got = l.band_max(&car);
+        assert!(
+            got >= brute * (1.0 - 1e-12) && got <= brute * (1.0 + 1e-6),
+            "{centre}: {got} vs {brute}"
+        );
+    }
+    let map = MapSpec {
+        grid: Grid {
+            ks: LogAxis::new(1e3, 1e5, 11).unwrap(),
+            cs: LogAxis::new(300.0, 3e4, 11).unwrap(),
+        },
+        laws: vec![passive(600.0)],
+        ..MapSpec::default()
+    };
+    let free = refine(&RefineSpec::new(map.clone(), passive(600.0), &ROADHOLD, true)).unwrap();
+    let opt = QuarterCar::new(free.optimum.ks, free.optimum.cs).unwrap();
+    let limit = OctaveLimit {
+        centre_hz: 2.0,
+        max_gain: 0.9 * OctaveLimit { centre_hz: 2.0, max_gain: 1.0 }.band_max(&opt),
+    };
+    let mut spec = RefineSpec::new(map.clone(), passive(600.0), &ROADHOLD, true);
+    spec.octave_limits = vec![limit];
+    let r = refine(&spec).unwrap();
+    let at = QuarterCar::new(r.optimum.ks, r.optimum.cs).unwrap();
+    let band = limit.band_max(&at);
+    assert!(
+        band <= limit.max_gain && band > limit.max_gain * (1.0 - 1e-4),
+        "binding: {band} vs {}",
+        limit.max_gain
+    );
+    assert!(r.optimum.value > free.optimum.value);
+    // The scan: the feasible points' least roadhold.
+    use rayon::prelude::*;
+    let g = map.grid;
+    let (mut lo, mut hi) =
+        ([g.ks.at(0).ln(), g.cs.at(0).ln()], [g.ks.at(10).ln(), g.cs.at(10).ln()]);
+    let (blo, bhi) = (lo, hi);
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    for n in std::iter::once(101).chain([41; 10]) {
+        let step = [(hi[0] - lo[0]) / (n - 1) as f64, (hi[1] - lo[1]) / (n - 1) as f64];
+        let found = (0..n * n)
+            .into_par_iter()
+            .map(|k| {
+                let (x, y) = (lo[0] + (k / n) as f64 * step[0], lo[1] + (k % n) as f64 * step[1]);
+                let c = QuarterCar::new(x.exp(), y.exp()).unwrap();
+                let v = exact_at(&map, x.exp(), y.exp()).unwrap()[&ROADHOLD];
+                (if limit.band_max(&c) <= limit.max_gain { v } else { f64::INFINITY }, x, y)
+            })
+            .reduce(|| (f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a });
+        if found.0 < best.0 {
+            best = found;
+        }
+        lo = [(best.1 - 3.0 * step[0]).max(blo[0]), (best.2 - 3.0 * step[1]).max(blo[1])];
+        hi = [(best.1 + 3.0 * step[0]).min(bhi[0]), (best.2 + 3.0 * step[1]).min(bhi[1])];
+    }
+    let rel = r.optimum.value / best.0 - 1.0;
+    eprintln!(
+        "roadhold with |H1| ≤ {:.4} in the 2 Hz band: {:.10} at ({:.5e}, {:.5e}); scan {:.10}; free {:.10}; {rel:+.2e}",
+        limit.max_gain, r.optimum.value, r.optimum.ks, r.optimum.cs, best.0, free.optimum.value
+    );
+    assert!(rel.abs() < 1e-6, "{rel}");
+    // Simulated refinement refuses them.
+    let mut sim =
+        RefineSpec::new(map, LawRun { law: Control::Skyhook, duration: 60.0 }, &ROADHOLD, false);
+    sim.octave_limits = vec![limit];
+    assert!(
+        refine(&sim)
+            .unwrap_err()
+            .to_string()
+            .starts_with("`octave_limits` = 1 bands is out of range")
+    );
+}
