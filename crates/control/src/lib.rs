@@ -170,6 +170,18 @@ pub trait DamperLaw: Copy + Send + Sync + 'static {
     /// `c v |v|` or a constant offset are not (tested for every registered law).
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64;
 
+    /// The force when the law also reads the spring: `ke` its stiffness and `d = x_s − x_u`
+    /// its deflection, in the same units as the coefficients (the kernel's `dt² k_s / M_s`
+    /// against `dt c / M_s`), so that `ke · d` is a force like the damper's. By default,
+    /// [`DamperLaw::force`], which ignores them. Homogeneous of degree one in each of the
+    /// coefficients (with `ke`) and the velocities (with `ke`): `force_with(α c, β v, α β ke,
+    /// d) = α β force_with(c, v, ke, d)` (tested for every law).
+    #[inline(always)]
+    fn force_with(c: &Coefficients, vs: f64, vu: f64, ke: f64, d: f64) -> f64 {
+        let _ = (ke, d);
+        Self::force(c, vs, vu)
+    }
+
     /// The damping coefficients the law can select: `[c_nom]` for a passive damper, the
     /// floor and ceiling coefficients for a semi-active one (where stability is checked).
     fn extreme_coefficients(c_nom: f64, bounds: Bounds) -> Vec<f64> {
@@ -214,6 +226,7 @@ registry! {
     SkyhookOnOff => laws::SkyhookOnOff,
     GroundhookOnOff => laws::GroundhookOnOff,
     Hybrid => laws::Hybrid,
+    Add => laws::Add,
 }
 
 #[cfg(test)]
@@ -261,6 +274,14 @@ mod tests {
                 };
                 for &vs in &vals {
                     for &vu in &vals {
+                        for (ke, d) in [(2e4, 0.01), (5e3, -0.03), (1e4, 0.0)] {
+                            let want = a * b * law.force_with(&c, vs, vu, ke, d);
+                            assert_eq!(
+                                law.force_with(&scaled, b * vs, b * vu, a * b * ke, d),
+                                want,
+                                "{law} at ({vs}, {vu}, {ke}, {d})"
+                            );
+                        }
                         let want = a * b * law.force(&c, vs, vu);
                         assert_eq!(
                             law.force(&scaled, b * vs, b * vu),

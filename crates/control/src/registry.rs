@@ -93,6 +93,18 @@ impl Control {
         self.dispatch(Force(c, vs, vu))
     }
 
+    /// [`Control::force`] with the spring (see [`DamperLaw::force_with`]).
+    pub fn force_with(self, c: &Coefficients, vs: f64, vu: f64, ke: f64, d: f64) -> f64 {
+        struct Force<'a>(&'a Coefficients, f64, f64, f64, f64);
+        impl WithLaw for Force<'_> {
+            type Output = f64;
+            fn run<L: DamperLaw>(self) -> f64 {
+                L::force_with(self.0, self.1, self.2, self.3, self.4)
+            }
+        }
+        self.dispatch(Force(c, vs, vu, ke, d))
+    }
+
     /// Every law's name, as "a, b or c", for messages.
     pub fn names() -> String {
         let names: Vec<&str> = Control::ALL.iter().map(|c| c.name()).collect();

@@ -41,7 +41,13 @@ fn hybrid_ends_are_skyhook_and_groundhook() {
 /// study's bounds the switch forms differ from the continuous ones.
 #[test]
 fn switch_laws_map_and_reduce_to_passive() {
-    let laws = [Control::Passive, Control::SkyhookOnOff, Control::GroundhookOnOff, Control::Hybrid];
+    let laws = [
+        Control::Passive,
+        Control::SkyhookOnOff,
+        Control::GroundhookOnOff,
+        Control::Hybrid,
+        Control::Add,
+    ];
     let r = map(&laws, Bounds::new(1.0, 1.0).unwrap());
     for m in &r.maps[1..] {
         for (p, c) in r.maps[0].cells.iter().zip(&m.cells) {

@@ -89,7 +89,7 @@ pub(crate) fn suspension<L: DamperLaw, M: Madd>(
     // The laws' forces are products of a coefficient and a velocity (clamped between
     // such products), so `dt / M_s` coefficients times `dt`-scaled velocities give
     // `dt² F / M_s`: both factors are positive.
-    M::madd(ch.ke[l], xs - xu, L::force(&co, ws, wu))
+    M::madd(ch.ke[l], xs - xu, L::force_with(&co, ws, wu, ch.ke[l], xs - xu))
 }
 
 /// One lane's step: from the lane's scaled state `[x_s, x_u, w_s, w_u]` and the road sample

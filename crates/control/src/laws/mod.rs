@@ -1,11 +1,13 @@
 //! The damper laws, one file each.
 
+mod add;
 mod groundhook;
 mod hybrid;
 mod onoff;
 mod passive;
 mod skyhook;
 
+pub use add::Add;
 pub use groundhook::Groundhook;
 pub use hybrid::Hybrid;
 pub use onoff::{GroundhookOnOff, SkyhookOnOff};
