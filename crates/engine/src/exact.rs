@@ -141,11 +141,11 @@ impl Composite {
     }
 
     /// The continuous system with a weighting filter `x_w' = A_w x_w + B_w a_s` appended,
-    /// and the row of its output `a_w = C_w x_w + D_w a_s`.
-    fn weighted(&self, ss: &StateSpace, w: &Weighting) -> (Self, Vec<f64>) {
+    /// `a_s = acc · x` (a row over this system's states), and the row of its output
+    /// `a_w = C_w x_w + D_w a_s`.
+    fn weighted(&self, acc: &[f64], w: &Weighting) -> (Self, Vec<f64>) {
         let f = w.state_space();
         let (n, m) = (self.states(), f.b.len());
-        let (acc, _) = self.row(ss.c_acc, 0.0).expect("acceleration reads no road state");
         let a = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
             (true, true) => self.a[(i, j)],
             (true, false) => 0.0,
@@ -275,7 +275,8 @@ impl<'a> PassiveSolution<'a> {
         }
         let ss = self.car.state_space();
         let sys = Composite::new(&ss.a, &ss.b, &self.road.continuous(), false);
-        let (big, row) = sys.weighted(&ss, &Weighting::wk());
+        let (acc, _) = sys.row(ss.c_acc, 0.0).expect("acceleration reads no road state");
+        let (big, row) = sys.weighted(&acc, &Weighting::wk());
         let sol = self.car.lyapunov(&big.a, &big.q(), &[("a_w", &row)])?;
         let v = big.noise * linalg::quadratic_form(&row, &sol.p);
         Ok(*self.weighted.get_or_init(|| v))
@@ -468,6 +469,20 @@ mod tests {
         (1.5e4, 900.0, 150.0, 20.0, 1.8e5),
     ];
 
+    /// `∫_lo^hi f(x) dx` by composite Simpson in `u = ln x` (`dx = x du`) on `n` intervals:
+    /// the independent quadrature the exact values are checked against.
+    fn simpson_ln(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> f64 {
+        let (u0, u1) = (lo.ln(), hi.ln());
+        let h = (u1 - u0) / n as f64;
+        let g = |u: f64| {
+            let x = u.exp();
+            f(x) * x
+        };
+        let inner: f64 =
+            (1..n).map(|i| g(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+        (g(u0) + g(u1) + inner) * h / 3.0
+    }
+
     fn car((ks, cs, ms, mu, kt): (f64, f64, f64, f64, f64)) -> QuarterCar {
         QuarterCarParams { ms, mu, kt, ks, cs }.build().unwrap()
     }
@@ -538,17 +553,8 @@ mod tests {
             let c = car(p);
             let sol = PassiveSolution::new(c, &road, &search);
             let velocity = |w: f64| q * w * w / (w * w + alpha * alpha);
-            let integrate = |f: &dyn Fn(f64) -> f64| {
-                let (u0, u1, n) = ((1e-5f64).ln(), (1e5f64).ln(), 400_000);
-                let h = (u1 - u0) / n as f64;
-                let g = |u: f64| {
-                    let hz = u.exp();
-                    2.0 * f(hz) * hz
-                };
-                let inner: f64 =
-                    (1..n).map(|i| g(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
-                (g(u0) + g(u1) + inner) * h / 3.0
-            };
+            let integrate =
+                |f: &dyn Fn(f64) -> f64| simpson_ln(&|hz| 2.0 * f(hz), 1e-5, 1e5, 400_000);
             let aw = integrate(&|hz| {
                 let w = 2.0 * PI * hz;
                 wk.magnitude(hz).powi(2) * (w * c.h1(w)).norm_sqr() * velocity(w)
@@ -586,18 +592,8 @@ mod tests {
             for p in CARS {
                 let c = car(p);
                 let sol = PassiveSolution::new(c, &road, &search);
-                let integrate = |f: &dyn Fn(f64) -> f64| {
-                    let (u0, u1, n) = ((1e-4f64).ln(), (1e8f64).ln(), 400_000);
-                    let h = (u1 - u0) / n as f64;
-                    let g = |u: f64| {
-                        let om = u.exp();
-                        f(om) * psd(om) * om
-                    };
-                    let inner: f64 = (1..n)
-                        .map(|i| g(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 })
-                        .sum();
-                    (g(u0) + g(u1) + inner) * h / 3.0
-                };
+                let integrate =
+                    |f: &dyn Fn(f64) -> f64| simpson_ln(&|om| f(om) * psd(om), 1e-4, 1e8, 400_000);
                 let acc = integrate(&|om| (om * om * c.h1(om)).norm_sqr());
                 let aw = integrate(&|om| {
                     wk.magnitude(om / (2.0 * PI)).powi(2) * (om * om * c.h1(om)).norm_sqr()
@@ -774,16 +770,9 @@ mod tests {
             .mean_square(&BODY_DISPLACEMENT_OUT)
             .unwrap()
             .unwrap();
-        let (u0, u1, n) = ((1e-5f64).ln(), (1e5f64).ln(), 200_000);
-        let h = (u1 - u0) / n as f64;
-        let f = |u: f64| {
-            let w = u.exp();
-            car.h1(w).norm_sqr() * road.one_sided_psd(w, 0.0) * w
-        };
-        let inner: f64 =
-            (1..n).map(|i| f(u0 + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 }).sum();
+        let f = |w: f64| car.h1(w).norm_sqr() * road.one_sided_psd(w, 0.0);
         // Below 1e-5 rad/s |H1| = 1 and S_z = 1/a²: the tail is 1e-5 / a².
-        let want = (f(u0) + f(u1) + inner) * h / 3.0 + 1e-5 / 9.0;
+        let want = simpson_ln(&f, 1e-5, 1e5, 200_000) + 1e-5 / 9.0;
         assert!((got / want - 1.0).abs() < 1e-7, "{got} vs {want}");
     }
 
@@ -953,20 +942,9 @@ fn active_with(
     let (acc_ms, tyre_ms, travel_ms, force_ms) =
         (ms_of(&acc_cl), ms_of(&tyre), ms_of(&travel), ms_of(&k));
     // The weighted acceleration: the closed loop with the Wk filter on a_s appended.
-    let w = Weighting::wk();
-    let f = w.state_space();
-    let m = f.b.len();
-    let big = Mat::from_fn(n + m, n + m, |i, j| match (i < n, j < n) {
-        (true, true) => acl[(i, j)],
-        (true, false) => 0.0,
-        (false, true) => f.b[i - n] * acc_cl[j],
-        (false, false) => f.a[(i - n) * m + (j - n)],
-    });
-    let bq = Mat::from_fn(n + m, sys.b.ncols(), |i, j| if i < n { sys.b[(i, j)] } else { 0.0 });
-    let qbig = &bq * bq.transpose();
-    let sig_w = linalg::continuous(&big, &qbig)?;
-    let wrow: Vec<f64> =
-        (0..n + m).map(|j| if j < n { f.d * acc_cl[j] } else { f.c[j - n] }).collect();
+    let closed_sys = Composite { a: acl, ..sys.clone() };
+    let (big, wrow) = closed_sys.weighted(&acc_cl, &Weighting::wk());
+    let sig_w = linalg::continuous(&big.a, &big.q())?;
     let aw_ms = sys.noise * linalg::quadratic_form(&wrow, &sig_w);
     let scale = kt / ((ms + mu) * 9.81);
     Ok(ActiveSolution {

@@ -55,6 +55,18 @@ impl Constraints {
         Ok(())
     }
 
+    /// The objectives the set constraints read.
+    pub fn reads(&self) -> Vec<&'static Objective> {
+        [
+            (self.max_sag.is_some(), &SAG),
+            (self.max_travel.is_some(), &TRAVEL_RMS),
+            (self.max_lift_off.is_some(), &LIFT_OFF),
+        ]
+        .into_iter()
+        .filter_map(|(set, o)| set.then_some(o))
+        .collect()
+    }
+
     /// Whether values (per objective of a physical set) meet every constraint.
     pub fn admits(&self, value: impl Fn(&Objective) -> f64) -> bool {
         self.max_sag.is_none_or(|m| value(&SAG) <= m)

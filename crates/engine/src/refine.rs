@@ -206,11 +206,21 @@ impl Evaluator<'_> {
                 points
                     .par_iter()
                     .map(|&(ks, cs)| {
+                        // Only the objective and what the constraints read: the solution
+                        // computes each on demand.
                         let car = map.vehicle.at(ks, cs).build()?;
-                        let v = PassiveSolution::new(car, &*map.road, &self.search).values()?;
+                        let sol = PassiveSolution::new(car, &*map.road, &self.search);
+                        let read = c
+                            .reads()
+                            .into_iter()
+                            .map(|x| Ok((x.name, sol.value(x)?)))
+                            .collect::<Result<Vec<_>, SimError>>()?;
+                        let of = |x: &Objective| {
+                            read.iter().find(|(n, _)| *n == x.name).map_or(f64::NAN, |r| r.1)
+                        };
                         let bands =
                             self.spec.octave_limits.iter().all(|l| l.band_max(&car) <= l.max_gain);
-                        Ok((v[o], 0.0, c.feasible_exact(&v) && bands))
+                        Ok((sol.value(o)?, 0.0, c.admits(of) && bands))
                     })
                     .collect::<Result<Vec<_>, SimError>>()
             })?;

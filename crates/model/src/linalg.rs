@@ -18,20 +18,7 @@ use crate::ModelError;
 /// # Errors
 /// [`ModelError::SingularLyapunov`] if `A` has eigenvalues `λᵢ + λⱼ = 0`.
 pub fn continuous(a: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>, ModelError> {
-    let n = a.nrows();
-    // vec(A P + P Aᵀ) = (I ⊗ A + A ⊗ I) vec(P), column-major vec.
-    let k = Mat::<f64>::from_fn(n * n, n * n, |r, c| {
-        let (i, j) = (r % n, r / n);
-        let (k, l) = (c % n, c / n);
-        let mut v = 0.0;
-        if j == l {
-            v += a[(i, k)];
-        }
-        if i == k {
-            v += a[(j, l)];
-        }
-        v
-    });
+    let k = kronecker_sum(a);
     solve_vec(&k, q, -1.0)
 }
 
@@ -142,10 +129,10 @@ pub fn continuous_guarded(
     Ok(if worst(&balanced) < worst(&plain) { balanced } else { plain })
 }
 
-/// The 2-norm condition number of `I ⊗ A + A ⊗ I`, from its singular values.
-fn kronecker_condition(a: &Mat<f64>) -> f64 {
+/// `I ⊗ A + A ⊗ I`: `vec(A P + P Aᵀ) = (I ⊗ A + A ⊗ I) vec(P)`, column-major `vec`.
+fn kronecker_sum(a: &Mat<f64>) -> Mat<f64> {
     let n = a.nrows();
-    let k = Mat::<f64>::from_fn(n * n, n * n, |r, c| {
+    Mat::<f64>::from_fn(n * n, n * n, |r, c| {
         let (i, j) = (r % n, r / n);
         let (k, l) = (c % n, c / n);
         let mut v = 0.0;
@@ -156,7 +143,12 @@ fn kronecker_condition(a: &Mat<f64>) -> f64 {
             v += a[(j, l)];
         }
         v
-    });
+    })
+}
+
+/// The 2-norm condition number of `I ⊗ A + A ⊗ I`, from its singular values.
+fn kronecker_condition(a: &Mat<f64>) -> f64 {
+    let k = kronecker_sum(a);
     match k.singular_values() {
         Ok(s) if !s.is_empty() && s[s.len() - 1] > 0.0 => s[0] / s[s.len() - 1],
         _ => f64::INFINITY,

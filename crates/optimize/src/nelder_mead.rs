@@ -110,14 +110,8 @@ impl NelderMead {
     ) -> Result<NmInfo<N>, P::Error> {
         assert!((0..N).all(|i| lo[i] <= hi[i]), "an empty box");
         assert!(self.step > 0.0 && self.x_tol > 0.0 && self.f_tol > 0.0);
-        let clip = |mut x: [f64; N]| {
-            for i in 0..N {
-                x[i] = x[i].clamp(lo[i], hi[i]);
-            }
-            x
-        };
         let mut run = Run { problem, evaluations: 0, batches: 0, lo, hi };
-        let mut best = (clip(x0), f64::INFINITY);
+        let mut best = (run.clip(x0), f64::INFINITY);
         let (mut iterations, mut restarts) = (0, 0);
         let termination = loop {
             let (found, its, out_of_budget) = self.descend(&mut run, best.0)?;
