@@ -1024,8 +1024,25 @@ fn simulate(
     let solution = PassiveSolution::new(car, &*params.road, &search);
     // An exact value outside the range where it is accurate is left out, not fatal: the
     // simulation does not depend on it.
-    let exact = |o| -> Result<Option<f64>, SimError> {
-        if args.control.is_semi_active() { Ok(None) } else { Ok(solution.value(o).ok()) }
+    // The LQR car is linear too: its closed loop's exact values (Lyapunov) on a physical road.
+    let active = (args.control == Control::ActiveLqr && params.road.physical())
+        .then(|| ridemap_engine::exact::active_lqr(&car, &*params.road))
+        .transpose()?;
+    let exact = |o: &ridemap_engine::objectives::Objective| -> Result<Option<f64>, SimError> {
+        use ridemap_engine::objectives::{ACC_RMS, ACC_W_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
+        match (args.control, &active) {
+            (Control::Passive, _) => Ok(solution.value(o).ok()),
+            (Control::ActiveLqr, Some(a)) => Ok([
+                (&ACC_RMS, a.acc_rms),
+                (&ACC_W_RMS, a.acc_w_rms),
+                (&TRAVEL_RMS, a.travel_rms),
+                (&TYRE_LOAD_RMS, a.tyre_load_rms),
+            ]
+            .into_iter()
+            .find(|(x, _)| x.name == o.name)
+            .map(|(_, v)| v)),
+            _ => Ok(None),
+        }
     };
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();

@@ -116,7 +116,8 @@ impl Bounds {
     }
 }
 
-/// Coefficients of one damper (N·s/m): nominal, floor and ceiling values.
+/// Coefficients of one damper (N·s/m): nominal, floor and ceiling values; and what the laws
+/// that read more than the velocities need: the spring's stiffness and the feedback gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Coefficients {
     /// Nominal coefficient `c_nom` (also `C_sky` and `C_ground`).
@@ -127,6 +128,13 @@ pub struct Coefficients {
     pub high: f64,
     /// The `hybrid` law's blend `α` (dimensionless: the kernel's scaling leaves it).
     pub alpha: f64,
+    /// The spring's stiffness `k_s`, N/m (0 unless set with [`Coefficients::with_spring`]).
+    pub spring: f64,
+    /// Full-state feedback gains for the laws with [`LawInfo::feedback`]: the active force
+    /// `u = −(g₀ d + g₁ t + g₂ v_s + g₃ v_u + g₄ z)` over the [`Sensed`] travel `d`, tyre
+    /// deflection `t`, velocities and road height `z`; N/m for the positions, N·s/m for the
+    /// velocities. Zero unless set with [`Coefficients::with_gains`].
+    pub gains: [f64; 5],
 }
 
 impl Coefficients {
@@ -137,7 +145,50 @@ impl Coefficients {
             low: bounds.floor * c_nom,
             high: bounds.ceiling * c_nom,
             alpha: bounds.alpha,
+            spring: 0.0,
+            gains: [0.0; 5],
         }
+    }
+
+    /// The same coefficients with the spring's stiffness `k_s` (N/m).
+    pub fn with_spring(self, ks: f64) -> Self {
+        Self { spring: ks, ..self }
+    }
+
+    /// The same coefficients with feedback gains (see [`Coefficients::gains`]).
+    pub fn with_gains(self, gains: [f64; 5]) -> Self {
+        Self { gains, ..self }
+    }
+
+    /// The feedback force `u = −(g₀ d + g₁ t + g₂ v_s + g₃ v_u + g₄ z)` of the gains.
+    #[inline(always)]
+    pub fn feedback(&self, s: &Sensed) -> f64 {
+        let g = &self.gains;
+        -(g[0] * s.travel + g[1] * s.tyre + g[2] * s.vs + g[3] * s.vu + g[4] * s.road)
+    }
+}
+
+/// What a law may read of the car and the road at an instant besides the velocities: the
+/// spring's deflection, the tyre's and the road height, m (the kernel's positions are not
+/// scaled).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensed {
+    /// Body velocity `v_s` (in the kernel's units, `dt v_s`).
+    pub vs: f64,
+    /// Wheel velocity `v_u` (in the kernel's units, `dt v_u`).
+    pub vu: f64,
+    /// Suspension travel `d = x_s − x_u`.
+    pub travel: f64,
+    /// Tyre deflection `t = x_u − z`.
+    pub tyre: f64,
+    /// Road height `z` under the wheel.
+    pub road: f64,
+}
+
+impl Sensed {
+    /// The velocities alone (deflections and road zero), for one-off evaluations.
+    pub fn velocities(vs: f64, vu: f64) -> Self {
+        Self { vs, vu, ..Self::default() }
     }
 }
 
@@ -153,6 +204,9 @@ pub struct LawInfo {
     /// Simulated time per run the study used for this law when it differs from the
     /// map's duration (the study ran Groundhook 1200 s against 600 s for the others), s.
     pub study_duration: Option<f64>,
+    /// Whether the law reads the feedback [`Coefficients::gains`], which the engine designs
+    /// at every point (the LQR of the active car).
+    pub feedback: bool,
 }
 
 /// A damper law as a type, for monomorphised kernels. Implement it in a file of its own
@@ -170,16 +224,17 @@ pub trait DamperLaw: Copy + Send + Sync + 'static {
     /// `c v |v|` or a constant offset are not (tested for every registered law).
     fn force(c: &Coefficients, vs: f64, vu: f64) -> f64;
 
-    /// The force when the law also reads the spring: `ke` its stiffness and `d = x_s − x_u`
-    /// its deflection, in the same units as the coefficients (the kernel's `dt² k_s / M_s`
-    /// against `dt c / M_s`), so that `ke · d` is a force like the damper's. By default,
-    /// [`DamperLaw::force`], which ignores them. Homogeneous of degree one in each of the
-    /// coefficients (with `ke`) and the velocities (with `ke`): `force_with(α c, β v, α β ke,
-    /// d) = α β force_with(c, v, ke, d)` (tested for every law).
+    /// The force when the law reads more than the velocities: the spring's deflection, the
+    /// tyre's, the road, and the coefficients' spring and gains. By default,
+    /// [`DamperLaw::force`], which ignores them. In the kernel's units the spring and the
+    /// position gains are `dt² k / M_s` against the damping's `dt c / M_s` (so that `k d` is
+    /// a force like the damper's), the positions unscaled: the force must be homogeneous of
+    /// degree one in the damping coefficients (with the spring and every gain) and in the
+    /// velocities (with the spring and the position gains), `force_with(α c, β v; α β k,
+    /// α β g_x, α g_v) = α β force_with(c, v; k, g)` (tested for every law).
     #[inline(always)]
-    fn force_with(c: &Coefficients, vs: f64, vu: f64, ke: f64, d: f64) -> f64 {
-        let _ = (ke, d);
-        Self::force(c, vs, vu)
+    fn force_with(c: &Coefficients, s: &Sensed) -> f64 {
+        Self::force(c, s.vs, s.vu)
     }
 
     /// The damping coefficients the law can select: `[c_nom]` for a passive damper, the
@@ -227,6 +282,8 @@ registry! {
     GroundhookOnOff => laws::GroundhookOnOff,
     Hybrid => laws::Hybrid,
     Add => laws::Add,
+    ClippedLqr => laws::ClippedLqr,
+    ActiveLqr => laws::ActiveLqr,
 }
 
 #[cfg(test)]
@@ -265,21 +322,30 @@ mod tests {
         for law in Control::ALL {
             for (a, b) in [(0.25, 8.0), (1024.0, 1.0 / 64.0), (2.0f64.powi(-30), 2.0f64.powi(-12))]
             {
-                let c = Coefficients::new(1000.0, Bounds::default());
+                let c = Coefficients::new(1000.0, Bounds::default())
+                    .with_spring(2e4)
+                    .with_gains([1.5e4, -3e3, 2e3, -700.0, 4e2]);
+                let g = c.gains;
                 let scaled = Coefficients {
                     nominal: a * c.nominal,
                     low: a * c.low,
                     high: a * c.high,
-                    alpha: c.alpha,
+                    spring: a * b * c.spring,
+                    gains: [a * b * g[0], a * b * g[1], a * g[2], a * g[3], a * b * g[4]],
+                    ..c
                 };
                 for &vs in &vals {
                     for &vu in &vals {
-                        for (ke, d) in [(2e4, 0.01), (5e3, -0.03), (1e4, 0.0)] {
-                            let want = a * b * law.force_with(&c, vs, vu, ke, d);
+                        for (travel, tyre, road) in
+                            [(0.01, -0.002, 0.03), (-0.03, 0.004, -0.5), (0.0, 0.0, 0.0)]
+                        {
+                            let s = Sensed { vs, vu, travel, tyre, road };
+                            let want = a * b * law.force_with(&c, &s);
+                            let s = Sensed { vs: b * vs, vu: b * vu, ..s };
                             assert_eq!(
-                                law.force_with(&scaled, b * vs, b * vu, a * b * ke, d),
+                                law.force_with(&scaled, &s),
                                 want,
-                                "{law} at ({vs}, {vu}, {ke}, {d})"
+                                "{law} at ({vs}, {vu}, {travel}, {tyre}, {road})"
                             );
                         }
                         let want = a * b * law.force(&c, vs, vu);

@@ -31,7 +31,7 @@ macro_rules! registry {
 
 pub(crate) use registry;
 
-use crate::{Bounds, Coefficients, Control, DamperLaw, LawInfo, WithLaw};
+use crate::{Bounds, Coefficients, Control, DamperLaw, LawInfo, Sensed, WithLaw};
 
 impl Control {
     /// The law's registry information.
@@ -93,16 +93,21 @@ impl Control {
         self.dispatch(Force(c, vs, vu))
     }
 
-    /// [`Control::force`] with the spring (see [`DamperLaw::force_with`]).
-    pub fn force_with(self, c: &Coefficients, vs: f64, vu: f64, ke: f64, d: f64) -> f64 {
-        struct Force<'a>(&'a Coefficients, f64, f64, f64, f64);
+    /// [`Control::force`] with what else the law reads (see [`DamperLaw::force_with`]).
+    pub fn force_with(self, c: &Coefficients, s: &Sensed) -> f64 {
+        struct Force<'a>(&'a Coefficients, &'a Sensed);
         impl WithLaw for Force<'_> {
             type Output = f64;
             fn run<L: DamperLaw>(self) -> f64 {
-                L::force_with(self.0, self.1, self.2, self.3, self.4)
+                L::force_with(self.0, self.1)
             }
         }
-        self.dispatch(Force(c, vs, vu, ke, d))
+        self.dispatch(Force(c, s))
+    }
+
+    /// Whether the law reads the feedback gains (see [`LawInfo::feedback`]).
+    pub fn needs_gains(self) -> bool {
+        self.info().feedback
     }
 
     /// Every law's name, as "a, b or c", for messages.

@@ -8,7 +8,7 @@ use ridemap_control::{Bounds, Control};
 use ridemap_integrators::{LANES, LaneBatch, Mode, OutputSet, Scheme};
 use ridemap_roads::{RoadModel, WhiteRoad};
 
-use crate::drive::{BLOCK, Replay, advance, for_each_block};
+use crate::drive::{BLOCK, Replay, advance, for_each_block, lane_batch};
 use crate::error::{SimError, invalid};
 use crate::parallel::Parallelism;
 use crate::spec::Vehicle;
@@ -84,23 +84,24 @@ pub fn run(
             (1e2 * 1e3f64.powf(t), 1e5 * 1e-3f64.powf(t))
         })
         .collect();
-    let plant = Vehicle::default().plant();
     let mut road = vec![0.0; BLOCK];
-    WhiteRoad::new(0.01)?.stream(1, 0, dt).fill(&mut road);
+    let white = WhiteRoad::new(0.01)?;
+    white.stream(1, 0, dt).fill(&mut road);
     parallelism.install(|| {
         let threads = rayon::current_num_threads().max(1);
         let per = points.div_ceil(threads).div_ceil(LANES) * LANES;
         let mut batches: Vec<LaneBatch> = pts
             .chunks(per)
             .map(|c| {
-                let mut b = LaneBatch::new(plant, c, Bounds::default(), dt);
+                let mut b =
+                    lane_batch(Vehicle::default(), c, control, Bounds::default(), dt, &white)?;
                 b.set_outputs(outputs);
                 if let Some(d) = record {
                     b.record_every(d);
                 }
-                b
+                Ok(b)
             })
-            .collect();
+            .collect::<Result<_, SimError>>()?;
         let mode = if record.is_some() { Mode::RECORD } else { Mode::ACCUMULATE };
         let pass = |batches: &mut [LaneBatch], steps: u64| {
             batches.par_iter_mut().for_each(|b| {
@@ -121,12 +122,12 @@ pub fn run(
         let t0 = Instant::now();
         pass(&mut batches, steps);
         let seconds = t0.elapsed().as_secs_f64();
-        BenchInfo {
+        Ok(BenchInfo {
             points,
             steps,
             seconds,
             lane_steps_per_s: points as f64 * steps as f64 / seconds,
             threads,
-        }
-    })
+        })
+    })?
 }

@@ -20,10 +20,10 @@ use std::time::Instant;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode};
+use ridemap_integrators::{IntegratorError, LANES, Mode};
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::drive::{SharedRoad, drive, for_each_block};
+use crate::drive::{SharedRoad, drive, for_each_block, lane_batch};
 use crate::error::SimError;
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
 use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
@@ -455,7 +455,7 @@ impl LawJob {
         let norm = 1.0 / (self.steps as f64 * p.road.reference_psd(p.dt));
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
-        let mut batch = [LaneBatch::new(self.vehicle.plant(), pts, p.bounds, p.dt)];
+        let mut batch = [lane_batch(self.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
         batch[0].record_every(self.plan.decimation);
         batch[0].reserve_records((self.steps / self.plan.decimation as u64) as usize + 1);
         let laws = [p.control];

@@ -8,9 +8,38 @@
 //! [`advance`] is the single place where a law value becomes the kernel's type. Block
 //! boundaries change no bit: the kernel and the recorder are streaming.
 
-use ridemap_control::{Control, DamperLaw, WithLaw};
+use ridemap_control::{Bounds, Control, DamperLaw, WithLaw};
 use ridemap_integrators::{LaneBatch, Mode, RoadRow, Scheme};
 use ridemap_roads::{RoadModel, SampleStream};
+
+use crate::error::SimError;
+use crate::exact::lqr_feedback;
+use crate::spec::Vehicle;
+
+/// A batch at rest for the points `(k_s, c_nom)` of `law`, with the feedback gains the law
+/// reads designed at every point for `road` (see [`lqr_feedback`]): every simulation's
+/// batch is made here.
+///
+/// # Errors
+/// A point whose car is invalid, or a design that fails.
+pub(crate) fn lane_batch(
+    vehicle: Vehicle,
+    pts: &[(f64, f64)],
+    law: Control,
+    bounds: Bounds,
+    dt: f64,
+    road: &dyn RoadModel,
+) -> Result<LaneBatch, SimError> {
+    let mut batch = LaneBatch::new(vehicle.plant(), pts, bounds, dt);
+    if law.needs_gains() {
+        let gains = pts
+            .iter()
+            .map(|&(ks, cs)| lqr_feedback(&vehicle.at(ks, cs).build()?, road))
+            .collect::<Result<Vec<_>, SimError>>()?;
+        batch.set_gains(&gains);
+    }
+    Ok(batch)
+}
 
 /// Steps per block of road: a block (16 KB of shared samples, 256 KB of per-lane rows)
 /// stays in a core's cache while the batches [`drive`] advances over it read it (the

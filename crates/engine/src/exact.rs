@@ -694,6 +694,54 @@ mod tests {
         assert!(active_lqr(&car(CARS[0]), &WhiteRoad::new(0.01).unwrap()).is_err());
     }
 
+    /// The `clipped-lqr` gains. The LQR gain does not depend on the disturbance, and the
+    /// white displacement road's absolute design and the velocity-white road's relative one
+    /// have the same `A`, input and cost (the tyre's `E[z²]` aside): so their gains agree,
+    /// written over the kernel's `d, t, v_s, v_u`, while only the white road's reads `z`
+    /// (`g₄ = g₁`: the force reads `x_u`). With a cut-off, the gains tend to the
+    /// velocity-white road's as it goes to 0. A bank road falls back to the velocity-white
+    /// design. And the feedback matrix of the velocity-white gains is the LQR's closed loop:
+    /// its eigenvalues are those of the composite's `A − B_u K`.
+    #[test]
+    fn clipped_lqr_gains_across_roads() {
+        for p in CARS {
+            let c = car(p);
+            let white = lqr_feedback(&c, &WhiteRoad::new(0.01).unwrap()).unwrap();
+            let vw = Iso8608Road::class('C', 80.0 / 3.6, 0.0).unwrap();
+            let vel = lqr_feedback(&c, &vw).unwrap();
+            let scale = vel.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            for k in 0..4 {
+                assert!((white[k] - vel[k]).abs() < 1e-9 * scale, "{p:?} gain {k}");
+            }
+            assert_eq!((white[4], vel[4]), (white[1], 0.0));
+            let near =
+                lqr_feedback(&c, &Iso8608Road::class('C', 80.0 / 3.6, 1e-7).unwrap()).unwrap();
+            for k in 0..5 {
+                assert!(
+                    (near[k] - vel[k]).abs() < 1e-4 * scale,
+                    "{p:?} gain {k}: {near:?} vs {vel:?}"
+                );
+            }
+            let bank = Iso8608Road::custom(256e-6, 2.5, 80.0 / 3.6, 0.0).unwrap();
+            assert_eq!(lqr_feedback(&c, &bank).unwrap(), vel);
+            let lqr = active_lqr(&c, &vw).unwrap();
+            let mut want: Vec<f64> = eigen_moduli(&feedback_matrix(&c, &vel));
+            let d = design(&c, &vw.continuous(), Some(lqr.gains.clone())).unwrap();
+            let n = d.sys.states();
+            let acl = Mat::from_fn(n, n, |i, j| d.sys.a[(i, j)] - d.bu[i] * d.k[j]);
+            let mut got = eigen_moduli(&acl);
+            want.sort_by(f64::total_cmp);
+            got.sort_by(f64::total_cmp);
+            for (a, b) in got.iter().zip(&want) {
+                assert!((a / b - 1.0).abs() < 1e-9, "{p:?}: {got:?} vs {want:?}");
+            }
+        }
+    }
+
+    fn eigen_moduli(a: &Mat<f64>) -> Vec<f64> {
+        a.eigenvalues().unwrap().iter().map(|l| l.norm()).collect()
+    }
+
     fn params((ks, cs, ms, mu, kt): (f64, f64, f64, f64, f64)) -> QuarterCarParams {
         QuarterCarParams { ms, mu, kt, ks, cs }
     }
@@ -855,20 +903,27 @@ pub fn active_lqr(car: &QuarterCar, road: &dyn RoadModel) -> Result<ActiveSoluti
     active_with(car, road, None)
 }
 
-/// The closed loop of `car` on `road` with the LQR gains, or with `gains` given (the same
-/// composite state), and its objectives.
-fn active_with(
+/// The LQR car's design: the composite of the undamped car and the road filter, the force's
+/// input column, the gains, and the rows of the cost's outputs.
+struct Design {
+    sys: Composite,
+    bu: Vec<f64>,
+    k: Vec<f64>,
+    iterations: usize,
+    acc: Vec<f64>,
+    tyre: Vec<f64>,
+    travel: Vec<f64>,
+}
+
+/// The gains of the LQR car on the road `f` (its `C_r` and `A_r`; the noise does not
+/// change them), or `gains` given (the same composite state). On a road with feed-through
+/// (the white displacement road) the composite is absolute and the tyre deflection's
+/// `E[z²]`, which no feedback changes, drops out of the cost: the gains stay finite.
+fn design(
     car: &QuarterCar,
-    road: &dyn RoadModel,
+    f: &ShapingFilter,
     gains: Option<Vec<f64>>,
-) -> Result<ActiveSolution, SimError> {
-    if !road.physical() {
-        return Err(invalid(
-            "road",
-            road.name(),
-            "must be a physical road for active-lqr (on the white displacement road its cost is infinite)",
-        ));
-    }
+) -> Result<Design, SimError> {
     let (ms, mu, kt, ks) = (car.ms(), car.mu(), car.kt(), car.ks());
     // The open-loop car without damper.
     let rows: [[f64; 4]; 4] = [
@@ -879,7 +934,7 @@ fn active_with(
     ];
     let a0 = Mat::from_fn(4, 4, |i, j| rows[i][j]);
     let b0 = [0.0, 0.0, 0.0, kt / mu];
-    let sys = Composite::new(&a0, &b0, &road.continuous(), false);
+    let sys = Composite::new(&a0, &b0, f, false);
     let n = sys.states();
     let bu: Vec<f64> =
         (0..n).map(|i| [0.0, 0.0, -1.0 / ms, 1.0 / mu].get(i).copied().unwrap_or(0.0)).collect();
@@ -935,6 +990,78 @@ fn active_with(
             }
         }
     }
+    Ok(Design { sys, bu, k, iterations, acc, tyre, travel })
+}
+
+/// The `clipped-lqr` law's gains at `car`'s spring on `road`: the LQR car's gains (those of
+/// [`active_lqr`]) written over what the kernel's law reads, `u = −(g₀ d + g₁ t + g₂ v_s +
+/// g₃ v_u + g₄ z)` with travel `d = x_s − x_u`, tyre deflection `t = x_u − z` and road
+/// height `z` (see `ridemap_control::Coefficients::gains`).
+///
+/// - On the white displacement road the design is in absolute coordinates, `u = −K x`,
+///   the tyre deflection's `E[z²]` dropped from the cost (no feedback changes it): `g₄ =
+///   g₁`, so the force reads `x_u` and not the white sample.
+/// - On the velocity-white ISO 8608 road (cut-off 0) the road has no state the cost reads:
+///   `g₄ = 0`; with a cut-off the road's one state is `z`, read directly.
+/// - A road of another waviness is a bank of states the law cannot see: there the gains are
+///   the velocity-white road's, the textbook design model (which needs no road state).
+///
+/// # Errors
+/// A Lyapunov solve that fails.
+pub fn lqr_feedback(car: &QuarterCar, road: &dyn RoadModel) -> Result<[f64; 5], SimError> {
+    let d = design(car, &road.continuous(), None)?;
+    let k = &d.k;
+    let base = [k[0], k[0] + k[1], k[2], k[3]];
+    match (d.sys.relative, &d.sys.c_road[..]) {
+        // u = −(K₀ x_s + K₁ x_u + …), x_s = d + t + z, x_u = t + z.
+        (false, []) => Ok([base[0], base[1], base[2], base[3], base[1]]),
+        // u = −(K₀ (x_s − z) + K₁ (x_u − z) + … + K₄ ξ), z = c ξ.
+        (true, []) => Ok([base[0], base[1], base[2], base[3], 0.0]),
+        (true, &[c]) if c != 0.0 => Ok([base[0], base[1], base[2], base[3], k[4] / c]),
+        _ => {
+            let velocity_white =
+                ridemap_roads::Iso8608Road::class('C', 20.0, 0.0).expect("a valid road");
+            lqr_feedback(car, &velocity_white)
+        }
+    }
+}
+
+/// The state matrix of `car` (its spring, masses and tyre; not its damper) with the active
+/// force `u = −(g₀ d + g₁ t + g₂ v_s + g₃ v_u + g₄ z)` in absolute coordinates `[x_s, x_u,
+/// v_s, v_u]`, the road an input: `M_s a_s = −k_s d − u`, `M_u a_u = k_s d + u − k_t x_u`
+/// (+ `k_t z`).
+pub fn feedback_matrix(car: &QuarterCar, g: &[f64; 5]) -> Mat<f64> {
+    let (ms, mu, kt, ks) = (car.ms(), car.mu(), car.kt(), car.ks());
+    // −u over [x_s, x_u, v_s, v_u]: d = x_s − x_u, t = x_u − z.
+    let minus_u = [g[0], g[1] - g[0], g[2], g[3]];
+    let rows: [[f64; 4]; 4] = [
+        [0.0, 0.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0, 1.0],
+        std::array::from_fn(|j| ([-ks, ks, 0.0, 0.0][j] + minus_u[j]) / ms),
+        std::array::from_fn(|j| ([ks, -ks - kt, 0.0, 0.0][j] - minus_u[j]) / mu),
+    ];
+    Mat::from_fn(4, 4, |i, j| rows[i][j])
+}
+
+/// The closed loop of `car` on `road` with the LQR gains, or with `gains` given (the same
+/// composite state), and its objectives.
+fn active_with(
+    car: &QuarterCar,
+    road: &dyn RoadModel,
+    gains: Option<Vec<f64>>,
+) -> Result<ActiveSolution, SimError> {
+    if !road.physical() {
+        return Err(invalid(
+            "road",
+            road.name(),
+            "must be a physical road for active-lqr (on the white displacement road its cost is infinite)",
+        ));
+    }
+    let (ms, mu, kt) = (car.ms(), car.mu(), car.kt());
+    let Design { sys, bu, k, iterations, acc, tyre, travel } =
+        design(car, &road.continuous(), gains)?;
+    let n = sys.states();
+    let closed = |k: &[f64]| Mat::from_fn(n, n, |i, j| sys.a[(i, j)] - bu[i] * k[j]);
     let acl = closed(&k);
     let sigma = linalg::continuous(&acl, &sys.q())?;
     let ms_of = |c: &[f64]| sys.noise * linalg::quadratic_form(c, &sigma);

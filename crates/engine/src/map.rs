@@ -5,7 +5,6 @@
 use std::time::Instant;
 
 use ridemap_control::Control;
-use ridemap_integrators::stability;
 use ridemap_model::PeakSearch;
 use ridemap_optimize::Grid;
 
@@ -17,7 +16,7 @@ use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::{ObjectiveSet, PerObjective, for_road};
 use crate::physical::{self, PhysicalJob};
-use crate::simulate::{check_transient, prepare};
+use crate::simulate::{check_law, check_transient, prepare};
 use crate::spec::{LawRun, MapSpec, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
@@ -196,7 +195,7 @@ impl MapPlan {
         for &(ks, cs) in &cells {
             let c = spec.vehicle.at(ks, cs).build()?;
             for run in &spec.laws {
-                stability::check(&c, run.law, spec.bounds, spec.scheme, spec.dt)?;
+                check_law(&c, run.law, spec.bounds, spec.scheme, spec.dt, &*spec.road)?;
             }
             exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
         }

@@ -22,11 +22,11 @@
 use std::time::Instant;
 
 use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, OutputSet};
+use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet};
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
 use crate::cells::{CellEstimate, Timing};
-use crate::drive::{BLOCK, SharedRoad, drive};
+use crate::drive::{BLOCK, SharedRoad, drive, lane_batch};
 use crate::error::{SimError, invalid};
 use crate::objectives::{
     Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
@@ -207,7 +207,7 @@ impl PhysicalJob {
     ) -> Result<(Vec<[f64; 4]>, Timing), SimError> {
         let p = &self.params;
         let (mut simulate_s, mut weighting_s) = (0.0, 0.0);
-        let mut batch = [LaneBatch::new(self.vehicle.plant(), pts, p.bounds, p.dt)];
+        let mut batch = [lane_batch(self.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
         batch[0].set_outputs(OutputSet::Physical);
         batch[0].record_every(self.factor);
         batch[0].reserve_records((CHUNK / self.factor as u64) as usize + 1);

@@ -3,11 +3,14 @@
 //! errors over runs.
 
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, stability};
+use ridemap_control::{Bounds, Control};
+use ridemap_integrators::{IntegratorError, LANES, Mode, N_OUTPUTS, Scheme, stability};
+use ridemap_model::QuarterCar;
+use ridemap_roads::RoadModel;
 
-use crate::drive::{SharedRoad, drive};
+use crate::drive::{SharedRoad, drive, lane_batch};
 use crate::error::{SimError, invalid};
-use crate::exact::Transient;
+use crate::exact::{Transient, feedback_matrix, lqr_feedback};
 use crate::objectives::{Objective, PerObjective, STUDY};
 use crate::physical::{MIN_DURATION, PhysicalJob};
 use crate::spec::{BurnIn, SimParams, Vehicle};
@@ -141,6 +144,28 @@ const BATCH_LANES: usize = 8 * LANES;
 /// over the points (covariance within 1e-3 of stationary; on a physical road also the
 /// road filter's and the Wk filter's own), at most 10 % of the duration.
 ///
+/// Checks that `scheme` at `dt` is stable at the point of `car` for `law`: at every damping
+/// coefficient the law can select, and for an active law (feedback, not semi-active) on its
+/// closed loop with the gains designed for `road`.
+///
+/// # Errors
+/// An unstable scheme, naming the point; a design that fails.
+pub(crate) fn check_law(
+    car: &QuarterCar,
+    law: Control,
+    bounds: Bounds,
+    scheme: Scheme,
+    dt: f64,
+    road: &dyn RoadModel,
+) -> Result<(), SimError> {
+    stability::check(car, law, bounds, scheme, dt)?;
+    if law.needs_gains() && !law.is_semi_active() {
+        let a = feedback_matrix(car, &lqr_feedback(car, road)?);
+        stability::check_closed_loop(&a, (car.ks(), car.cs()), scheme, dt)?;
+    }
+    Ok(())
+}
+
 /// # Errors
 /// Invalid settings or parameters; an unstable scheme at a point.
 pub fn prepare(
@@ -152,7 +177,7 @@ pub fn prepare(
     let mut settle: f64 = 0.0;
     for &(ks, cs) in points {
         let c = vehicle.at(ks, cs).build()?;
-        stability::check(&c, params.control, params.bounds, params.scheme, params.dt)?;
+        check_law(&c, params.control, params.bounds, params.scheme, params.dt, &*params.road)?;
         if params.burn_in == BurnIn::Auto {
             settle = settle.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
         }
@@ -206,18 +231,26 @@ pub fn simulate(
     // A task keeps what the estimates need of its batch: each lane's sums, and whether its
     // state stayed finite.
     let run_task = |&(b, r): &(usize, usize)| {
-        let mut batch = [LaneBatch::new(vehicle.plant(), batches[b], params.bounds, params.dt)];
+        let mut batch = [lane_batch(
+            vehicle,
+            batches[b],
+            params.control,
+            params.bounds,
+            params.dt,
+            &*params.road,
+        )?];
         let mut feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
         let laws = [params.control];
         drive(&mut feed, &mut batch, &laws, params.scheme, burn_steps, Mode::STEP);
         drive(&mut feed, &mut batch, &laws, params.scheme, steps, Mode::ACCUMULATE);
         let [batch] = batch;
-        (0..batch.len())
+        Ok((0..batch.len())
             .map(|l| (batch.sums(l), batch.state(l).iter().all(|v| v.is_finite())))
-            .collect::<Vec<_>>()
+            .collect::<Vec<_>>())
     };
-    let done: Vec<Vec<([f64; N_OUTPUTS], bool)>> =
-        params.parallelism.install(|| tasks.par_iter().map(run_task).collect())?;
+    let done: Vec<Vec<([f64; N_OUTPUTS], bool)>> = params
+        .parallelism
+        .install(|| tasks.par_iter().map(run_task).collect::<Result<_, SimError>>())??;
     let norm = 1.0 / (steps as f64 * params.road.reference_psd(params.dt));
     let mut out = Vec::with_capacity(points.len());
     for (b, pts) in batches.iter().enumerate() {

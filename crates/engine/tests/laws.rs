@@ -47,6 +47,7 @@ fn switch_laws_map_and_reduce_to_passive() {
         Control::GroundhookOnOff,
         Control::Hybrid,
         Control::Add,
+        Control::ClippedLqr,
     ];
     let r = map(&laws, Bounds::new(1.0, 1.0).unwrap());
     for m in &r.maps[1..] {
@@ -66,6 +67,26 @@ fn switch_laws_map_and_reduce_to_passive() {
     assert!(differ);
 }
 
+/// `runs` runs × 30 s of RK4 at one point on `road`.
+fn simulate_rk4(
+    law: Control,
+    runs: usize,
+    road: std::sync::Arc<dyn ridemap_engine::roads::RoadModel>,
+    point: (f64, f64),
+) -> ridemap_engine::SimInfo {
+    use ridemap_engine::integrators::Scheme;
+    use ridemap_engine::{SimParams, Vehicle, simulate};
+    let params = SimParams {
+        control: law,
+        runs,
+        duration: 30.0,
+        scheme: Scheme::Rk4,
+        road,
+        ..SimParams::default()
+    };
+    simulate(Vehicle::default(), &[point], &params).unwrap()
+}
+
 /// `active-lqr` (exact) is no worse than any semi-active law on its own quadratic cost
 /// `J = E[a_s²] + E[(k_t (x_u − z)/M_s)²] + E[(k_s (x_s − x_u)/M_s)²]` at the same point:
 /// each law's `J` from its simulated per-run mean squares (class C at 80 km/h, 10 runs ×
@@ -73,11 +94,10 @@ fn switch_laws_map_and_reduce_to_passive() {
 #[test]
 fn active_lqr_is_no_worse_than_any_semi_active_law() {
     use ridemap_engine::exact::{active_cost, active_lqr};
-    use ridemap_engine::integrators::Scheme;
+    use ridemap_engine::mean_se;
     use ridemap_engine::model::QuarterCar;
     use ridemap_engine::objectives::{ACC_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
     use ridemap_engine::roads::Iso8608Road;
-    use ridemap_engine::{SimParams, Vehicle, mean_se, simulate};
     use std::sync::Arc;
     let road = Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap());
     for (ks, cs) in [(2e4, 1500.0), (1e4, 600.0)] {
@@ -86,15 +106,7 @@ fn active_lqr_is_no_worse_than_any_semi_active_law() {
         let scale = car.kt() / ((car.ms() + car.mu()) * 9.81);
         for law in Control::ALL.into_iter().filter(|l| l.is_semi_active()).chain([Control::Passive])
         {
-            let params = SimParams {
-                control: law,
-                runs: 10,
-                duration: 30.0,
-                scheme: Scheme::Rk4,
-                road: road.clone(),
-                ..SimParams::default()
-            };
-            let info = simulate(Vehicle::default(), &[(ks, cs)], &params).unwrap();
+            let info = simulate_rk4(law, 10, road.clone(), (ks, cs));
             let e = &info.points[0].estimates;
             let per = |o| e[o].as_ref().unwrap().per_run.clone();
             let (acc, tyre, travel) = (per(&ACC_RMS), per(&TYRE_LOAD_RMS), per(&TRAVEL_RMS));
@@ -111,4 +123,43 @@ fn active_lqr_is_no_worse_than_any_semi_active_law() {
             assert!(m - 3.0 * se > lqr.cost, "{law}: {m} ± {se} vs {}", lqr.cost);
         }
     }
+}
+
+/// The simulated `active-lqr` law (the kernel's feedback with the engine's gains) has the
+/// exact closed loop's values (Lyapunov, `exact::active_lqr`): on class C at 80 km/h with
+/// the cut-off (the law reads the road state `z`) and without (velocity-white), 20 runs ×
+/// 30 s of RK4, every objective within 3.5 standard errors (16 comparisons). The held road
+/// samples bias RK4 by about 1e-3, a tenth of a standard error here.
+#[test]
+fn simulated_active_lqr_has_its_exact_values() {
+    use ridemap_engine::exact::active_lqr;
+    use ridemap_engine::model::QuarterCar;
+    use ridemap_engine::objectives::{ACC_RMS, ACC_W_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
+    use ridemap_engine::roads::Iso8608Road;
+    use std::sync::Arc;
+    let mut worst = 0.0f64;
+    for cutoff in [0.011, 0.0] {
+        let road = Arc::new(Iso8608Road::class('C', 80.0 / 3.6, cutoff).unwrap());
+        for (ks, cs) in [(2e4, 1500.0), (1e4, 600.0)] {
+            let lqr = active_lqr(&QuarterCar::new(ks, cs).unwrap(), &*road).unwrap();
+            let info = simulate_rk4(Control::ActiveLqr, 20, road.clone(), (ks, cs));
+            let e = &info.points[0].estimates;
+            for (o, exact) in [
+                (&ACC_RMS, lqr.acc_rms),
+                (&ACC_W_RMS, lqr.acc_w_rms),
+                (&TRAVEL_RMS, lqr.travel_rms),
+                (&TYRE_LOAD_RMS, lqr.tyre_load_rms),
+            ] {
+                let est = e[o].as_ref().unwrap();
+                let z = (est.value - exact) / est.se;
+                eprintln!(
+                    "cut-off {cutoff}, ({ks}, {cs}) {}: {} ± {} against {exact}: z = {z:+.2}",
+                    o.name, est.value, est.se
+                );
+                assert!(z.abs() < 3.5, "cut-off {cutoff} ({ks}, {cs}) {}: z = {z}", o.name);
+                worst = worst.max(z.abs());
+            }
+        }
+    }
+    eprintln!("worst |z| = {worst:.2}");
 }

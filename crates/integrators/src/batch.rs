@@ -55,6 +55,7 @@ impl Mode {
 /// on which batch it is in or on how batches are spread over threads.
 #[derive(Debug, Clone)]
 pub struct LaneBatch {
+    plant: Plant,
     scaled: Scaled,
     dt: f64,
     chunks: Vec<Chunk>,
@@ -87,6 +88,7 @@ impl LaneBatch {
         }
         let records = vec![ChunkRecord::default(); nchunks];
         Self {
+            plant,
             scaled: Scaled { r: plant.ms / plant.mu, t2: dt * dt * plant.kt / plant.mu },
             dt,
             chunks,
@@ -96,6 +98,23 @@ impl LaneBatch {
             outputs: OutputSet::Study,
             len: points.len(),
             accumulated: 0,
+        }
+    }
+
+    /// Sets every lane's feedback gains (see [`Coefficients::gains`], physical units: N/m
+    /// and N·s/m), one set per point, for the laws that read them. By default, zero.
+    ///
+    /// # Panics
+    /// If `gains` does not have one set per point.
+    pub fn set_gains(&mut self, gains: &[[f64; 5]]) {
+        assert_eq!(gains.len(), self.len, "one set of gains per point");
+        let (w, f) = (self.dt / self.plant.ms, self.dt * self.dt / self.plant.ms);
+        let scale = [f, f, w, w, f];
+        for (i, g) in (0..self.chunks.len() * LANES).map(|i| (i, &gains[i.min(self.len - 1)])) {
+            let ch = &mut self.chunks[i / LANES];
+            for k in 0..5 {
+                ch.gains[k][i % LANES] = scale[k] * g[k];
+            }
         }
     }
 

@@ -18,7 +18,7 @@ impl<L: DamperLaw, M: Madd> LaneStep for Euler<L, M> {
     #[inline(always)]
     fn step(self, ch: &Chunk, l: usize, z: f64, [x, u, v, w]: [f64; 4]) -> ([f64; 4], f64) {
         let p = self.0;
-        let g = suspension::<L, M>(ch, l, x, u, v, w);
+        let g = suspension::<L, M>(ch, l, z, [x, u, v, w]);
         let wu = M::madd(p.r, g, M::madd(p.t2, z - u, w));
         ([x + v, u + w, v - g, wu], g)
     }

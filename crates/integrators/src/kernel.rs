@@ -3,7 +3,7 @@
 
 use std::marker::PhantomData;
 
-use ridemap_control::{Coefficients, DamperLaw};
+use ridemap_control::{Coefficients, DamperLaw, Sensed};
 
 use crate::Scheme;
 use crate::batch::{LANES, V};
@@ -29,6 +29,9 @@ pub(crate) struct Chunk {
     pub(crate) high: V,
     /// The `hybrid` law's blend `α` (dimensionless), the same in every lane.
     pub(crate) alpha: f64,
+    /// Feedback gains (see [`Coefficients::gains`]), the position gains as `dt² g / M_s`
+    /// and the velocity gains as `dt g / M_s`; read only by the laws that use them.
+    pub(crate) gains: [V; 5],
     pub(crate) xs: V,
     pub(crate) xu: V,
     /// `dt · v_s`.
@@ -74,22 +77,30 @@ mod private {
 }
 
 /// `dt² / M_s` times the suspension force on the wheel (damper + spring), i.e. the step's
-/// change of `w_s` with its sign flipped, from the scaled state.
+/// change of `w_s` with its sign flipped, from the scaled state and the road sample `z`.
 #[inline(always)]
 pub(crate) fn suspension<L: DamperLaw, M: Madd>(
     ch: &Chunk,
     l: usize,
-    xs: f64,
-    xu: f64,
-    ws: f64,
-    wu: f64,
+    z: f64,
+    [xs, xu, ws, wu]: [f64; 4],
 ) -> f64 {
-    let co =
-        Coefficients { nominal: ch.nominal[l], low: ch.low[l], high: ch.high[l], alpha: ch.alpha };
+    let g = &ch.gains;
+    let co = Coefficients {
+        nominal: ch.nominal[l],
+        low: ch.low[l],
+        high: ch.high[l],
+        alpha: ch.alpha,
+        spring: ch.ke[l],
+        gains: [g[0][l], g[1][l], g[2][l], g[3][l], g[4][l]],
+    };
+    let travel = xs - xu;
+    let sensed = Sensed { vs: ws, vu: wu, travel, tyre: xu - z, road: z };
     // The laws' forces are products of a coefficient and a velocity (clamped between
     // such products), so `dt / M_s` coefficients times `dt`-scaled velocities give
-    // `dt² F / M_s`: both factors are positive.
-    M::madd(ch.ke[l], xs - xu, L::force_with(&co, ws, wu, ch.ke[l], xs - xu))
+    // `dt² F / M_s`: both factors are positive. The laws that read positions do so through
+    // the spring and position gains, scaled `dt² / M_s`.
+    M::madd(ch.ke[l], travel, L::force_with(&co, &sensed))
 }
 
 /// One lane's step: from the lane's scaled state `[x_s, x_u, w_s, w_u]` and the road sample

@@ -30,7 +30,7 @@ fn stage<L: DamperLaw, M: Madd>(
     z: f64,
     [xs, xu, ws, wu]: [f64; 4],
 ) -> (f64, f64, f64) {
-    let g = suspension::<L, M>(ch, l, xs, xu, ws, wu);
+    let g = suspension::<L, M>(ch, l, z, [xs, xu, ws, wu]);
     (-g, M::madd(p.r, g, p.t2 * (z - xu)), g)
 }
 

@@ -27,6 +27,22 @@ impl Scheme {
         }
     }
 
+    /// The homogeneous one-step map `Φ = Σ_{k≤p} (dt A)^k / k!` of `x' = A x` (any square
+    /// `A`: a closed loop's), `p` the scheme's order.
+    pub fn step_matrix_of(self, a: &Mat<f64>, dt: f64) -> Mat<f64> {
+        let n = a.nrows();
+        let ha = Mat::from_fn(n, n, |i, j| dt * a[(i, j)]);
+        let mut phi = Mat::<f64>::identity(n, n);
+        let mut term = Mat::<f64>::identity(n, n);
+        let mut fact = 1.0;
+        for k in 1..=self.order() as usize {
+            term = &term * &ha;
+            fact *= k as f64;
+            phi += &term * (1.0 / fact);
+        }
+        phi
+    }
+
     /// The one-step map of the passive car, `x_{n+1} = Φ x_n + Γ z_n`.
     pub fn step_matrices(self, car: &QuarterCar, dt: f64) -> (Mat<f64>, [f64; 4]) {
         let ss = car.state_space();

@@ -1,5 +1,6 @@
 //! Linear stability of a scheme: the spectral radius of its step matrix.
 
+use faer::Mat;
 use ridemap_control::{Bounds, Control};
 use ridemap_model::{ModelError, QuarterCar};
 use thiserror::Error;
@@ -29,6 +30,26 @@ pub enum IntegratorError {
         /// Spectral radius of the step matrix there.
         radius: f64,
         /// Largest stable time step at that coefficient, s.
+        max_dt: f64,
+    },
+    /// The scheme is unstable on an active law's closed loop at this point and time step.
+    #[error(
+        "{scheme} is unstable at k_s = {ks} N/m, c_s = {cs} N·s/m with the active feedback's \
+         closed loop and dt = {dt} s: step-matrix spectral radius {radius:.6}; {}",
+        limit_text(*max_dt, *dt)
+    )]
+    UnstableFeedback {
+        /// The scheme.
+        scheme: Scheme,
+        /// Suspension stiffness, N/m.
+        ks: f64,
+        /// Nominal damping, N·s/m.
+        cs: f64,
+        /// The requested time step, s.
+        dt: f64,
+        /// Spectral radius of the step matrix there.
+        radius: f64,
+        /// Largest stable time step, s.
         max_dt: f64,
     },
     /// The state became non-finite during a run.
@@ -61,7 +82,12 @@ fn limit_text(max_dt: f64, dt: f64) -> String {
 
 /// Spectral radius of the passive step matrix Φ(dt).
 pub fn spectral_radius(car: &QuarterCar, scheme: Scheme, dt: f64) -> Result<f64, ModelError> {
-    let (phi, _) = scheme.step_matrices(car, dt);
+    radius_of(&car.state_space().a, scheme, dt)
+}
+
+/// Spectral radius of the scheme's step matrix for `x' = A x`.
+fn radius_of(a: &Mat<f64>, scheme: Scheme, dt: f64) -> Result<f64, ModelError> {
+    let phi = scheme.step_matrix_of(a, dt);
     let ev = phi.eigenvalues().map_err(|_| ModelError::Eigen)?;
     Ok(ev.iter().map(|l| l.norm()).fold(0.0, f64::max))
 }
@@ -69,7 +95,12 @@ pub fn spectral_radius(car: &QuarterCar, scheme: Scheme, dt: f64) -> Result<f64,
 /// The largest `dt` with spectral radius < 1, found by a scan down from 1 s and bisection
 /// to 1e-6 relative.
 pub fn max_stable_dt(car: &QuarterCar, scheme: Scheme) -> Result<f64, ModelError> {
-    let stable = |dt: f64| spectral_radius(car, scheme, dt).map(|r| r < 1.0);
+    max_stable_dt_of(&car.state_space().a, scheme)
+}
+
+/// [`max_stable_dt`] for `x' = A x`.
+fn max_stable_dt_of(a: &Mat<f64>, scheme: Scheme) -> Result<f64, ModelError> {
+    let stable = |dt: f64| radius_of(a, scheme, dt).map(|r| r < 1.0);
     let mut hi = 1.0;
     while stable(hi)? {
         hi *= 2.0;
@@ -118,6 +149,31 @@ pub fn check(
                 max_dt: max_stable_dt(&at, scheme)?,
             });
         }
+    }
+    Ok(())
+}
+
+/// Checks that `scheme` at `dt` is stable on an active law's closed loop `x' = A x` (the
+/// car's four states, the road an input) at the point `(k_s, c_s)`.
+///
+/// # Errors
+/// [`IntegratorError::UnstableFeedback`] naming k_s, c_s, dt and the largest stable dt.
+pub fn check_closed_loop(
+    a: &Mat<f64>,
+    (ks, cs): (f64, f64),
+    scheme: Scheme,
+    dt: f64,
+) -> Result<(), IntegratorError> {
+    let radius = radius_of(a, scheme, dt)?;
+    if radius.is_nan() || radius >= 1.0 {
+        return Err(IntegratorError::UnstableFeedback {
+            scheme,
+            ks,
+            cs,
+            dt,
+            radius,
+            max_dt: max_stable_dt_of(a, scheme)?,
+        });
     }
     Ok(())
 }

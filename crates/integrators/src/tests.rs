@@ -2,7 +2,9 @@
 //! the step matrices, and itself under other instruction sets.
 
 use crate::*;
-use ridemap_control::{Bounds, DamperLaw, Groundhook, Passive, Skyhook};
+use ridemap_control::{
+    Add, Bounds, ClippedLqr, Coefficients, DamperLaw, Groundhook, Passive, Sensed, Skyhook,
+};
 use ridemap_model::{QuarterCar, linalg::expm};
 
 /// Recording without accumulating.
@@ -194,6 +196,7 @@ fn run_isa<L: DamperLaw>(
     recording: bool,
 ) -> LaneBatch {
     let mut b = LaneBatch::new(plant(), pts, Bounds::default(), 1e-4);
+    b.set_gains(&test_gains(pts));
     b.set_isa(isa);
     if recording {
         b.record_every(7);
@@ -207,6 +210,11 @@ fn run_isa<L: DamperLaw>(
 fn test_points() -> Vec<(f64, f64)> {
     // Three chunks: a pair for the two-chunk Euler path and a single one.
     (0..40).map(|i| (1e2 * 1.2f64.powi(i), 1e5 / 1.2f64.powi(i))).collect()
+}
+
+/// Feedback gains of the size an LQR gives (N/m, N·s/m), varying with the point.
+fn test_gains(pts: &[(f64, f64)]) -> Vec<[f64; 5]> {
+    pts.iter().map(|&(ks, cs)| [0.3 * ks, -2e4, -1.2 * cs, 0.4 * cs, 0.1 * ks]).collect()
 }
 
 fn test_road() -> Vec<f64> {
@@ -235,6 +243,8 @@ fn fused_instruction_sets_agree_bit_for_bit() {
     check::<Passive>(&pts, &road);
     check::<Skyhook>(&pts, &road);
     check::<Groundhook>(&pts, &road);
+    check::<Add>(&pts, &road);
+    check::<ClippedLqr>(&pts, &road);
 }
 
 /// Without FMA every multiply-add rounds twice instead of once: at most one extra
@@ -268,7 +278,9 @@ fn baseline_differs_from_fused_by_rounding_alone() {
     }
     let worst = check::<Passive>(&pts, &road, tol)
         .max(check::<Skyhook>(&pts, &road, tol))
-        .max(check::<Groundhook>(&pts, &road, tol));
+        .max(check::<Groundhook>(&pts, &road, tol))
+        .max(check::<Add>(&pts, &road, tol))
+        .max(check::<ClippedLqr>(&pts, &road, tol));
     // The paths must really differ where FMA exists, or this test tests nothing.
     #[cfg(target_arch = "x86_64")]
     if pulp::x86::V3::try_new().is_some() {
@@ -296,4 +308,43 @@ fn batch_matches_step_matrices() {
             assert!((s[i] - x[i]).abs() < 1e-12 * x[i].abs().max(1e-6), "{scheme} {i}");
         }
     }
+}
+
+/// The laws that read the spring, the tyre and the road (`add`, `clipped-lqr`) in the
+/// batch's scaled units equal forward Euler written in physical units, the law evaluated
+/// on the physical state with the physical coefficients and gains: the kernel scales
+/// every gain and reads every position right, to round-off.
+#[test]
+fn spring_and_gain_laws_match_textbook_euler() {
+    fn check<L: DamperLaw>() {
+        let (pts, road) = (test_points(), test_road());
+        let gains = test_gains(&pts);
+        let (p, dt) = (plant(), 1e-4);
+        let mut b = LaneBatch::new(p, &pts, Bounds::default(), dt);
+        b.set_gains(&gains);
+        b.advance::<L, _>(Scheme::Euler, &road, Mode::STEP);
+        for (i, (&(ks, cs), g)) in pts.iter().zip(&gains).enumerate() {
+            let co = Coefficients::new(cs, Bounds::default()).with_spring(ks).with_gains(*g);
+            let [mut xs, mut xu, mut vs, mut vu] = [0.0; 4];
+            for &z in &road {
+                let s = Sensed { vs, vu, travel: xs - xu, tyre: xu - z, road: z };
+                let f = ks * (xs - xu) + L::force_with(&co, &s);
+                (xs, xu, vs, vu) = (
+                    xs + dt * vs,
+                    xu + dt * vu,
+                    vs - dt * f / p.ms,
+                    vu + dt * (f + p.kt * (z - xu)) / p.mu,
+                );
+            }
+            let got = b.state(i);
+            let want = [xs, xu, vs, vu];
+            let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for k in 0..4 {
+                let d = (got[k] - want[k]).abs() / scale;
+                assert!(d < 1e-9, "{} lane {i} state {k}: {got:?} against {want:?}", L::INFO.name);
+            }
+        }
+    }
+    check::<Add>();
+    check::<ClippedLqr>();
 }

@@ -99,7 +99,11 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
                 row.push(format!("{:e}", e.se));
             }
             for (_, &e) in ex.iter() {
-                row.push(if m.control.is_semi_active() { String::new() } else { format!("{e:e}") });
+                row.push(if m.control == Control::Passive {
+                    format!("{e:e}")
+                } else {
+                    String::new()
+                });
             }
             if spectral {
                 row.push(cell.coherence.map_or(String::new(), |c| format!("{c:e}")));
@@ -586,7 +590,9 @@ fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
             md,
             "Not defined on the white displacement road: its quadratic cost (body acceleration, \
              tyre and spring forces) is infinite there. Map a physical road (`--road \
-             iso8608:C`) for it."
+             iso8608:C`) for it, or add `active-lqr` to `--controllers` for the LQR car's \
+             simulated map on this road (its gains designed without the tyre's `E[z²]`, \
+             which no feedback changes)."
         );
         return;
     }

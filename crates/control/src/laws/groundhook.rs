@@ -15,6 +15,7 @@ impl DamperLaw for Groundhook {
         description: "semi-active, emulates a damper from wheel to ground",
         semi_active: true,
         study_duration: Some(1200.0),
+        feedback: false,
     };
 
     #[inline(always)]

@@ -14,6 +14,7 @@ impl DamperLaw for Hybrid {
         description: "semi-active, α Skyhook + (1 − α) Groundhook (alpha, default 0.5)",
         semi_active: true,
         study_duration: None,
+        feedback: false,
     };
 
     #[inline(always)]

@@ -1,13 +1,17 @@
 //! The damper laws, one file each.
 
+mod active_lqr;
 mod add;
+mod clipped_lqr;
 mod groundhook;
 mod hybrid;
 mod onoff;
 mod passive;
 mod skyhook;
 
+pub use active_lqr::ActiveLqr;
 pub use add::Add;
+pub use clipped_lqr::ClippedLqr;
 pub use groundhook::Groundhook;
 pub use hybrid::Hybrid;
 pub use onoff::{GroundhookOnOff, SkyhookOnOff};

@@ -14,6 +14,7 @@ impl DamperLaw for SkyhookOnOff {
         description: "semi-active, Skyhook's switch form: ceiling when v_s (v_s − v_u) > 0, else floor",
         semi_active: true,
         study_duration: None,
+        feedback: false,
     };
 
     #[inline(always)]
@@ -35,6 +36,7 @@ impl DamperLaw for GroundhookOnOff {
         description: "semi-active, Groundhook's switch form: ceiling when −v_u (v_s − v_u) > 0, else floor",
         semi_active: true,
         study_duration: Some(1200.0),
+        feedback: false,
     };
 
     #[inline(always)]

@@ -12,6 +12,7 @@ impl DamperLaw for Passive {
         description: "linear damper at c_s",
         semi_active: false,
         study_duration: None,
+        feedback: false,
     };
 
     #[inline(always)]

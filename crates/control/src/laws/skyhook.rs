@@ -13,6 +13,7 @@ impl DamperLaw for Skyhook {
         description: "semi-active, emulates a damper from body to sky",
         semi_active: true,
         study_duration: None,
+        feedback: false,
     };
 
     #[inline(always)]
