@@ -196,20 +196,26 @@ fn a_map_writes_refined_optima_and_pareto_fronts() {
     let mut lines = pareto.lines();
     assert_eq!(
         lines.next(),
-        Some("controller,exact,k_s,c_s,rms_h1,rms_h1_se,roadhold,roadhold_se")
+        Some("controller,exact,refined,k_s,c_s,rms_h1,rms_h1_se,roadhold,roadhold_se")
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     for law in ["passive", "skyhook", "groundhook"] {
-        assert!(rows.iter().any(|r| r[0] == law && r[1] == "false"), "{law}");
+        assert!(rows.iter().any(|r| r[0] == law && r[1] == "false" && r[2] == "false"), "{law}");
     }
     let exact: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "true").collect();
     assert!(exact.len() > 3);
     for r in exact.iter().step_by(exact.len() / 3) {
-        let a = json(&d, &["analytic", "--ks", r[2], "--cs", r[3], "--json"]);
+        let a = json(&d, &["analytic", "--ks", r[3], "--cs", r[4], "--json"]);
         let v = |s: &str| s.parse::<f64>().unwrap();
-        assert!((a["rms_h1"].as_f64().unwrap() / v(r[4]) - 1.0).abs() < 1e-12, "{r:?}");
-        assert!((a["roadhold"].as_f64().unwrap() / v(r[6]) - 1.0).abs() < 1e-12, "{r:?}");
+        assert!((a["rms_h1"].as_f64().unwrap() / v(r[5]) - 1.0).abs() < 1e-12, "{r:?}");
+        assert!((a["roadhold"].as_f64().unwrap() / v(r[7]) - 1.0).abs() < 1e-12, "{r:?}");
     }
     assert!(d.join("m/figures/pareto.png").exists() && d.join("m/figures/pareto.svg").exists());
+    // The summary carries the LQR car's exact reference on the white road too: a row per law.
+    let md = std::fs::read_to_string(d.join("m/summary.md")).unwrap();
+    let section = md.split("## Reference: the ideal active suspension").nth(1).unwrap();
+    for law in ["passive", "skyhook", "groundhook"] {
+        assert!(section.lines().any(|l| l.starts_with(&format!("| {law} | "))), "{section}");
+    }
     std::fs::remove_dir_all(&d).unwrap();
 }

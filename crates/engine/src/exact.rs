@@ -10,7 +10,7 @@ use std::cell::OnceCell;
 use faer::Mat;
 use ridemap_integrators::outputs::{N_OUTPUTS, OUTPUTS, OutputSet, QuadraticOutput};
 use ridemap_integrators::{Scheme, stationary};
-use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar, StateSpace, linalg};
+use ridemap_model::{Complex64, ModelError, Peak, PeakSearch, QuarterCar, StateSpace, linalg};
 use ridemap_roads::{RoadModel, ShapingFilter};
 use ridemap_spectral::Weighting;
 
@@ -738,6 +738,26 @@ mod tests {
         }
     }
 
+    /// The white road's values of a feedback: with the passive damper's gains they are the
+    /// passive car's exact values (Lyapunov and the closed-form peak search), to 1e-9.
+    #[test]
+    fn white_road_values_of_a_feedback() {
+        let search = PeakSearch::default();
+        for p in CARS {
+            let c = car(p);
+            let w = white_values(&c, &[0.0, 0.0, -c.cs(), c.cs(), 0.0], &search).unwrap();
+            let v =
+                PassiveSolution::new(c, &WhiteRoad::new(0.01).unwrap(), &search).values().unwrap();
+            for (got, want) in
+                [(w.rms_h1, v[&RMS_H1]), (w.ms_acc, v[&MS_ACC]), (w.roadhold, v[&ROADHOLD])]
+            {
+                assert!((got / want - 1.0).abs() < 1e-9, "{p:?}: {got} vs {want}");
+            }
+            let lqr = active_white(&c, &search).unwrap();
+            assert!(lqr.rms_h1 > 0.0 && lqr.roadhold_hz > 0.0);
+        }
+    }
+
     fn eigen_moduli(a: &Mat<f64>) -> Vec<f64> {
         a.eigenvalues().unwrap().iter().map(|l| l.norm()).collect()
     }
@@ -1041,6 +1061,83 @@ pub fn feedback_matrix(car: &QuarterCar, g: &[f64; 5]) -> Mat<f64> {
         std::array::from_fn(|j| ([ks, -ks - kt, 0.0, 0.0][j] - minus_u[j]) / mu),
     ];
     Mat::from_fn(4, 4, |i, j| rows[i][j])
+}
+
+/// The LQR car's exact values on the study's white displacement road, per unit road PSD
+/// (the study's objectives, MISSION §3): its gains from [`lqr_feedback`] on that road (the
+/// cost `J` without the tyre's `E[z²]`), which reads no white sample, so the closed loop is
+/// `x' = A_cl x + b z` with the passive car's `b`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WhiteActive {
+    /// `rms_h1`: `∫₀^∞ |H1|² dw`, rad/s.
+    pub rms_h1: f64,
+    /// `ms_acc`: `∫₀^∞ |w² H1|² dw` (`E[a_s²] / S`), rad/s⁵.
+    pub ms_acc: f64,
+    /// `roadhold`: `max |H2 − 1|`.
+    pub roadhold: f64,
+    /// Where `|H2 − 1|` peaks, Hz.
+    pub roadhold_hz: f64,
+}
+
+/// The LQR car at `car`'s spring on the white displacement road (see [`WhiteActive`]).
+///
+/// # Errors
+/// A Lyapunov solve that fails.
+pub fn active_white(car: &QuarterCar, search: &PeakSearch) -> Result<WhiteActive, SimError> {
+    let road = ridemap_roads::WhiteRoad::new(0.01).expect("a valid road");
+    let g = lqr_feedback(car, &road)?;
+    white_values(car, &g, search)
+}
+
+/// [`WhiteActive`]'s values for the feedback `g` (which must read no white sample:
+/// `g₁ = g₄`).
+fn white_values(
+    car: &QuarterCar,
+    g: &[f64; 5],
+    search: &PeakSearch,
+) -> Result<WhiteActive, SimError> {
+    assert_eq!(g[1], g[4], "the white road's force reads x_u, not the sample");
+    let a = feedback_matrix(car, g);
+    let b = [0.0, 0.0, 0.0, car.kt() / car.mu()];
+    let q = Mat::from_fn(4, 4, |i, j| b[i] * b[j]);
+    let p = linalg::continuous(&a, &q)?;
+    let acc: Vec<f64> = (0..4).map(|j| a[(2, j)]).collect();
+    let pi = std::f64::consts::PI;
+    // H(jw) = (jw I − A)⁻¹ b by Gaussian elimination with partial pivoting.
+    let response = |w: f64| -> [Complex64; 4] {
+        let mut m: Vec<[Complex64; 5]> = (0..4)
+            .map(|i| {
+                std::array::from_fn(|j| match j {
+                    4 => Complex64::new(b[i], 0.0),
+                    _ => Complex64::new(-a[(i, j)], if i == j { w } else { 0.0 }),
+                })
+            })
+            .collect();
+        for k in 0..4 {
+            let piv = (k..4).max_by(|&x, &y| m[x][k].norm().total_cmp(&m[y][k].norm())).unwrap();
+            m.swap(k, piv);
+            for i in k + 1..4 {
+                let f = m[i][k] / m[k][k];
+                for j in k..5 {
+                    let v = m[k][j];
+                    m[i][j] -= f * v;
+                }
+            }
+        }
+        let mut x = [Complex64::new(0.0, 0.0); 4];
+        for i in (0..4).rev() {
+            let sum: Complex64 = (i + 1..4).map(|j| m[i][j] * x[j]).sum();
+            x[i] = (m[i][4] - sum) / m[i][i];
+        }
+        x
+    };
+    let peak = search.run(|w| (response(w)[1] - 1.0).norm());
+    Ok(WhiteActive {
+        rms_h1: pi * p[(0, 0)],
+        ms_acc: pi * linalg::quadratic_form(&acc, &p),
+        roadhold: peak.value,
+        roadhold_hz: peak.hz,
+    })
 }
 
 /// The closed loop of `car` on `road` with the LQR gains, or with `gains` given (the same

@@ -11,6 +11,14 @@
 //! barrier, [`NelderMead`] over `(ln k_s, ln c_s)` in the grid's box, from the best
 //! feasible cell of the exact grid), plus each objective's own minimum; the non-dominated
 //! points of all of them.
+//!
+//! A simulated front ([`simulated_front`], any law; `map --refine`): the same ε-constraint
+//! searches on the law's estimates over the map's roads (common random numbers, the burn-in
+//! the map's cells used, as `refine`'s), from the best feasible cell of the law's map for
+//! each level, with a smaller budget; the front is the non-dominated set of the map's front
+//! cells and every point the searches evaluated, each with its estimate over the map's
+//! roads. Like the map's cells, those values are the least of many noisy ones, so biased
+//! low along the front by about a standard error.
 
 use rayon::prelude::*;
 use ridemap_control::Control;
@@ -24,8 +32,9 @@ use crate::objectives::{
     ACC_W_RMS, Objective, PerObjective, RMS_H1, ROADHOLD, TRAVEL_RMS, TYRE_LOAD_RMS,
 };
 use crate::optima::Constraints;
-use crate::simulate::Estimate;
-use crate::spec::MapSpec;
+use crate::refine::estimates_at;
+use crate::simulate::{Estimate, ObjectiveEstimate, prepare};
+use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
 
 /// The comfort and road-holding objectives of a road's family.
 pub fn pair(spec: &MapSpec) -> (&'static Objective, &'static Objective) {
@@ -264,4 +273,104 @@ pub fn exact_front(result: &MapResult, levels: usize) -> Result<Front, SimError>
         .map(|i| exact_point(seen[i].0, &seen[i].1, c, r, physical))
         .collect();
     Ok(Front { law: Control::Passive, exact: true, refined: true, points })
+}
+
+/// Minimise `minimise` (`c` or `r`) subject to `r ≤ eps` and the map's constraints, on a
+/// law's estimates over the map's roads.
+struct SimLevel<'a> {
+    spec: &'a MapSpec,
+    params: &'a SimParams,
+    c: &'a Objective,
+    r: &'a Objective,
+    minimise: &'a Objective,
+    eps: f64,
+    /// Every point evaluated that meets the constraints, as a front point.
+    seen: Vec<FrontPoint>,
+}
+
+impl BatchProblem<2> for SimLevel<'_> {
+    type Error = SimError;
+    fn evaluate(&mut self, points: &[[f64; 2]]) -> Result<Vec<f64>, SimError> {
+        let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0].exp(), p[1].exp())).collect();
+        let vals = estimates_at(self.spec, self.params, &pts)?;
+        let physical = self.spec.road.physical();
+        let mut out = Vec::with_capacity(pts.len());
+        for (&(ks, cs), e) in pts.iter().zip(&vals) {
+            let est = |o: &Objective| {
+                let x: &ObjectiveEstimate = &e[o];
+                Estimate { value: x.value, se: x.se }
+            };
+            let (comfort, road) = (est(self.c), est(self.r));
+            let feasible = self.spec.constraints.admits(|x| e[x].value);
+            if feasible {
+                let travel = physical.then(|| e[&TRAVEL_RMS].value);
+                self.seen.push(FrontPoint { ks, cs, comfort, road, travel });
+            }
+            let value = e[self.minimise].value;
+            out.push(if feasible && road.value <= self.eps { value } else { f64::INFINITY });
+        }
+        Ok(out)
+    }
+}
+
+/// The simulated Nelder–Mead of a front's searches: to 1e-2 in ln k_s and ln c_s (1 % in
+/// the parameters) and 1e-4 in value, at most 60 points, no restart.
+pub fn front_solver() -> NelderMead {
+    let mut nm = NelderMead::default();
+    (nm.x_tol, nm.f_tol, nm.max_evaluations, nm.restarts) = (1e-2, 1e-4, 60, 0);
+    nm
+}
+
+/// `law`'s front refined between the map's cells by simulation: `levels` ε-constraint
+/// searches and the road holding's own minimum on the law's estimates over the map's roads
+/// (see the module docs), each with [`front_solver`].
+///
+/// # Errors
+/// A law the map did not run; the engine's errors at an evaluated point (an unstable point,
+/// a blow-up).
+pub fn simulated_front(result: &MapResult, law: LawRun, levels: usize) -> Result<Front, SimError> {
+    let spec = &result.spec;
+    let (c, r) = pair(spec);
+    let index = result
+        .maps
+        .iter()
+        .position(|m| m.control == law.law)
+        .ok_or_else(|| crate::error::invalid("control", law.law, "must be a mapped law"))?;
+    let m = &result.maps[index];
+    let grid = map_fronts(result).swap_remove(index);
+    let cells = spec.grid.cells();
+    let mut params = spec.sim_params(law);
+    params.burn_in = BurnIn::Seconds(prepare(spec.vehicle, &cells, &params)?);
+    let g = spec.grid;
+    let lo = [g.ks.at(0).ln(), g.cs.at(0).ln()];
+    let hi = [g.ks.at(g.ks.len() - 1).ln(), g.cs.at(g.cs.len() - 1).ln()];
+    let mut nm = front_solver();
+    nm.step =
+        ((hi[0] - lo[0]) / (g.ks.len() - 1) as f64).min((hi[1] - lo[1]) / (g.cs.len() - 1) as f64);
+    let (Some(first), Some(last)) = (grid.points.first(), grid.points.last()) else {
+        return Ok(Front { refined: true, ..grid });
+    };
+    let (top, bottom) = (first.road.value, last.road.value);
+    let mut eps: Vec<f64> =
+        (0..levels).map(|k| top + (bottom - top) * (k as f64 + 0.5) / levels as f64).collect();
+    eps.push(f64::INFINITY);
+    let feasible: Vec<bool> = m.cells.iter().map(|cell| spec.constraints.feasible(cell)).collect();
+    let mut seen = grid.points.clone();
+    let mut searches: Vec<(&Objective, f64)> = eps.iter().map(|&e| (c, e)).collect();
+    searches.push((r, f64::INFINITY));
+    for (objective, e) in searches {
+        let start = (0..cells.len())
+            .filter(|&i| feasible[i] && m.cells[i].get(r).value <= e)
+            .min_by(|&a, &b| {
+                m.cells[a].get(objective).value.total_cmp(&m.cells[b].get(objective).value)
+            });
+        let Some(start) = start else { continue };
+        let mut level =
+            SimLevel { spec, params: &params, c, r, minimise: objective, eps: e, seen: Vec::new() };
+        nm.minimize(&mut level, [cells[start].0.ln(), cells[start].1.ln()], lo, hi)?;
+        seen.extend(level.seen);
+    }
+    let values: Vec<(f64, f64)> = seen.iter().map(|p| (p.comfort.value, p.road.value)).collect();
+    let points = non_dominated(&values).into_iter().map(|i| seen[i]).collect();
+    Ok(Front { law: law.law, exact: false, refined: true, points })
 }

@@ -163,3 +163,31 @@ fn simulated_active_lqr_has_its_exact_values() {
     }
     eprintln!("worst |z| = {worst:.2}");
 }
+
+/// On the study's white displacement road the simulated `active-lqr` law has its exact
+/// values too (`exact::active_white`: the LQR gains without the tyre's `E[z²]`, which read
+/// no white sample): the time-domain `ms_disp` and `ms_acc` of 20 runs × 30 s of RK4
+/// within 3.5 standard errors, at two points.
+#[test]
+fn simulated_active_lqr_on_the_white_road() {
+    use ridemap_engine::exact::active_white;
+    use ridemap_engine::model::{PeakSearch, QuarterCar};
+    use ridemap_engine::objectives::{MS_ACC, MS_DISP};
+    use ridemap_engine::roads::WhiteRoad;
+    let road = std::sync::Arc::new(WhiteRoad::new(0.01).unwrap());
+    for (ks, cs) in [(2e4, 1500.0), (1e4, 600.0)] {
+        let exact =
+            active_white(&QuarterCar::new(ks, cs).unwrap(), &PeakSearch::default()).unwrap();
+        let info = simulate_rk4(Control::ActiveLqr, 20, road.clone(), (ks, cs));
+        let e = &info.points[0].estimates;
+        for (o, want) in [(&MS_DISP, exact.rms_h1), (&MS_ACC, exact.ms_acc)] {
+            let est = e[o].as_ref().unwrap();
+            let z = (est.value - want) / est.se;
+            eprintln!(
+                "({ks}, {cs}) {}: {} ± {} against {want}: z = {z:+.2}",
+                o.name, est.value, est.se
+            );
+            assert!(z.abs() < 3.5, "({ks}, {cs}) {}: z = {z}", o.name);
+        }
+    }
+}

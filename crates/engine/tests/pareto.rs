@@ -79,3 +79,62 @@ fn the_exact_front_spans_the_exact_optima() {
         last.cs
     );
 }
+
+/// Simulated fronts (`map --refine`), on a 4 × 4 map of class C at 80 km/h (RK4, whose
+/// time-domain estimates are unbiased to about 1e-3, a tenth of their standard error
+/// here): each law's front refined by ε-constraint searches over the map's roads is
+/// non-dominated, no worse anywhere than the map's own front (whose cells it includes),
+/// and denser; the passive car's refined points sit at their exact values within their
+/// standard errors (|z| < 4 over both objectives of every point: the front is the least of
+/// many noisy values, which biases it low by about one standard error).
+#[test]
+fn simulated_fronts_refine_the_map_fronts() {
+    use ridemap_engine::integrators::Scheme;
+    use ridemap_engine::objectives::{ACC_W_RMS, TYRE_LOAD_RMS};
+    use ridemap_engine::pareto::simulated_front;
+    use ridemap_engine::roads::Iso8608Road;
+    let laws = [Control::Passive, Control::Skyhook].map(|law| LawRun { law, duration: 30.0 });
+    let spec = MapSpec {
+        grid: Grid {
+            ks: LogAxis::new(1e4, 1e5, 4).unwrap(),
+            cs: LogAxis::new(3e2, 1e4, 4).unwrap(),
+        },
+        laws: laws.to_vec(),
+        runs: 3,
+        scheme: Scheme::Rk4,
+        road: std::sync::Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap()),
+        ..MapSpec::default()
+    };
+    let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
+    let grids = map_fronts(&result);
+    let mut worst = 0.0f64;
+    for (law, grid) in laws.iter().zip(&grids) {
+        let front = simulated_front(&result, *law, 4).unwrap();
+        assert!(front.refined && !front.exact && front.law == law.law);
+        assert!(front.points.len() > grid.points.len(), "{}", law.law);
+        for w in front.points.windows(2) {
+            assert!(w[0].comfort.value < w[1].comfort.value && w[0].road.value > w[1].road.value);
+        }
+        for g in &grid.points {
+            assert!(
+                front
+                    .points
+                    .iter()
+                    .any(|p| p.comfort.value <= g.comfort.value && p.road.value <= g.road.value)
+            );
+        }
+        if law.law != Control::Passive {
+            continue;
+        }
+        for p in &front.points {
+            let e = exact_at(&spec, p.ks, p.cs).unwrap();
+            let z = [
+                (p.comfort.value - e[&ACC_W_RMS]) / p.comfort.se,
+                (p.road.value - e[&TYRE_LOAD_RMS]) / p.road.se,
+            ];
+            eprintln!("({:.4e}, {:.4e}): z = {:+.2}, {:+.2}", p.ks, p.cs, z[0], z[1]);
+            worst = worst.max(z[0].abs()).max(z[1].abs());
+        }
+    }
+    assert!(worst < 4.0, "worst |z| {worst}");
+}

@@ -11,11 +11,11 @@ use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
 use ridemap_engine::exact::{active_cost, active_lqr};
 use ridemap_engine::objectives::{
-    ACC_RMS, ACC_W_RMS, LIFT_OFF, Objective, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
+    ACC_RMS, ACC_W_RMS, LIFT_OFF, MS_ACC, Objective, RMS_H1, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
 };
 use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
 use ridemap_engine::optimize::Termination;
-use ridemap_engine::pareto::{Front, exact_front, map_fronts, pair};
+use ridemap_engine::pareto::{Front, exact_front, map_fronts, pair, simulated_front};
 use ridemap_engine::refine::{RefinedRow, refine_map};
 use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
@@ -222,6 +222,13 @@ fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<Str
     write_refined(&refined, dir)?;
     let mut fronts = map_fronts(result);
     fronts.pop();
+    if refine {
+        eprintln!("ridemap map: refining every law's Pareto front by simulation (--refine)");
+        let spec = &result.spec;
+        for (front, law) in fronts.iter_mut().zip(&spec.laws) {
+            *front = spec.parallelism.install(|| simulated_front(result, *law, 4))??;
+        }
+    }
     fronts.push(result.spec.parallelism.install(|| exact_front(result, 8))??);
     write_fronts(result, &fronts, dir)?;
     let path = dir.join("summary.md");
@@ -244,7 +251,8 @@ fn write_fronts(result: &MapResult, fronts: &[Front], dir: &Path) -> Result<(), 
     let (c, r) = pair(&result.spec);
     let physical = result.spec.road.physical();
     let path = dir.join("pareto.csv");
-    let mut text = format!("controller,exact,k_s,c_s,{0},{0}_se,{1},{1}_se", c.name, r.name);
+    let mut text =
+        format!("controller,exact,refined,k_s,c_s,{0},{0}_se,{1},{1}_se", c.name, r.name);
     if physical {
         text += ",travel_rms";
     }
@@ -253,8 +261,16 @@ fn write_fronts(result: &MapResult, fronts: &[Front], dir: &Path) -> Result<(), 
         for p in &f.points {
             let _ = write!(
                 text,
-                "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
-                f.law, f.exact, p.ks, p.cs, p.comfort.value, p.comfort.se, p.road.value, p.road.se
+                "{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                f.law,
+                f.exact,
+                f.refined,
+                p.ks,
+                p.cs,
+                p.comfort.value,
+                p.comfort.se,
+                p.road.value,
+                p.road.se
             );
             if let Some(t) = p.travel {
                 let _ = write!(text, ",{t:e}");
@@ -582,18 +598,12 @@ fn comfort_row(rows: &[OptimumRow], law: Control, constrained: bool) -> Option<&
 
 /// The ideal active suspension (`active-lqr`, exact) as the upper reference: at each law's
 /// (constrained) comfort optimum's `k_s`, the LQR car's cost `J` beside the law's own, and
-/// its a_w, travel and tyre load. Not defined on the white displacement road.
+/// its a_w, travel and tyre load; on the white displacement road, where `J` is infinite, at
+/// each law's `rms_h1` optimum's `k_s`, the LQR car's exact study objectives.
 fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
     let _ = writeln!(md, "\n## Reference: the ideal active suspension (active-lqr, exact)\n");
     if !result.spec.road.physical() {
-        let _ = writeln!(
-            md,
-            "Not defined on the white displacement road: its quadratic cost (body acceleration, \
-             tyre and spring forces) is infinite there. Map a physical road (`--road \
-             iso8608:C`) for it, or add `active-lqr` to `--controllers` for the LQR car's \
-             simulated map on this road (its gains designed without the tyre's `E[z²]`, \
-             which no feedback changes)."
-        );
+        white_active_table(md, result, rows);
         return;
     }
     let _ = writeln!(
@@ -634,6 +644,48 @@ fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
             sig(TRAVEL_SIGMAS * lqr.travel_rms, 4),
             sig(lqr.tyre_load_rms, 4),
             sig(lqr.force_rms, 4),
+        );
+    }
+}
+
+/// [`active_table`] on the white displacement road: the LQR car's exact `rms_h1`, `ms_acc`
+/// and `roadhold` at each law's `rms_h1` optimum's `k_s`, beside the law's own there.
+fn white_active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
+    let _ = writeln!(
+        md,
+        "Full-state feedback (the damper replaced by an ideal force), its gains minimising \
+         J = E[a_s²] + E[(k_t (x_u − z)/M_s)²] + E[(k_s (x_s − x_u)/M_s)²] without the tyre's \
+         E[z²] (infinite on this road, and no feedback changes it). J weighs acceleration, \
+         tyre and spring forces, not the body's displacement: the LQR car is no reference \
+         for `rms_h1`. Exact by Lyapunov, per unit road PSD. Each row: a law's `rms_h1` \
+         optimum and the LQR car with the same k_s.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| controller | k_s (N/m) | rms_h1 (rad/s) | active-lqr rms_h1 | ms_acc (rad/s⁵) | active-lqr ms_acc | active-lqr roadhold (-) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let search = ridemap_engine::model::PeakSearch::default();
+    for m in &result.maps {
+        let Some(r) = rows
+            .iter()
+            .find(|r| r.control == m.control && r.objective.name == RMS_H1.name && !r.constrained)
+        else {
+            continue;
+        };
+        let Some(cell) = cell_at(m, r) else { continue };
+        let Ok(car) = result.spec.vehicle.at(r.k_s, r.c_s).build() else { continue };
+        let Ok(lqr) = ridemap_engine::exact::active_white(&car, &search) else { continue };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            m.control,
+            sig(r.k_s, 4),
+            sig(r.value.value, 4),
+            sig(lqr.rms_h1, 4),
+            sig(cell.get(&MS_ACC).value, 4),
+            sig(lqr.ms_acc, 4),
+            sig(lqr.roadhold, 4),
         );
     }
 }
