@@ -201,6 +201,27 @@ impl BatchProblem<2> for Level<'_> {
     }
 }
 
+/// The grid's box in `(ln k_s, ln c_s)`, `(lo, hi)`, and its smaller cell spacing there
+/// (the searches' initial step).
+fn log_box(spec: &MapSpec) -> ([f64; 2], [f64; 2], f64) {
+    let g = spec.grid;
+    let lo = [g.ks.at(0).ln(), g.cs.at(0).ln()];
+    let hi = [g.ks.at(g.ks.len() - 1).ln(), g.cs.at(g.cs.len() - 1).ln()];
+    let step =
+        ((hi[0] - lo[0]) / (g.ks.len() - 1) as f64).min((hi[1] - lo[1]) / (g.cs.len() - 1) as f64);
+    (lo, hi, step)
+}
+
+/// `levels` road-holding levels `ε` spread evenly from the front's comfort end down to its
+/// best road holding, then `∞` (comfort's own minimum); `None` for an empty front.
+fn eps_levels(front: &Front, levels: usize) -> Option<Vec<f64>> {
+    let (top, bottom) = (front.points.first()?.road.value, front.points.last()?.road.value);
+    let mut eps: Vec<f64> =
+        (0..levels).map(|k| top + (bottom - top) * (k as f64 + 0.5) / levels as f64).collect();
+    eps.push(f64::INFINITY);
+    Some(eps)
+}
+
 /// The passive car's exact front refined between the grid's cells: `levels` ε-constraint
 /// searches and the two objectives' own minima, the non-dominated points of everything
 /// they evaluated that meets the constraints (so the front is dense where the searches
@@ -214,21 +235,12 @@ pub fn exact_front(result: &MapResult, levels: usize) -> Result<Front, SimError>
     let physical = spec.road.physical();
     let grid = map_fronts(result).pop().expect("the exact front");
     let cells = spec.grid.cells();
-    let g = spec.grid;
-    let lo = [g.ks.at(0).ln(), g.cs.at(0).ln()];
-    let hi = [g.ks.at(g.ks.len() - 1).ln(), g.cs.at(g.cs.len() - 1).ln()];
-    let step =
-        ((hi[0] - lo[0]) / (g.ks.len() - 1) as f64).min((hi[1] - lo[1]) / (g.cs.len() - 1) as f64);
+    let (lo, hi, step) = log_box(spec);
     let mut nm = NelderMead::default();
     (nm.step, nm.x_tol, nm.f_tol, nm.max_evaluations, nm.restarts) = (step, 1e-6, 1e-9, 800, 1);
-    let (Some(first), Some(last)) = (grid.points.first(), grid.points.last()) else {
+    let Some(eps) = eps_levels(&grid, levels) else {
         return Ok(Front { refined: true, ..grid });
     };
-    // ε from the road holding at the comfort end down to the best road holding.
-    let (top, bottom) = (first.road.value, last.road.value);
-    let mut eps: Vec<f64> =
-        (0..levels).map(|k| top + (bottom - top) * (k as f64 + 0.5) / levels as f64).collect();
-    eps.push(f64::INFINITY);
     let mut seen: Vec<((f64, f64), PerObjective<f64>)> =
         cells.iter().copied().zip(result.exact.iter().cloned()).collect();
     for (k, &e) in eps.iter().enumerate() {
@@ -341,19 +353,12 @@ pub fn simulated_front(result: &MapResult, law: LawRun, levels: usize) -> Result
     let cells = spec.grid.cells();
     let mut params = spec.sim_params(law);
     params.burn_in = BurnIn::Seconds(prepare(spec.vehicle, &cells, &params)?);
-    let g = spec.grid;
-    let lo = [g.ks.at(0).ln(), g.cs.at(0).ln()];
-    let hi = [g.ks.at(g.ks.len() - 1).ln(), g.cs.at(g.cs.len() - 1).ln()];
+    let (lo, hi, step) = log_box(spec);
     let mut nm = front_solver();
-    nm.step =
-        ((hi[0] - lo[0]) / (g.ks.len() - 1) as f64).min((hi[1] - lo[1]) / (g.cs.len() - 1) as f64);
-    let (Some(first), Some(last)) = (grid.points.first(), grid.points.last()) else {
+    nm.step = step;
+    let Some(eps) = eps_levels(&grid, levels) else {
         return Ok(Front { refined: true, ..grid });
     };
-    let (top, bottom) = (first.road.value, last.road.value);
-    let mut eps: Vec<f64> =
-        (0..levels).map(|k| top + (bottom - top) * (k as f64 + 0.5) / levels as f64).collect();
-    eps.push(f64::INFINITY);
     let feasible: Vec<bool> = m.cells.iter().map(|cell| spec.constraints.feasible(cell)).collect();
     let mut seen = grid.points.clone();
     let mut searches: Vec<(&Objective, f64)> = eps.iter().map(|&e| (c, e)).collect();

@@ -4,9 +4,25 @@
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::{RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
-use ridemap_engine::pareto::{exact_front, map_fronts, non_dominated};
+use ridemap_engine::pareto::{Front, exact_front, map_fronts, non_dominated};
 use ridemap_engine::refine::{RefineSpec, exact_at, refine};
 use ridemap_engine::{LawRun, MapSpec, evaluate};
+
+/// Every point of `grid` is matched or beaten in both objectives by a point of `front`.
+fn assert_no_worse(front: &Front, grid: &Front) {
+    for g in &grid.points {
+        assert!(
+            front
+                .points
+                .iter()
+                .any(|p| p.comfort.value <= g.comfort.value && p.road.value <= g.road.value),
+            "{} at ({}, {})",
+            front.law,
+            g.ks,
+            g.cs
+        );
+    }
+}
 
 #[test]
 fn non_dominated_by_hand() {
@@ -60,14 +76,7 @@ fn the_exact_front_spans_the_exact_optima() {
         let e = exact_at(&spec, p.ks, p.cs).unwrap();
         assert_eq!((e[&RMS_H1], e[&ROADHOLD]), (p.comfort.value, p.road.value));
     }
-    for g in &grid.points {
-        assert!(
-            front
-                .points
-                .iter()
-                .any(|p| p.comfort.value <= g.comfort.value && p.road.value <= g.road.value)
-        );
-    }
+    assert_no_worse(&front, grid);
     eprintln!(
         "{} points from {:.5} at ({:.4e}, {:.4e}) to {:.5} at ({:.4e}, {:.4e})",
         front.points.len(),
@@ -115,14 +124,7 @@ fn simulated_fronts_refine_the_map_fronts() {
         for w in front.points.windows(2) {
             assert!(w[0].comfort.value < w[1].comfort.value && w[0].road.value > w[1].road.value);
         }
-        for g in &grid.points {
-            assert!(
-                front
-                    .points
-                    .iter()
-                    .any(|p| p.comfort.value <= g.comfort.value && p.road.value <= g.road.value)
-            );
-        }
+        assert_no_worse(&front, grid);
         if law.law != Control::Passive {
             continue;
         }
