@@ -290,6 +290,10 @@ fn map_settings() -> String {
   max_lift_off                working space for 3 × travel_rms (m), lift-off probability
   refine = false              also refine every law's optima by simulation (the passive
                               exact optima are refined in every map)
+  precision = \"20%\"          precision-targeted sampling (runs unused): every cell runs
+  min_runs = 5, max_runs = 64 min_runs roads, then more until each targeted objective's
+  precision_objectives =      95 % half-width is within the target, or max_runs;
+    \"study\"                   targeted: study (rms_h1, roadhold) or all (every minimised)
   out = \"ridemap-out\"         output directory
   [road]                      the road, by default the study's white one:
   model = \"white\"             white, iso8608:A … iso8608:H, or iso8608 (with gd0)
@@ -337,6 +341,21 @@ struct MapArgs {
     /// Semi-active variance reduction: none or control-variate (default none).
     #[arg(long)]
     variance_reduction: Option<String>,
+    /// Precision-targeted sampling: runs are added per cell until every minimised
+    /// objective's 95 % half-width is within this fraction of its value, e.g. 20% or 0.05
+    /// (--runs is then unused; see --min-runs, --max-runs).
+    #[arg(long)]
+    precision: Option<String>,
+    /// With --precision: runs of every cell before its first check (default 5, ≥ 3).
+    #[arg(long, allow_negative_numbers = true)]
+    min_runs: Option<usize>,
+    /// With --precision: the most runs a cell takes (default 64).
+    #[arg(long, allow_negative_numbers = true)]
+    max_runs: Option<usize>,
+    /// With --precision: the objectives it applies to, study (rms_h1 and roadhold, the
+    /// study's f1 and f2; the default) or all (every minimised objective).
+    #[arg(long)]
+    precision_objectives: Option<String>,
     /// Road model: white (the study's, the default), iso8608:A … iso8608:H (ISO 8608
     /// classes at --speed), or iso8608 with --gd0 (a measured road).
     #[arg(long)]
@@ -497,6 +516,18 @@ fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     }
     if let Some(v) = &args.variance_reduction {
         cfg.variance_reduction = v.clone();
+    }
+    if let Some(v) = &args.precision {
+        cfg.precision = Some(map::PrecisionText::Text(v.clone()));
+    }
+    if let Some(v) = args.min_runs {
+        cfg.min_runs = v;
+    }
+    if let Some(v) = args.max_runs {
+        cfg.max_runs = v;
+    }
+    if let Some(v) = &args.precision_objectives {
+        cfg.precision_objectives = v.clone();
     }
     if let Some(v) = &args.road {
         cfg.road.model = v.clone();

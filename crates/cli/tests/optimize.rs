@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{ridemap_in, scratch};
+use common::{assert_refused, ridemap_in, scratch};
 
 fn ok(out: &std::process::Output) -> String {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -159,27 +159,24 @@ fn bounds_writes_csv_and_figures() {
     {
         assert!(d.join("b").join(f).exists(), "{f}");
     }
-    for (args, want) in [
-        (
-            vec!["bounds", "--control", "passive", "--ks", "1e4", "--cs", "1e3", "--out", "x"],
-            "`control` = passive",
-        ),
-        (vec!["bounds", "--ks", "1e4", "--out", "x"], "`cs` = missing"),
-        (
-            vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--floors", "0.5,2,3", "--out", "x"],
-            "`floors` = 0.5,2,3",
-        ),
-        (
-            vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--ceilings", "1,5", "--out", "x"],
-            "`ceilings` = 1,5",
-        ),
-    ] {
-        let o = ridemap_in(&d, &args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(want), "{args:?}: {err}");
-        assert!(!d.join("x").exists());
-    }
+    assert_refused(
+        &d,
+        &[
+            (
+                vec!["bounds", "--control", "passive", "--ks", "1e4", "--cs", "1e3", "--out", "x"],
+                "`control` = passive",
+            ),
+            (vec!["bounds", "--ks", "1e4", "--out", "x"], "`cs` = missing"),
+            (
+                vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--floors", "0.5,2,3", "--out", "x"],
+                "`floors` = 0.5,2,3",
+            ),
+            (
+                vec!["bounds", "--ks", "1e4", "--cs", "1e3", "--ceilings", "1,5", "--out", "x"],
+                "`ceilings` = 1,5",
+            ),
+        ],
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 

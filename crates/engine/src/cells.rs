@@ -15,6 +15,7 @@
 
 use std::cell::OnceCell;
 use std::f64::consts::PI;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -23,11 +24,11 @@ use rayon::prelude::*;
 use ridemap_integrators::{IntegratorError, LANES, Mode};
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::drive::{SharedRoad, drive, for_each_block, lane_batch};
+use crate::drive::{SharedRoad, drive, for_each_block, lane_batch, law_gains};
 use crate::error::SimError;
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
 use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
-use crate::spec::{SimParams, SpectralPlan, SpectralSpec, Vehicle};
+use crate::spec::{Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
 
 /// Every objective of one cell.
 #[derive(Debug, Clone, PartialEq)]
@@ -367,8 +368,9 @@ pub(crate) struct LawJob {
     samples: usize,
     segment_len: usize,
     correction: Vec<Complex64>,
-    /// Each run's road through the anti-alias decimator, over the recorded window.
-    roads: Vec<Vec<f64>>,
+    /// Each run's road through the anti-alias decimator, over the recorded window, made
+    /// when a batch first needs it.
+    roads: Vec<OnceLock<Vec<f64>>>,
     simulate: Clock,
     decimate: Clock,
     spectral: Clock,
@@ -387,15 +389,7 @@ impl LawJob {
         let (steps, samples, segment_len) = plan.records(params.duration, params.dt, "duration")?;
         let correction = decimation_correction(&plan.design, params.dt, segment_len);
         let decimate = Clock::default();
-        let roads: Vec<Vec<f64>> = (0..params.runs)
-            .into_par_iter()
-            .map(|r| {
-                decimate.time(|| {
-                    let feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
-                    decimated_road(feed, &plan.design, burn_steps, steps, samples)
-                })
-            })
-            .collect();
+        let roads = (0..params.runs).map(|_| OnceLock::new()).collect();
         Ok(Self {
             vehicle,
             params: params.clone(),
@@ -409,6 +403,17 @@ impl LawJob {
             simulate: Clock::default(),
             decimate,
             spectral: Clock::default(),
+        })
+    }
+
+    /// Run `r`'s decimated road (made on first use: the same bits whichever batch asks).
+    fn road(&self, r: usize) -> &[f64] {
+        self.roads[r].get_or_init(|| {
+            let p = &self.params;
+            self.decimate.time(|| {
+                let feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
+                decimated_road(feed, &self.plan.design, self.burn_steps, self.steps, self.samples)
+            })
         })
     }
 
@@ -443,64 +448,204 @@ impl LawJob {
         pts: &[(f64, f64)],
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let own = (Clock::default(), Clock::default());
-        let p = &self.params;
-        let welch = Welch { segment_len: self.segment_len, ..Welch::default() };
-        let dt_d = self.plan.dt_d;
+        let mut work = Work::new(self, pts)?;
+        let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
+        let all: Vec<usize> = (0..pts.len()).collect();
+        for r in 0..self.params.runs {
+            work.run(self, r, &all, &mut states, progress)?;
+        }
+        work.finish(self, states)
+    }
+
+    /// [`LawJob::run`] to `precision` (see [`Precision`]): each cell's runs until every
+    /// minimised objective's 95 % half-width is within the target, or the most runs.
+    pub(crate) fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let mut work = Work::new(self, pts)?;
+        let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
+        let mut check = vec![precision.min_runs; pts.len()];
+        let mut active: Vec<usize> = (0..pts.len()).collect();
+        let max = precision.max_runs.min(self.params.runs);
+        for r in 0..max {
+            if active.is_empty() {
+                break;
+            }
+            work.run(self, r, &active, &mut states, progress)?;
+            let n = r + 1;
+            let mut still = Vec::with_capacity(active.len());
+            for i in active {
+                if n < check[i] {
+                    still.push(i);
+                    continue;
+                }
+                let t = Instant::now();
+                let worst = self.worst_ratio(&states[i], pts[i], precision)?;
+                work.spectral.add(t);
+                if worst <= 1.0 || n >= max {
+                    continue;
+                }
+                // The runs the spread predicts, 10 % more, at least one more and at most
+                // twice as many.
+                let want = (n as f64 * worst * worst * 1.1).ceil() as usize;
+                check[i] = want.clamp(n + 1, 2 * n).min(max);
+                still.push(i);
+            }
+            active = still;
+        }
+        work.finish(self, states)
+    }
+
+    /// The largest `hw / (target |value|)` over the targeted objectives of a cell's runs
+    /// so far (≤ 1: within the target).
+    fn worst_ratio(
+        &self,
+        state: &CellState,
+        (ks, cs): (f64, f64),
+        precision: &Precision,
+    ) -> Result<f64, SimError> {
         let w_max = self.plan.w_max();
-        let mut pooled: Vec<Option<RunSpectra>> = (0..pts.len()).map(|_| None).collect();
-        let mut per_run: Vec<PerObjective<Vec<f64>>> = (0..pts.len())
-            .map(|_| PerObjective::from_fn(&STUDY, |_| Vec::with_capacity(p.runs)))
-            .collect();
-        let norm = 1.0 / (self.steps as f64 * p.road.reference_psd(p.dt));
+        let all = state.pooled.as_ref().expect("runs ≥ 1").responses(&self.correction)?;
+        let mut worst = 0.0f64;
+        for (o, per_run) in state.per_run.iter().filter(|(o, _)| precision.objectives.covers(o)) {
+            let (mean, se) = mean_se(per_run.iter().copied());
+            let value =
+                if o.is_spectral() { spectral_value(o, &all, w_max, ks, cs)? } else { mean };
+            let hw = Precision::half_width(per_run.len(), se);
+            worst = worst.max(hw / (precision.target * value.abs()));
+        }
+        Ok(worst)
+    }
+}
+
+/// One cell's runs so far: the pooled spectra and each objective's per-run values.
+pub(crate) struct CellState {
+    pooled: Option<RunSpectra>,
+    per_run: PerObjective<Vec<f64>>,
+}
+
+impl CellState {
+    fn new(job: &LawJob) -> Self {
+        Self {
+            pooled: None,
+            per_run: PerObjective::from_fn(&STUDY, |_| Vec::with_capacity(job.params.runs)),
+        }
+    }
+}
+
+/// A batch's working memory: its lanes (re-pointed at the cells each run simulates, so
+/// that chunks stay full), record buffers, and the thread time it took.
+struct Work<'p> {
+    pts: &'p [(f64, f64)],
+    batch: [ridemap_integrators::LaneBatch; 1],
+    /// The cells the lanes hold now.
+    lanes: Vec<usize>,
+    /// Every point's feedback gains, for the laws that read them.
+    gains: Option<Vec<[f64; 5]>>,
+    records: Vec<(Vec<f64>, Vec<f64>)>,
+    welch: Welch,
+    simulate: Clock,
+    spectral: Clock,
+}
+
+impl<'p> Work<'p> {
+    fn new(job: &LawJob, pts: &'p [(f64, f64)]) -> Result<Self, SimError> {
+        let p = &job.params;
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
-        let mut batch = [lane_batch(self.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
-        batch[0].record_every(self.plan.decimation);
-        batch[0].reserve_records((self.steps / self.plan.decimation as u64) as usize + 1);
-        let laws = [p.control];
-        let mut records = Vec::new();
-        for r in 0..p.runs {
-            batch[0].reset();
-            let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
-            let t_simulate = Instant::now();
-            drive(&mut feed, &mut batch, &laws, p.scheme, self.burn_steps, Mode::STEP);
-            drive(&mut feed, &mut batch, &laws, p.scheme, self.steps, Mode::RECORD);
-            own.0.add(t_simulate);
-            progress((self.burn_steps + self.steps) * pts.len() as u64);
-            let t_spectral = Instant::now();
-            let batch = &mut batch[0];
-            let z = &self.roads[r][..];
-            batch.take_records_into(&mut records);
-            if let Some(l) = batch.first_non_finite() {
-                let (ks, cs) = pts[l];
-                return Err(IntegratorError::BlowUp { ks, cs }.into());
+        let mut batch = [lane_batch(job.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
+        batch[0].record_every(job.plan.decimation);
+        batch[0].reserve_records((job.steps / job.plan.decimation as u64) as usize + 1);
+        Ok(Self {
+            pts,
+            batch,
+            lanes: (0..pts.len()).collect(),
+            gains: law_gains(job.vehicle, pts, p.control, &*p.road)?,
+            records: Vec::new(),
+            welch: Welch { segment_len: job.segment_len, ..Welch::default() },
+            simulate: Clock::default(),
+            spectral: Clock::default(),
+        })
+    }
+
+    /// Run `r` of the cells `cells` (indices into the batch's points), added to their
+    /// states.
+    fn run(
+        &mut self,
+        job: &LawJob,
+        r: usize,
+        cells: &[usize],
+        states: &mut [CellState],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(), SimError> {
+        let p = &job.params;
+        if self.lanes != cells {
+            let pts: Vec<(f64, f64)> = cells.iter().map(|&i| self.pts[i]).collect();
+            self.batch[0].repoint(&pts);
+            if let Some(g) = &self.gains {
+                self.batch[0].set_gains(&cells.iter().map(|&i| g[i]).collect::<Vec<_>>());
             }
-            let lanes: Vec<(&[f64], &[f64])> =
-                records.iter().map(|(xs, xu)| (&xs[..self.samples], &xu[..self.samples])).collect();
-            let spectra = RunSpectra::many(&welch, z, &lanes, dt_d)?;
-            for ((l, &(ks, cs)), run_pool) in pts.iter().enumerate().zip(spectra) {
-                let responses = run_pool.responses(&self.correction)?;
-                let sums = batch.sums(l);
-                for (o, values) in per_run[l].iter_mut() {
-                    let v = match o.output() {
-                        Some(q) => sums[q.index().expect("an accumulated output")] * norm,
-                        None => spectral_value(o, &responses, w_max, ks, cs)?,
-                    };
-                    values.push(v);
-                }
-                match &mut pooled[l] {
-                    None => pooled[l] = Some(run_pool),
-                    Some(acc) => acc.accumulate(&run_pool)?,
-                }
-            }
-            own.1.add(t_spectral);
+            self.lanes = cells.to_vec();
         }
+        let dt_d = job.plan.dt_d;
+        let w_max = job.plan.w_max();
+        let norm = 1.0 / (job.steps as f64 * p.road.reference_psd(p.dt));
+        let laws = [p.control];
+        self.batch[0].reset();
+        let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
+        let t_simulate = Instant::now();
+        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.burn_steps, Mode::STEP);
+        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.steps, Mode::RECORD);
+        self.simulate.add(t_simulate);
+        progress((job.burn_steps + job.steps) * cells.len() as u64);
+        let z = job.road(r);
         let t_spectral = Instant::now();
-        let mut out = Vec::with_capacity(pts.len());
-        for ((l, &(ks, cs)), runs) in pts.iter().enumerate().zip(per_run) {
-            let all = pooled[l].as_ref().expect("runs ≥ 2").responses(&self.correction)?;
-            let mut runs = runs.into_iter();
+        let batch = &mut self.batch[0];
+        batch.take_records_into(&mut self.records);
+        if let Some(l) = batch.first_non_finite() {
+            let (ks, cs) = self.pts[cells[l]];
+            return Err(IntegratorError::BlowUp { ks, cs }.into());
+        }
+        let lanes: Vec<(&[f64], &[f64])> =
+            self.records.iter().map(|(xs, xu)| (&xs[..job.samples], &xu[..job.samples])).collect();
+        let spectra = RunSpectra::many(&self.welch, z, &lanes, dt_d)?;
+        for ((l, &i), run_pool) in cells.iter().enumerate().zip(spectra) {
+            let (ks, cs) = self.pts[i];
+            let responses = run_pool.responses(&job.correction)?;
+            let sums = batch.sums(l);
+            let state = &mut states[i];
+            for (o, values) in state.per_run.iter_mut() {
+                let v = match o.output() {
+                    Some(q) => sums[q.index().expect("an accumulated output")] * norm,
+                    None => spectral_value(o, &responses, w_max, ks, cs)?,
+                };
+                values.push(v);
+            }
+            match &mut state.pooled {
+                None => state.pooled = Some(run_pool),
+                Some(acc) => acc.accumulate(&run_pool)?,
+            }
+        }
+        self.spectral.add(t_spectral);
+        Ok(())
+    }
+
+    /// The cells' estimates from their runs, with the thread time this batch took (also
+    /// added to the job's clocks).
+    fn finish(
+        self,
+        job: &LawJob,
+        states: Vec<CellState>,
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let t_spectral = Instant::now();
+        let w_max = job.plan.w_max();
+        let mut out = Vec::with_capacity(self.pts.len());
+        for (&(ks, cs), state) in self.pts.iter().zip(states) {
+            let all = state.pooled.as_ref().expect("runs ≥ 2").responses(&job.correction)?;
+            let mut runs = state.per_run.into_iter();
             let objectives = PerObjective::try_from_fn(&STUDY, |o| {
                 let per_run = runs.next().expect("one series per objective").1;
                 Ok::<_, SimError>(if o.is_spectral() {
@@ -512,10 +657,10 @@ impl LawJob {
             })?;
             out.push(CellEstimate { ks, cs, objectives, coherence: Some(all.coherence(w_max)) });
         }
-        own.1.add(t_spectral);
-        let (simulate_s, spectral_s) = (own.0.seconds(), own.1.seconds());
-        self.simulate.add_seconds(simulate_s);
-        self.spectral.add_seconds(spectral_s);
+        self.spectral.add(t_spectral);
+        let (simulate_s, spectral_s) = (self.simulate.seconds(), self.spectral.seconds());
+        job.simulate.add_seconds(simulate_s);
+        job.spectral.add_seconds(spectral_s);
         Ok((out, Timing { simulate_s, decimate_s: 0.0, spectral_s }))
     }
 }

@@ -31,14 +31,30 @@ pub(crate) fn lane_batch(
     road: &dyn RoadModel,
 ) -> Result<LaneBatch, SimError> {
     let mut batch = LaneBatch::new(vehicle.plant(), pts, bounds, dt);
-    if law.needs_gains() {
-        let gains = pts
-            .iter()
-            .map(|&(ks, cs)| lqr_feedback(&vehicle.at(ks, cs).build()?, road))
-            .collect::<Result<Vec<_>, SimError>>()?;
+    if let Some(gains) = law_gains(vehicle, pts, law, road)? {
         batch.set_gains(&gains);
     }
     Ok(batch)
+}
+
+/// The feedback gains `law` reads at every point, designed for `road` (see
+/// [`lqr_feedback`]); `None` for a law without them.
+///
+/// # Errors
+/// A point whose car is invalid, or a design that fails.
+pub(crate) fn law_gains(
+    vehicle: Vehicle,
+    pts: &[(f64, f64)],
+    law: Control,
+    road: &dyn RoadModel,
+) -> Result<Option<Vec<[f64; 5]>>, SimError> {
+    if !law.needs_gains() {
+        return Ok(None);
+    }
+    pts.iter()
+        .map(|&(ks, cs)| lqr_feedback(&vehicle.at(ks, cs).build()?, road))
+        .collect::<Result<Vec<_>, SimError>>()
+        .map(Some)
 }
 
 /// Steps per block of road: a block (16 KB of shared samples, 256 KB of per-lane rows)

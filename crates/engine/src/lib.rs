@@ -39,6 +39,7 @@ pub mod optima;
 mod parallel;
 pub mod pareto;
 pub mod physical;
+pub mod precision;
 pub mod refine;
 pub mod simulate;
 pub mod spec;
@@ -49,7 +50,10 @@ pub use error::{SimError, invalid};
 pub use map::{ControllerMap, MapResult, evaluate};
 pub use parallel::Parallelism;
 pub use simulate::{Estimate, ObjectiveEstimate, PointEstimate, SimInfo, mean_se, simulate};
-pub use spec::{BurnIn, LawRun, MapSpec, SimParams, SpectralSpec, VarianceReduction, Vehicle};
+pub use spec::{
+    BurnIn, LawRun, MapSpec, Precision, SimParams, SpectralSpec, Targets, VarianceReduction,
+    Vehicle,
+};
 
 pub use ridemap_control as control;
 pub use ridemap_integrators as integrators;

@@ -16,8 +16,9 @@ use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::{ObjectiveSet, PerObjective, for_road};
 use crate::physical::{self, PhysicalJob};
+use crate::precision;
 use crate::simulate::{check_law, check_transient, prepare};
-use crate::spec::{LawRun, MapSpec, VarianceReduction};
+use crate::spec::{LawRun, MapSpec, Precision, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
 /// One law's map.
@@ -130,17 +131,53 @@ fn run_steps(spec: &MapSpec, run: LawRun, burn_in: f64) -> Result<(u64, u64), Si
 enum Job {
     Spectral(LawJob),
     Physical(PhysicalJob),
+    /// A precision-targeted law: one job per class of run length (see
+    /// [`crate::precision`]) that the map's cells use, and each map cell's class.
+    Precise {
+        classes: Vec<Option<LawJob>>,
+        class_of: Vec<usize>,
+        precision: Precision,
+    },
 }
 
 impl Job {
+    /// The cells `pts`, the map's cells from index `first`.
     fn run(
         &self,
         pts: &[(f64, f64)],
+        first: usize,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
         match self {
             Job::Spectral(j) => j.run(pts, progress),
             Job::Physical(j) => j.run(pts, progress),
+            Job::Precise { classes, class_of, precision } => {
+                let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
+                let mut timing = Timing::default();
+                for (k, job) in classes.iter().enumerate() {
+                    let mine: Vec<usize> =
+                        (0..pts.len()).filter(|&i| class_of[first + i] == k).collect();
+                    let Some(job) = job.as_ref().filter(|_| !mine.is_empty()) else { continue };
+                    let cells: Vec<(f64, f64)> = mine.iter().map(|&i| pts[i]).collect();
+                    let (est, t) = job.run_precise(&cells, precision, progress)?;
+                    timing.simulate_s += t.simulate_s;
+                    timing.spectral_s += t.spectral_s;
+                    for (i, e) in mine.into_iter().zip(est) {
+                        out[i] = Some(e);
+                    }
+                }
+                Ok((out.into_iter().map(|e| e.expect("every cell has a class")).collect(), timing))
+            }
+        }
+    }
+
+    fn decimate_s(&self) -> f64 {
+        match self {
+            Job::Spectral(j) => j.timing().decimate_s,
+            Job::Physical(_) => 0.0,
+            Job::Precise { classes, .. } => {
+                classes.iter().flatten().map(|j| j.timing().decimate_s).sum()
+            }
         }
     }
 }
@@ -220,8 +257,11 @@ impl MapPlan {
             let burn_in = prepare(spec.vehicle, &cells, &params)?;
             let (burn_steps, steps) = run_steps(spec, run, burn_in)?;
             let field = format!("duration of {}", run.law);
-            let transient =
-                check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?;
+            // A precision-targeted law's classes each burn in for their cells' settling.
+            let transient = match spec.precision {
+                Some(_) if !spec.road.physical() => None,
+                _ => check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?,
+            };
             prepared.push((burn_in, transient));
         }
         Ok(Self {
@@ -264,8 +304,8 @@ impl MapPlan {
         ids.iter()
             .map(|&id| {
                 let run = self.runs[id.run];
-                (run.duration * 1.1 / self.spec.dt) as u64
-                    * (self.cells_of(id).len() * self.spec.runs) as u64
+                let runs = self.spec.precision.map_or(self.spec.runs, |p| p.min_runs);
+                (run.duration * 1.1 / self.spec.dt) as u64 * (self.cells_of(id).len() * runs) as u64
             })
             .sum()
     }
@@ -290,6 +330,10 @@ impl MapPlan {
         words.extend([s.spectral.record_hz, s.spectral.band_hz].map(f64::to_bits));
         words.push(s.spectral.max_segment as u64);
         words.extend([s.scheme as u64, s.variance_reduction as u64]);
+        if let Some(p) = s.precision {
+            words.extend([p.target.to_bits(), p.min_runs as u64, p.max_runs as u64]);
+            words.push(p.objectives as u64);
+        }
         words.push(s.road.reference_psd(s.dt).to_bits());
         // The road's parameters (speed, cut-off, Gd(n0)) through its filters' bits.
         for f in [s.road.continuous(), s.road.discrete(s.dt)] {
@@ -299,6 +343,26 @@ impl MapPlan {
         let text = format!("{}{}", s.road.name(), env!("CARGO_PKG_VERSION"));
         words.extend(text.bytes().map(u64::from));
         words.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &w| (h ^ w).wrapping_mul(0x1000_0000_01b3))
+    }
+
+    /// The job of a precision-targeted law: its classes of run length, each map cell's,
+    /// and one job per class used, with the longest settling time of its cells as burn-in.
+    fn precise_job(&self, run: LawRun, precision: Precision) -> Result<Job, SimError> {
+        let spec = &self.spec;
+        let plan = precision::plan(spec, run, &self.cells, &precision)?;
+        let classes = plan
+            .lengths
+            .iter()
+            .zip(&plan.burn_in)
+            .map(|(&duration, b)| {
+                b.map(|b| {
+                    let params = spec.sim_params(LawRun { duration, ..run });
+                    LawJob::new(spec.vehicle, &params, &spec.spectral, b)
+                })
+                .transpose()
+            })
+            .collect::<Result<Vec<_>, SimError>>()?;
+        Ok(Job::Precise { classes, class_of: plan.class_of, precision })
     }
 
     /// Computes the units `ids` on the current threads, calling `done(result)` as each
@@ -319,10 +383,12 @@ impl MapPlan {
                 let params = self.spec.sim_params(self.runs[id.run]);
                 let (burn_in, _) = self.prepared[id.run];
                 let v = self.spec.vehicle;
-                jobs[id.run] = Some(if self.spec.road.physical() {
-                    Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
-                } else {
-                    Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?)
+                jobs[id.run] = Some(match self.spec.precision {
+                    _ if self.spec.road.physical() => {
+                        Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
+                    }
+                    Some(p) => self.precise_job(self.runs[id.run], p)?,
+                    None => Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?),
                 });
             }
         }
@@ -330,7 +396,8 @@ impl MapPlan {
             .par_iter()
             .map(|&id| {
                 let job = jobs[id.run].as_ref().expect("a job per run");
-                let (cells, timing) = job.run(self.cells_of(id), progress)?;
+                let (cells, timing) =
+                    job.run(self.cells_of(id), id.batch * self.lanes, progress)?;
                 let r = UnitResult { id, cells, timing };
                 done(&r);
                 Ok(r)
@@ -342,10 +409,8 @@ impl MapPlan {
         }
         // The roads' decimation belongs to the run, not to a unit: charged to its first unit.
         for (run, job) in jobs.iter().enumerate() {
-            if let (Some(Job::Spectral(job)), Some(first)) =
-                (job, out.iter_mut().find(|u| u.id.run == run))
-            {
-                first.timing.decimate_s = job.timing().decimate_s;
+            if let (Some(job), Some(first)) = (job, out.iter_mut().find(|u| u.id.run == run)) {
+                first.timing.decimate_s = job.decimate_s();
             }
         }
         Ok(out)

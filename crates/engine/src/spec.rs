@@ -393,6 +393,114 @@ pub struct MapSpec {
     pub constraints: crate::optima::Constraints,
     /// Threads. By default, rayon's global pool.
     pub parallelism: Parallelism,
+    /// Precision-targeted sampling (`--precision`): runs added per cell until every
+    /// minimised objective's 95 % half-width is within the target; `runs` is then unused.
+    /// By default, none (every cell runs `runs` roads).
+    pub precision: Option<Precision>,
+}
+
+/// Which objectives a precision target applies to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Targets {
+    /// The study's two, `rms_h1` (f1) and `roadhold` (f2): the objectives its 20 % target
+    /// was set for.
+    #[default]
+    Study,
+    /// Every minimised objective of the road's family.
+    Minimised,
+}
+
+impl Targets {
+    /// Whether the target applies to `o`.
+    pub fn covers(self, o: &crate::objectives::Objective) -> bool {
+        use crate::objectives::{RMS_H1, ROADHOLD};
+        o.minimised
+            && (self == Targets::Minimised || o.name == RMS_H1.name || o.name == ROADHOLD.name)
+    }
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Targets::Study => "study",
+            Targets::Minimised => "all",
+        }
+    }
+}
+
+/// Sequential sampling per cell (MISSION §11, `map --precision`): a cell runs `min_runs`
+/// roads, then more, one road at a time over every cell still short of its target (lanes
+/// regrouped so that chunks stay full), until every targeted objective's 95 % half-width
+/// `t₀.₉₇₅,ₙ₋₁ · se` is at most `target · |value|`, or `max_runs` roads. After each check
+/// a cell's next check is at the run count its spread predicts (`n (hw / (target |v|))²`,
+/// 10 % more, at least one run and at most twice as many): the decision reads the cell's
+/// own runs only, so its result is the same bits whatever its batch, the threads or the
+/// shards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct Precision {
+    /// The relative 95 % half-width, in (0, 1]. By default, 0.2 (the study's target).
+    pub target: f64,
+    /// Runs before the first check, ≥ 3. By default, 5.
+    pub min_runs: usize,
+    /// The most runs a cell takes. By default, 64.
+    pub max_runs: usize,
+    /// The objectives the target applies to. By default, the study's two.
+    pub objectives: Targets,
+}
+
+impl Default for Precision {
+    fn default() -> Self {
+        Self { target: 0.2, min_runs: 5, max_runs: 64, objectives: Targets::Study }
+    }
+}
+
+impl Precision {
+    /// A target with the default run counts.
+    pub fn new(target: f64) -> Self {
+        Self { target, ..Self::default() }
+    }
+
+    /// The same with `min_runs` and `max_runs`.
+    pub fn with_runs(self, min_runs: usize, max_runs: usize) -> Self {
+        Self { min_runs, max_runs, ..self }
+    }
+
+    /// The same for `objectives`.
+    pub fn with_objectives(self, objectives: Targets) -> Self {
+        Self { objectives, ..self }
+    }
+
+    /// Checks the target and the run counts.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `precision`, `min_runs` or `max_runs`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.target.is_finite() && self.target > 0.0 && self.target <= 1.0) {
+            return Err(invalid(
+                "precision",
+                self.target,
+                "must be a relative half-width in (0, 1], e.g. 20% or 0.2",
+            ));
+        }
+        if !(3..=10_000).contains(&self.min_runs) {
+            return Err(invalid("min_runs", self.min_runs, "must be a whole number in [3, 10000]"));
+        }
+        if !(self.min_runs..=10_000).contains(&self.max_runs) {
+            return Err(invalid(
+                "max_runs",
+                self.max_runs,
+                format!("must be a whole number in [min_runs ({}), 10000]", self.min_runs),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The 95 % half-width of a mean of `n ≥ 2` runs with standard error `se`.
+    pub fn half_width(n: usize, se: f64) -> f64 {
+        use statrs::distribution::{ContinuousCDF, StudentsT};
+        let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).expect("n ≥ 2").inverse_cdf(0.975);
+        t * se
+    }
 }
 
 /// The map's default duration per run, s (the study's, for laws without a duration of
@@ -422,6 +530,7 @@ impl Default for MapSpec {
             variance_reduction: VarianceReduction::None,
             constraints: crate::optima::Constraints::default(),
             parallelism: Parallelism::Global,
+            precision: None,
         }
     }
 }
@@ -447,6 +556,23 @@ impl MapSpec {
             ));
         }
         let physical = self.road.physical();
+        if let Some(p) = &self.precision {
+            p.validate()?;
+            if physical {
+                return Err(invalid(
+                    "precision",
+                    p.target,
+                    "applies to the study's white road for now (a physical road's map runs a fixed number of roads)",
+                ));
+            }
+            if self.variance_reduction == VarianceReduction::ControlVariate {
+                return Err(invalid(
+                    "precision",
+                    p.target,
+                    "cannot be combined with the control variate (it pairs every law's runs)",
+                ));
+            }
+        }
         self.constraints.validate()?;
         if !physical && !self.constraints.is_empty() {
             return Err(invalid(
@@ -546,7 +672,7 @@ impl MapSpec {
             dt: self.dt,
             duration: run.duration,
             burn_in: BurnIn::Auto,
-            runs: self.runs,
+            runs: self.precision.map_or(self.runs, |p| p.max_runs),
             seed: self.seed,
             road: self.road.clone(),
             parallelism: self.parallelism,

@@ -56,6 +56,7 @@ impl Mode {
 #[derive(Debug, Clone)]
 pub struct LaneBatch {
     plant: Plant,
+    bounds: Bounds,
     scaled: Scaled,
     dt: f64,
     chunks: Vec<Chunk>,
@@ -71,14 +72,38 @@ impl LaneBatch {
     /// A batch at rest for the points `(k_s, c_nom)`, with the damper bounds for
     /// semi-active laws, stepping `dt` seconds. Padding lanes repeat the last point.
     pub fn new(plant: Plant, points: &[(f64, f64)], bounds: Bounds, dt: f64) -> Self {
+        let mut batch = Self {
+            plant,
+            bounds,
+            scaled: Scaled { r: plant.ms / plant.mu, t2: dt * dt * plant.kt / plant.mu },
+            dt,
+            chunks: Vec::new(),
+            records: Vec::new(),
+            record_every: 0,
+            isa: Isa::Detect,
+            outputs: OutputSet::Study,
+            len: 0,
+            accumulated: 0,
+        };
+        batch.repoint(points);
+        batch
+    }
+
+    /// The same batch at rest for other points (of the same plant, bounds and step),
+    /// keeping the records' memory of the chunks it still has: for running a shrinking set
+    /// of points with full chunks. Feedback gains are zero again (see
+    /// [`LaneBatch::set_gains`]).
+    pub fn repoint(&mut self, points: &[(f64, f64)]) {
         let nchunks = points.len().div_ceil(LANES);
-        let mut chunks = vec![Chunk::default(); nchunks];
-        let (w, f) = (dt / plant.ms, dt * dt / plant.ms);
+        self.chunks = vec![Chunk::default(); nchunks];
+        self.records.truncate(nchunks);
+        self.records.resize_with(nchunks, ChunkRecord::default);
+        let (w, f) = (self.dt / self.plant.ms, self.dt * self.dt / self.plant.ms);
         for c in 0..nchunks {
             for l in 0..LANES {
                 let (ks, cn) = points[(c * LANES + l).min(points.len() - 1)];
-                let co = Coefficients::new(cn, bounds);
-                let ch = &mut chunks[c];
+                let co = Coefficients::new(cn, self.bounds);
+                let ch = &mut self.chunks[c];
                 ch.ke[l] = f * ks;
                 ch.nominal[l] = w * co.nominal;
                 ch.low[l] = w * co.low;
@@ -86,19 +111,8 @@ impl LaneBatch {
                 ch.alpha = co.alpha;
             }
         }
-        let records = vec![ChunkRecord::default(); nchunks];
-        Self {
-            plant,
-            scaled: Scaled { r: plant.ms / plant.mu, t2: dt * dt * plant.kt / plant.mu },
-            dt,
-            chunks,
-            records,
-            record_every: 0,
-            isa: Isa::Detect,
-            outputs: OutputSet::Study,
-            len: points.len(),
-            accumulated: 0,
-        }
+        self.len = points.len();
+        self.reset();
     }
 
     /// Sets every lane's feedback gains (see [`Coefficients::gains`], physical units: N/m

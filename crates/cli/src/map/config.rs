@@ -12,7 +12,8 @@ use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::roads::{RoadError, RoadModel, RoadSettings, by_name};
 use ridemap_engine::spec::STUDY_DURATION;
 use ridemap_engine::{
-    LawRun, MapSpec, Parallelism, SimError, SpectralSpec, VarianceReduction, Vehicle, invalid,
+    LawRun, MapSpec, Parallelism, Precision, SimError, SpectralSpec, Targets, VarianceReduction,
+    Vehicle, invalid,
 };
 use serde::{Deserialize, Serialize};
 
@@ -84,8 +85,58 @@ pub struct MapConfig {
     /// (Nelder–Mead on the map's roads, then 4 × the runs at the optimum); the passive
     /// car's exact optima are refined in every map. By default, false.
     pub refine: bool,
+    /// Precision-targeted sampling: the relative 95 % half-width every minimised objective
+    /// of every cell must reach, `"20%"` or `0.2`; `runs` is then unused (cells run
+    /// `min_runs` to `max_runs` roads). By default, none.
+    pub precision: Option<PrecisionText>,
+    /// Runs of a precision-targeted cell before its first check. By default, 5.
+    pub min_runs: usize,
+    /// Most runs of a precision-targeted cell. By default, 64.
+    pub max_runs: usize,
+    /// The objectives a precision target applies to: `study` (rms_h1 and roadhold, the
+    /// study's f1 and f2) or `all` (every minimised objective). By default, `study`.
+    pub precision_objectives: String,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
+}
+
+/// A precision as written: `"20%"`, `"0.2"` or a number.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PrecisionText {
+    /// A fraction.
+    Number(f64),
+    /// A percentage (`20%`) or a fraction as text.
+    Text(String),
+}
+
+impl PrecisionText {
+    /// The fraction.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `precision`.
+    pub fn fraction(&self) -> Result<f64, SimError> {
+        let bad = |v: &dyn std::fmt::Display| {
+            invalid("precision", v, "must be a relative half-width in (0, 1], e.g. 20% or 0.2")
+        };
+        let v = match self {
+            PrecisionText::Number(v) => *v,
+            PrecisionText::Text(t) => {
+                let t = t.trim();
+                match t.strip_suffix('%') {
+                    Some(p) => p.trim().parse::<f64>().map_err(|_| bad(&t))? / 100.0,
+                    None => t.parse::<f64>().map_err(|_| bad(&t))?,
+                }
+            }
+        };
+        if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+            return Err(bad(&match self {
+                PrecisionText::Number(v) => v.to_string(),
+                PrecisionText::Text(t) => t.clone(),
+            }));
+        }
+        Ok(v)
+    }
 }
 
 /// The `[road]` table of a map's settings.
@@ -211,6 +262,10 @@ impl Default for MapConfig {
             max_travel: None,
             max_lift_off: None,
             refine: false,
+            precision: None,
+            min_runs: Precision::default().min_runs,
+            max_runs: Precision::default().max_runs,
+            precision_objectives: "study".into(),
             out: "ridemap-out".into(),
         }
     }
@@ -370,6 +425,9 @@ impl MapConfig {
             ));
         }
         Bounds::new(self.floor, self.ceiling)?.with_alpha(self.alpha)?;
+        if let Some(p) = self.precision()? {
+            p.validate()?;
+        }
         Vehicle { ms: self.ms, mu: self.mu, kt: self.kt }.validate()?;
         let speeds = self.speeds()?;
         for (i, (v, label)) in speeds.iter().enumerate() {
@@ -469,6 +527,31 @@ impl MapConfig {
         self.to_spec_at(parallelism, 0)
     }
 
+    /// The precision target with its run counts, if set.
+    ///
+    /// # Errors
+    /// A precision that is not a fraction in (0, 1].
+    pub fn precision(&self) -> Result<Option<Precision>, SimError> {
+        let targets = [Targets::Study, Targets::Minimised]
+            .into_iter()
+            .find(|t| t.name() == self.precision_objectives)
+            .ok_or_else(|| {
+                invalid(
+                    "precision_objectives",
+                    &self.precision_objectives,
+                    "must be `study` or `all`",
+                )
+            })?;
+        self.precision
+            .as_ref()
+            .map(|p| {
+                Ok(Precision::new(p.fraction()?)
+                    .with_runs(self.min_runs, self.max_runs)
+                    .with_objectives(targets))
+            })
+            .transpose()
+    }
+
     /// The engine's typed specification at the `i`-th speed of a sweep.
     ///
     /// # Errors
@@ -507,6 +590,7 @@ impl MapConfig {
                 .1,
             constraints: self.constraints(),
             parallelism,
+            precision: self.precision()?,
         };
         spec.validate()?;
         Ok(spec)

@@ -7,6 +7,6 @@ mod provenance;
 pub mod sweep;
 mod write;
 
-pub use config::{MapConfig, RoadConfig, SpeedText, Speeds};
+pub use config::{MapConfig, PrecisionText, RoadConfig, SpeedText, Speeds};
 pub use provenance::Provenance;
 pub use write::{comfort, write, write_all};

@@ -86,9 +86,21 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     if constrained {
         header.push("feasible".into());
     }
+    let precise = result.spec.precision.is_some();
+    if precise {
+        header.extend(["runs".into(), "duration".into()]);
+        header.extend(set.iter().map(|o| format!("{}_hw", o.name)));
+    }
     w.write_record(&header).map_err(|e| io_err(&path, e))?;
+    let cells = result.spec.grid.cells();
     for m in &result.maps {
-        for (cell, ex) in m.cells.iter().zip(&result.exact) {
+        let durations = if precise {
+            let plan = precision_plan(result, m)?;
+            (0..cells.len()).map(|i| plan.duration(i)).collect()
+        } else {
+            vec![m.duration; cells.len()]
+        };
+        for ((cell, ex), duration) in m.cells.iter().zip(&result.exact).zip(durations) {
             let mut row = vec![
                 m.control.name().to_string(),
                 format!("{:e}", cell.ks),
@@ -111,11 +123,94 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
             if constrained {
                 row.push(result.spec.constraints.feasible(cell).to_string());
             }
+            if precise {
+                row.push(cell_runs(cell).to_string());
+                row.push(format!("{duration:e}"));
+                for (_, e) in cell.objectives.iter() {
+                    row.push(format!("{:e}", half_width(e)));
+                }
+            }
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
         }
     }
     w.flush().map_err(|e| io_err(&path, e))?;
     Ok("map.csv".into())
+}
+
+/// A precision-targeted law's line in summary.md: its target, runs, run lengths and
+/// simulated time against the fixed settings', and the cells the most runs left outside
+/// the target.
+fn precision_line(
+    md: &mut String,
+    result: &MapResult,
+    m: &ControllerMap,
+    p: &ridemap_engine::Precision,
+) {
+    let Ok(plan) = precision_plan(result, m) else { return };
+    let runs: Vec<usize> = m.cells.iter().map(cell_runs).collect();
+    let simulated: f64 = runs
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| n as f64 * (plan.burn_in_of(i) + plan.duration(i)))
+        .sum();
+    let fixed = m.cells.len() as f64 * result.spec.runs as f64 * (m.burn_in + m.duration);
+    let over = m
+        .cells
+        .iter()
+        .filter(|c| {
+            c.objectives
+                .iter()
+                .any(|(o, e)| p.objectives.covers(o) && half_width(e) > p.target * e.value.abs())
+        })
+        .count();
+    let targeted: Vec<&str> =
+        result.objectives().iter().filter(|o| p.objectives.covers(o)).map(|o| o.name).collect();
+    let lengths = (0..m.cells.len()).map(|i| plan.duration(i));
+    let (lo, hi) = lengths.fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
+    let _ = writeln!(
+        md,
+        "  - **to ±{} % (95 %)** on {}: {}–{} runs per cell (mean {:.2}; first check after {}, \
+         at most {}) of {}–{} s (by the cell's narrowest mode), {} s simulated with burn-in, \
+         against {} s for {} runs of {} s everywhere; {}",
+        sig(100.0 * p.target, 3),
+        targeted.join(" and "),
+        runs.iter().min().unwrap_or(&0),
+        runs.iter().max().unwrap_or(&0),
+        runs.iter().sum::<usize>() as f64 / runs.len().max(1) as f64,
+        p.min_runs,
+        p.max_runs,
+        sig(lo, 4),
+        sig(hi, 4),
+        sig(simulated, 3),
+        sig(fixed, 3),
+        result.spec.runs,
+        m.duration,
+        if over == 0 {
+            "every cell within the target".to_string()
+        } else {
+            format!("**{over} cells outside the target after {} runs**", p.max_runs)
+        }
+    );
+}
+
+/// A precision-targeted law's plan over the map's cells.
+fn precision_plan(
+    result: &MapResult,
+    m: &ControllerMap,
+) -> Result<ridemap_engine::precision::Plan, SimError> {
+    let p = result.spec.precision.as_ref().expect("a precision-targeted map");
+    let run = ridemap_engine::LawRun { law: m.control, duration: m.duration };
+    ridemap_engine::precision::plan(&result.spec, run, &result.spec.grid.cells(), p)
+}
+
+/// The runs a cell took (every objective has one value per run).
+fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
+    cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
+}
+
+/// An estimate's 95 % half-width, `t₀.₉₇₅,ₙ₋₁ · se`.
+fn half_width(e: &ridemap_engine::ObjectiveEstimate) -> f64 {
+    ridemap_engine::Precision::half_width(e.per_run.len().max(2), e.se)
 }
 
 fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Result<(), SimError> {
@@ -503,6 +598,9 @@ fn summary(result: &MapResult, rows: &[OptimumRow]) -> String {
                 String::new()
             }
         );
+        if let Some(p) = &spec.precision {
+            precision_line(&mut md, result, m, p);
+        }
         if let Some(t) = &m.transient {
             let _ = writeln!(
                 md,
@@ -762,12 +860,41 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
     for m in &result.maps {
         let feasible: Option<Vec<bool>> = (!constraints.is_empty())
             .then(|| m.cells.iter().map(|c| constraints.feasible(c)).collect());
+        let runs_text = match &result.spec.precision {
+            Some(p) => {
+                let plan = precision_plan(result, m)?;
+                let seconds: Vec<f64> = m
+                    .cells
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| cell_runs(c) as f64 * (plan.burn_in_of(i) + plan.duration(i)))
+                    .collect();
+                let title = format!(
+                    "{} simulated time per cell to ±{} % (95 %), burn-in included",
+                    m.control.name(),
+                    sig(100.0 * p.target, 3)
+                );
+                let fig = Figure {
+                    title,
+                    label: "simulated time (s)".into(),
+                    grid,
+                    values: &seconds,
+                    mark_min: false,
+                    linear: false,
+                    range: None,
+                    feasible: None,
+                    axes: figures::KS_CS,
+                };
+                both(&fig, &format!("{}_simulated_time", m.control.name()))?;
+                format!("to ±{} % (95 %)", sig(100.0 * p.target, 3))
+            }
+            None => format!("{} × {} s", result.spec.runs, m.duration),
+        };
         for o in result.objectives().iter().filter(|o| o.figure) {
             let (name, unit) = (o.name, o.unit);
             let values: Vec<f64> = m.cells.iter().map(|c| c.get(o).value).collect();
             let label = format!("{name} ({unit})");
-            let title =
-                format!("{} {name}, {} × {} s", m.control.name(), result.spec.runs, m.duration);
+            let title = format!("{} {name}, {runs_text}", m.control.name());
             both(
                 &Figure {
                     title,

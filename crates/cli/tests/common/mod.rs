@@ -38,3 +38,15 @@ pub fn same_values(a: &Path, b: &Path) {
         assert!(x == y, "{f} of {} differs from {}", b.display(), a.display());
     }
 }
+
+/// Each `(args, want)` run in `dir` exits 2 with `want` in its message and leaves no `x`
+/// (the cases' output directory) behind.
+pub fn assert_refused(dir: &Path, cases: &[(Vec<&str>, &str)]) {
+    for (args, want) in cases {
+        let o = ridemap_in(dir, args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!dir.join("x").exists());
+    }
+}

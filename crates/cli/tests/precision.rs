@@ -1,0 +1,76 @@
+//! `ridemap map --precision` as a user runs it (issue 14): map.csv's per-cell runs, run
+//! length and half-widths, the simulated-time figure, the summary line, refused settings.
+
+mod common;
+
+use common::{assert_refused, ridemap_in, scratch};
+
+/// A 3 × 3 precision map: map.csv carries `runs`, `duration` and every objective's `_hw`,
+/// each targeted half-width within 20 % of its value (or the cell took the most runs),
+/// the half-width is `t₀.₉₇₅,ₙ₋₁ · se` of the cell's runs; the simulated-time figure and
+/// the summary line exist; bad settings exit 2 naming the field and leave nothing.
+#[test]
+fn a_precision_map_reports_its_runs_and_half_widths() {
+    let d = scratch("precision", "map");
+    let args = ["map", "--points", "3", "--precision", "20%", "--max-runs", "16", "--out", "m"];
+    let out = ridemap_in(&d, &args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(d.join("m/map.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 27);
+    let t = |n: usize| -> f64 {
+        // t₀.₉₇₅ by degrees of freedom, from tables.
+        [
+            12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+            2.160, 2.145, 2.131,
+        ][n - 2]
+    };
+    for r in &rows {
+        let v = |name: &str| r[col(name)].parse::<f64>().unwrap();
+        let n = r[col("runs")].parse::<usize>().unwrap();
+        assert!((5..=16).contains(&n), "{r:?}");
+        assert!(v("duration") <= if r[0] == "groundhook" { 1200.0 } else { 600.0 });
+        for o in ["rms_h1", "roadhold", "ms_disp", "ms_acc"] {
+            let (hw, se) = (v(&format!("{o}_hw")), v(&format!("{o}_se")));
+            assert!((hw / (t(n) * se) - 1.0).abs() < 1e-3, "{o}: {hw} vs {}", t(n) * se);
+        }
+        for o in ["rms_h1", "roadhold"] {
+            assert!(v(&format!("{o}_hw")) <= 0.2 * v(o).abs() || n == 16, "{r:?}");
+        }
+    }
+    let md = std::fs::read_to_string(d.join("m/summary.md")).unwrap();
+    assert!(md.contains("**to ±20.0 % (95 %)** on rms_h1 and roadhold"), "{md}");
+    assert!(d.join("m/figures/passive_simulated_time_top.png").exists());
+    assert_refused(
+        &d,
+        &[
+            (vec!["map", "--precision", "150%", "--out", "x"], "`precision` = 150%"),
+            (vec!["map", "--precision", "fast", "--out", "x"], "`precision` = fast"),
+            (vec!["map", "--precision", "20%", "--min-runs", "2", "--out", "x"], "`min_runs` = 2"),
+            (
+                vec!["map", "--precision", "20%", "--precision-objectives", "some", "--out", "x"],
+                "`precision_objectives` = some",
+            ),
+            (
+                vec![
+                    "map",
+                    "--precision",
+                    "20%",
+                    "--variance-reduction",
+                    "control-variate",
+                    "--out",
+                    "x",
+                ],
+                "`precision` = 0.2",
+            ),
+            (
+                vec!["map", "--precision", "20%", "--road", "iso8608:C", "--out", "x"],
+                "`precision` = 0.2",
+            ),
+        ],
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
