@@ -28,6 +28,15 @@ fn ops(control: Control, scheme: Scheme, record: bool) -> Option<(f64, f64)> {
     Some(if record { (f + 2.0, a + 2.0) } else { (f, a) })
 }
 
+/// The lane-steps/s bound of a kernel of `f` FMA-unit and `a` add-unit operations per
+/// lane-step at the measured peaks: `1 / max(F / FMA, A / add, (F + A) / both)`. On a CPU
+/// whose units are separate, "both at once" is about the sum of the two peaks and the
+/// last term never binds; where they share ports ("both" no faster than one), it does: the
+/// operations' total over the one throughput.
+fn bound_of(f: f64, a: f64, fma: f64, add: f64, both: f64) -> f64 {
+    1.0 / (f / fma).max(a / add).max((f + a) / both)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -116,7 +125,7 @@ fn main() {
                         .collect(),
                 );
                 let counts = ops(control, scheme, record);
-                let bound = counts.map(|(f, a)| 1.0 / (f / fma).max(a / add));
+                let bound = counts.map(|(f, a)| bound_of(f, a, fma, add, both));
                 let np = match (&baseline, scheme, record) {
                     (Ok(()), Scheme::Euler, false) => numpy(&script, control),
                     (Err(e), Scheme::Euler, false) => Err(e.clone()),
@@ -150,9 +159,25 @@ fn main() {
         }
     }
     println!(
-        "\nbound = 1 / max(F / FMA peak, A / add peak): the kernel's FMA-unit and add-unit \
-         operations per lane-step (benches/README.md) at the measured peaks, both units busy \
-         at once. NumPy: ../shared/baselines/numpy_euler.py, 2500 lanes × 20 000 steps, one \
+        "\nbound = 1 / max(F / FMA peak, A / add peak, (F + A) / both-at-once peak): the \
+         kernel's FMA-unit and add-unit operations per lane-step (benches/README.md) at the \
+         measured peaks, both units busy at once (on shared units the operations' total at the \
+         one throughput). NumPy: ../shared/baselines/numpy_euler.py, 2500 lanes × 20 000 steps, one \
          thread, this run."
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::bound_of;
+
+    /// Hand-worked: passive Euler (6 + 6) with separate units of 5e10 each (both 1e11) is
+    /// bound by either unit, 5e10 / 6; with shared units (both 5e10) by the total, 5e10 / 12.
+    #[test]
+    fn bound_on_separate_and_shared_units() {
+        assert_eq!(bound_of(6.0, 6.0, 5e10, 5e10, 1e11), 5e10 / 6.0);
+        assert_eq!(bound_of(6.0, 6.0, 5e10, 5e10, 5e10), 5e10 / 12.0);
+        // Skyhook (8 + 10): the add units bind on separate units.
+        assert_eq!(bound_of(8.0, 10.0, 5e10, 5e10, 1e11), 5e9);
+    }
 }
