@@ -188,7 +188,11 @@ fn precision_line(
         if over == 0 {
             "every cell within the target".to_string()
         } else {
-            format!("**{over} cells outside the target after {} runs**", p.max_runs)
+            format!(
+                "**{over} of {} cells outside the target after {} runs**",
+                m.cells.len(),
+                p.max_runs
+            )
         }
     );
 }
@@ -581,12 +585,20 @@ fn summary(result: &MapResult, rows: &[OptimumRow]) -> String {
                 m.timing.spectral_s
             ),
         };
+        let per_run = if spec.precision.is_some() {
+            format!("runs of at most {} s (each cell's length below)", m.duration)
+        } else {
+            format!("{} s per run (burn-in {} s)", m.duration, m.burn_in)
+        };
+        let how = if spec.precision.is_some() {
+            how.replace(" Hz bins;", " Hz bins at the longest runs;")
+        } else {
+            how
+        };
         let _ = writeln!(
             md,
-            "- {}: {} s per run (burn-in {} s), {how}{}",
+            "- {}: {per_run}, {how}{}",
             m.control.name(),
-            m.duration,
-            m.burn_in,
             if m.reference.is_some() {
                 format!(
                     "; {} corrected by the passive control variate (semi − β (passive − exact \
