@@ -458,7 +458,7 @@ impl LawJob {
     }
 
     /// [`LawJob::run`] to `precision` (see [`Precision`]): each cell's runs until every
-    /// minimised objective's 95 % half-width is within the target, or the most runs.
+    /// targeted objective's 95 % half-width is within the target, or the most runs.
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
@@ -488,10 +488,10 @@ impl LawJob {
                 if worst <= 1.0 || n >= max {
                     continue;
                 }
-                // The runs the spread predicts, 10 % more, at least one more and at most
-                // twice as many.
-                let want = (n as f64 * worst * worst * 1.1).ceil() as usize;
-                check[i] = want.clamp(n + 1, 2 * n).min(max);
+                // The half-width goes as 1/√n with s₀ fixed: the runs that bring it to
+                // the target at today's value.
+                let want = (n as f64 * worst * worst).ceil() as usize;
+                check[i] = want.max(n + 1).min(max);
                 still.push(i);
             }
             active = still;
@@ -511,10 +511,10 @@ impl LawJob {
         let all = state.pooled.as_ref().expect("runs ≥ 1").responses(&self.correction)?;
         let mut worst = 0.0f64;
         for (o, per_run) in state.per_run.iter().filter(|(o, _)| precision.objectives.covers(o)) {
-            let (mean, se) = mean_se(per_run.iter().copied());
+            let (mean, _) = mean_se(per_run.iter().copied());
             let value =
                 if o.is_spectral() { spectral_value(o, &all, w_max, ks, cs)? } else { mean };
-            let hw = Precision::half_width(per_run.len(), se);
+            let hw = precision.half_width_of(per_run);
             worst = worst.max(hw / (precision.target * value.abs()));
         }
         Ok(worst)

@@ -427,13 +427,13 @@ impl Targets {
     }
 }
 
-/// Sequential sampling per cell (MISSION §11, `map --precision`): a cell runs `min_runs`
-/// roads, then more, one road at a time over every cell still short of its target (lanes
-/// regrouped so that chunks stay full), until every targeted objective's 95 % half-width
-/// `t₀.₉₇₅,ₙ₋₁ · se` is at most `target · |value|`, or `max_runs` roads. After each check
-/// a cell's next check is at the run count its spread predicts (`n (hw / (target |v|))²`,
-/// 10 % more, at least one run and at most twice as many): the decision reads the cell's
-/// own runs only, so its result is the same bits whatever its batch, the threads or the
+/// Sequential sampling per cell (MISSION §11, `map --precision`), Stein's two-stage
+/// procedure: a cell runs `min_runs` roads, whose spread `s₀` fixes the runs it needs,
+/// `n = (t₀.₉₇₅,ₙ₀₋₁ s₀ / (target |value|))²` for its worst targeted objective, then that
+/// many (one road at a time over every cell still short, lanes regrouped so that chunks
+/// stay full), checked again with the value then (`s₀` stays), up to `max_runs`. The
+/// reported half-width is [`Precision::half_width_of`]. The decision reads the cell's own
+/// runs only, so its result is the same bits whatever its batch, the threads or the
 /// shards.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -497,10 +497,31 @@ impl Precision {
 
     /// The 95 % half-width of a mean of `n ≥ 2` runs with standard error `se`.
     pub fn half_width(n: usize, se: f64) -> f64 {
-        use statrs::distribution::{ContinuousCDF, StudentsT};
-        let t = StudentsT::new(0.0, 1.0, (n - 1) as f64).expect("n ≥ 2").inverse_cdf(0.975);
-        t * se
+        t_975(n - 1) * se
     }
+
+    /// The 95 % half-width a precision map reports for a mean of the values `per_run`
+    /// (Stein's two-stage interval): `t₀.₉₇₅,ₙ₀₋₁ · s₀ / √n`, `s₀` the standard deviation
+    /// of the first `n₀ = min_runs` runs, on which alone the run count depends. For normal
+    /// runs its coverage is exactly 95 % whatever the stopping (the count reads `s₀`, which
+    /// is independent of the mean); an interval from all `n` runs' spread would undercover,
+    /// since the rule stops where the spread happens to be small.
+    pub fn half_width_of(&self, per_run: &[f64]) -> f64 {
+        let n0 = self.min_runs.min(per_run.len());
+        if n0 < 2 {
+            return f64::INFINITY;
+        }
+        let first = &per_run[..n0];
+        let mean = first.iter().sum::<f64>() / n0 as f64;
+        let s0 = (first.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n0 - 1) as f64).sqrt();
+        t_975(n0 - 1) * s0 / (per_run.len() as f64).sqrt()
+    }
+}
+
+/// Student's t quantile 0.975 at `dof ≥ 1` degrees of freedom.
+fn t_975(dof: usize) -> f64 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    StudentsT::new(0.0, 1.0, dof as f64).expect("dof ≥ 1").inverse_cdf(0.975)
 }
 
 /// The map's default duration per run, s (the study's, for laws without a duration of

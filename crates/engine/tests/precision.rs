@@ -1,15 +1,16 @@
 //! Precision-targeted maps (MISSION §11): every cell meets its target (or took the most
-//! runs), the reported half-width is the one the stopping rule read, and the bits do not
-//! depend on the threads.
+//! runs), the reported half-width is the one the stopping rule read, the bits do not
+//! depend on the threads, and the intervals cover what the estimates converge to.
 
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::{RMS_H1, ROADHOLD};
+use ridemap_engine::exact::scheme_expectation;
+use ridemap_engine::objectives::{MS_ACC, MS_DISP, RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::precision::plan;
-use ridemap_engine::{LawRun, MapSpec, Parallelism, Precision, evaluate};
+use ridemap_engine::{LawRun, MapSpec, Parallelism, Precision, Targets, evaluate};
 
 /// A 4 × 4 map of passive and Skyhook to ±20 %: every cell's `rms_h1` and `roadhold`
-/// 95 % half-width (`t₀.₉₇₅,ₙ₋₁ · se` over its runs) is within 20 % of its value or the
+/// 95 % half-width (Stein's, `t₀.₉₇₅,ₙ₀₋₁ s₀ / √n`) is within 20 % of its value or the
 /// cell took the most runs; cells ran between `min_runs` and `max_runs` roads; the
 /// classes of run length are the law's duration halved; and one thread gives the same
 /// bits as two.
@@ -49,7 +50,7 @@ fn precision_map_meets_its_target_with_the_same_bits() {
             for o in [&RMS_H1, &ROADHOLD] {
                 let e = x.get(o);
                 assert_eq!(e.per_run.len(), n);
-                let hw = Precision::half_width(n, e.se);
+                let hw = p.half_width_of(&e.per_run);
                 assert!(
                     hw <= p.target * e.value.abs() || n == p.max_runs,
                     "{} cell {i} {}: ±{hw} on {} after {n} runs",
@@ -62,4 +63,53 @@ fn precision_map_meets_its_target_with_the_same_bits() {
         let runs: Vec<usize> = a.cells.iter().map(|c| c.get(&RMS_H1).per_run.len()).collect();
         eprintln!("{}: runs {runs:?}", m.law);
     }
+}
+
+/// The stopping rule does not understate its error: the reported 95 % half-width (Stein's)
+/// covers the exact expectation of the time-domain estimators `ms_disp` and `ms_acc` (the
+/// Euler scheme's own at the cell's run length and burn-in, start-up included: what the
+/// estimates converge to, so the check isolates the rule) in 95 ± 3 % of intervals, on a
+/// 6 × 6 passive map over 8 seeds at a 10 % target on every minimised objective (576
+/// intervals; measured 95.1 %). Before Stein's interval, the spread of all `n` runs under
+/// a sequential rule covered 88.9 % (4 of these seeds): such a rule stops where the
+/// spread happens to be small.
+#[test]
+fn precision_intervals_cover_the_schemes_expectation() {
+    let law = LawRun { law: Control::Passive, duration: 600.0 };
+    let base = MapSpec {
+        grid: Grid {
+            ks: LogAxis::new(1e3, 1e5, 6).unwrap(),
+            cs: LogAxis::new(3e2, 1e4, 6).unwrap(),
+        },
+        laws: vec![law],
+        precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
+        ..MapSpec::default()
+    };
+    let cells = base.grid.cells();
+    let p = base.precision.unwrap();
+    let pl = plan(&base, law, &cells, &p).unwrap();
+    let sp = base.spectral.plan(base.dt).unwrap();
+    let (mut inside, mut total) = (0, 0);
+    for seed in 1..=8 {
+        let spec = MapSpec { seed, ..base.clone() };
+        let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
+        for (i, cell) in result.maps[0].cells.iter().enumerate() {
+            let k = pl.class_of[i];
+            let burn = sp.burn_steps(pl.burn_in[k].unwrap(), spec.dt);
+            let (steps, _, _) = sp.records(pl.lengths[k], spec.dt, "duration").unwrap();
+            let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
+            let want =
+                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, steps).unwrap();
+            for (o, slot) in [(&MS_DISP, 0), (&MS_ACC, 1)] {
+                let e = cell.get(o);
+                total += 1;
+                inside += usize::from(
+                    (e.value - want[slot].unwrap()).abs() <= p.half_width_of(&e.per_run),
+                );
+            }
+        }
+    }
+    let coverage = inside as f64 / total as f64;
+    eprintln!("coverage {inside}/{total} = {coverage:.3}");
+    assert!((coverage - 0.95).abs() <= 0.03, "coverage {coverage}");
 }

@@ -126,8 +126,9 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
             if precise {
                 row.push(cell_runs(cell).to_string());
                 row.push(format!("{duration:e}"));
+                let p = result.spec.precision.as_ref().expect("a precision map");
                 for (_, e) in cell.objectives.iter() {
-                    row.push(format!("{:e}", half_width(e)));
+                    row.push(format!("{:e}", half_width(p, e)));
                 }
             }
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
@@ -160,7 +161,7 @@ fn precision_line(
         .filter(|c| {
             c.objectives
                 .iter()
-                .any(|(o, e)| p.objectives.covers(o) && half_width(e) > p.target * e.value.abs())
+                .any(|(o, e)| p.objectives.covers(o) && half_width(p, e) > p.target * e.value.abs())
         })
         .count();
     let targeted: Vec<&str> =
@@ -212,9 +213,9 @@ fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
     cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
 }
 
-/// An estimate's 95 % half-width, `t₀.₉₇₅,ₙ₋₁ · se`.
-fn half_width(e: &ridemap_engine::ObjectiveEstimate) -> f64 {
-    ridemap_engine::Precision::half_width(e.per_run.len().max(2), e.se)
+/// An estimate's reported 95 % half-width (Stein's, see `Precision::half_width_of`).
+fn half_width(p: &ridemap_engine::Precision, e: &ridemap_engine::ObjectiveEstimate) -> f64 {
+    p.half_width_of(&e.per_run)
 }
 
 fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Result<(), SimError> {
