@@ -293,7 +293,8 @@ fn map_settings() -> String {
   precision = \"20%\"          precision-targeted sampling (runs unused): every cell runs
   min_runs = 5, max_runs = 64 min_runs roads, then more until each targeted objective's
   precision_objectives =      95 % half-width is within the target, or max_runs;
-    \"study\"                   targeted: study (rms_h1, roadhold) or all (every minimised)
+    \"study\"                   targeted: study (rms_h1, roadhold; on a physical road
+                              acc_w_rms, tyre_load_rms) or all (every minimised)
   out = \"ridemap-out\"         output directory
   [road]                      the road, by default the study's white one:
   model = \"white\"             white, iso8608:A … iso8608:H, or iso8608 (with gd0)
@@ -352,8 +353,9 @@ struct MapArgs {
     /// With --precision: the most runs a cell takes (default 64).
     #[arg(long, allow_negative_numbers = true)]
     max_runs: Option<usize>,
-    /// With --precision: the objectives it applies to, study (rms_h1 and roadhold, the
-    /// study's f1 and f2; the default) or all (every minimised objective).
+    /// With --precision: the objectives it applies to, study (comfort and road holding:
+    /// rms_h1 and roadhold, the study's f1 and f2, or acc_w_rms and tyre_load_rms on a
+    /// physical road; the default) or all (every minimised objective).
     #[arg(long)]
     precision_objectives: Option<String>,
     /// Road model: white (the study's, the default), iso8608:A … iso8608:H (ISO 8608

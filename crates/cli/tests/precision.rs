@@ -71,10 +71,6 @@ fn a_precision_map_reports_its_runs_and_half_widths() {
                 ],
                 "`precision` = 0.2",
             ),
-            (
-                vec!["map", "--precision", "20%", "--road", "iso8608:C", "--out", "x"],
-                "`precision` = 0.2",
-            ),
         ],
     );
     std::fs::remove_dir_all(&d).unwrap();

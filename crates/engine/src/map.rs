@@ -134,7 +134,7 @@ enum Job {
     /// A precision-targeted law: one job per class of run length (see
     /// [`crate::precision`]) that the map's cells use, and each map cell's class.
     Precise {
-        classes: Vec<Option<LawJob>>,
+        classes: Vec<Option<Job>>,
         class_of: Vec<usize>,
         precision: Precision,
     },
@@ -159,7 +159,11 @@ impl Job {
                         (0..pts.len()).filter(|&i| class_of[first + i] == k).collect();
                     let Some(job) = job.as_ref().filter(|_| !mine.is_empty()) else { continue };
                     let cells: Vec<(f64, f64)> = mine.iter().map(|&i| pts[i]).collect();
-                    let (est, t) = job.run_precise(&cells, precision, progress)?;
+                    let (est, t) = match job {
+                        Job::Spectral(j) => j.run_precise(&cells, precision, progress)?,
+                        Job::Physical(j) => j.run_precise(&cells, precision, progress)?,
+                        Job::Precise { .. } => unreachable!("a class is one law's job"),
+                    };
                     timing.simulate_s += t.simulate_s;
                     timing.spectral_s += t.spectral_s;
                     for (i, e) in mine.into_iter().zip(est) {
@@ -175,9 +179,7 @@ impl Job {
         match self {
             Job::Spectral(j) => j.timing().decimate_s,
             Job::Physical(_) => 0.0,
-            Job::Precise { classes, .. } => {
-                classes.iter().flatten().map(|j| j.timing().decimate_s).sum()
-            }
+            Job::Precise { classes, .. } => classes.iter().flatten().map(Job::decimate_s).sum(),
         }
     }
 }
@@ -259,8 +261,8 @@ impl MapPlan {
             let field = format!("duration of {}", run.law);
             // A precision-targeted law's classes each burn in for their cells' settling.
             let transient = match spec.precision {
-                Some(_) if !spec.road.physical() => None,
-                _ => check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?,
+                Some(_) => None,
+                None => check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?,
             };
             prepared.push((burn_in, transient));
         }
@@ -357,7 +359,11 @@ impl MapPlan {
             .map(|(&duration, b)| {
                 b.map(|b| {
                     let params = spec.sim_params(LawRun { duration, ..run });
-                    LawJob::new(spec.vehicle, &params, &spec.spectral, b)
+                    Ok::<_, SimError>(if spec.road.physical() {
+                        Job::Physical(PhysicalJob::new(spec.vehicle, &params, b)?)
+                    } else {
+                        Job::Spectral(LawJob::new(spec.vehicle, &params, &spec.spectral, b)?)
+                    })
                 })
                 .transpose()
             })
@@ -384,10 +390,10 @@ impl MapPlan {
                 let (burn_in, _) = self.prepared[id.run];
                 let v = self.spec.vehicle;
                 jobs[id.run] = Some(match self.spec.precision {
-                    _ if self.spec.road.physical() => {
+                    Some(p) => self.precise_job(self.runs[id.run], p)?,
+                    None if self.spec.road.physical() => {
                         Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
                     }
-                    Some(p) => self.precise_job(self.runs[id.run], p)?,
                     None => Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?),
                 });
             }

@@ -32,7 +32,7 @@ use crate::objectives::{
     Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
 };
 use crate::simulate::ObjectiveEstimate;
-use crate::spec::{SimParams, Vehicle};
+use crate::spec::{Precision, SimParams, Vehicle};
 
 /// The lowest rate of the `x_s` records the weighted acceleration is computed from, Hz.
 pub const RECORD_HZ: f64 = 1000.0;
@@ -193,6 +193,64 @@ impl PhysicalJob {
             runs.push(ms);
         }
         Ok((self.cells(pts, &runs)?, timing))
+    }
+
+    /// [`PhysicalJob::run`] to `precision` (see [`Precision`]): each cell's runs until
+    /// every targeted objective's half-width is within the target, or the most runs; the
+    /// runs go one road at a time over the cells still short (full chunks).
+    pub(crate) fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let mut timing = Timing::default();
+        let mut runs: Vec<Vec<[f64; 4]>> = pts.iter().map(|_| Vec::new()).collect();
+        let mut check = vec![precision.min_runs; pts.len()];
+        let mut active: Vec<usize> = (0..pts.len()).collect();
+        let max = precision.max_runs.min(self.params.runs);
+        let one = |i: usize, runs: &[[f64; 4]]| -> Result<CellEstimate, SimError> {
+            let per: Vec<Vec<[f64; 4]>> = runs.iter().map(|m| vec![*m]).collect();
+            Ok(self.cells(&[pts[i]], &per)?.remove(0))
+        };
+        for r in 0..max {
+            if active.is_empty() {
+                break;
+            }
+            let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
+            let (ms, t) = self.run_one(&cells, r)?;
+            timing.simulate_s += t.simulate_s;
+            timing.spectral_s += t.spectral_s;
+            progress((self.burn_steps + self.steps) * cells.len() as u64);
+            for (&i, m) in active.iter().zip(ms) {
+                runs[i].push(m);
+            }
+            let n = r + 1;
+            let mut still = Vec::with_capacity(active.len());
+            for i in active {
+                if n < check[i] {
+                    still.push(i);
+                    continue;
+                }
+                let est = one(i, &runs[i])?;
+                let worst = est
+                    .objectives
+                    .iter()
+                    .filter(|(o, _)| precision.objectives.covers(o))
+                    .map(|(_, e)| {
+                        precision.half_width_of(&e.per_run) / (precision.target * e.value.abs())
+                    })
+                    .fold(0.0f64, f64::max);
+                if worst <= 1.0 || n >= max {
+                    continue;
+                }
+                check[i] = ((n as f64 * worst * worst).ceil() as usize).max(n + 1).min(max);
+                still.push(i);
+            }
+            active = still;
+        }
+        let out = (0..pts.len()).map(|i| one(i, &runs[i])).collect::<Result<Vec<_>, _>>()?;
+        Ok((out, timing))
     }
 
     /// Run `r` of the cells `pts`: per lane the mean squares of `a_s`, travel, tyre

@@ -12,8 +12,12 @@
 //!   1e-3 of the stationary one), so that the start-up biases no estimate by more than
 //!   about 1e-3.
 //!
+//! On a physical road, whose objectives are time-domain, only the settling counts (with the
+//! road's and the Wk filter's start-up), and a run is at least as long as its burn-in.
+//!
 //! The cell runs the shortest **class** — the law's duration halved `k` times, never below
-//! a record of one minimal Welch segment — that holds the record, at most the law's
+//! a record of one minimal Welch segment (10 s on a physical road) — that holds the
+//! record, at most the law's
 //! duration; every class has one burn-in, the longest settling time of the map's cells in
 //! it. A cell's class reads the cell alone, so its result is the same bits whatever its
 //! batch, the threads or the shards.
@@ -47,8 +51,16 @@ pub fn needs(
         .iter()
         .map(|m| 2.0 * m.eigenvalue.re.abs() / (2.0 * std::f64::consts::PI))
         .fold(f64::INFINITY, f64::min);
-    let segment = bins_per_bandwidth(precision.target) / bandwidth;
     let settle = car.settling_time(1e-3, 0.5, run.duration)?;
+    if spec.road.physical() {
+        // Time-domain objectives only: no resolution to hold, but the road's and the Wk
+        // filter's start-up too, and runs at least as long as the burn-in they pay.
+        let settle = settle
+            .max(crate::simulate::road_settling(&*spec.road, 1e-3))
+            .max(crate::physical::weighting_settling(1e-3));
+        return Ok((settle.max(crate::physical::MIN_DURATION), settle));
+    }
+    let segment = bins_per_bandwidth(precision.target) / bandwidth;
     Ok((1.5 * segment, settle))
 }
 
@@ -58,11 +70,15 @@ pub fn needs(
 /// # Errors
 /// The spectral plan's errors.
 pub fn classes(spec: &MapSpec, run: LawRun) -> Result<Vec<f64>, SimError> {
-    let plan = spec.spectral.plan(spec.dt)?;
+    let plan = if spec.road.physical() { None } else { Some(spec.spectral.plan(spec.dt)?) };
     let mut out = vec![run.duration];
     loop {
         let next = out.last().expect("one class") / 2.0;
-        if plan.records(next, spec.dt, "duration").is_err() {
+        let fits = match &plan {
+            Some(plan) => plan.records(next, spec.dt, "duration").is_ok(),
+            None => next >= crate::physical::MIN_DURATION,
+        };
+        if !fits {
             return Ok(out);
         }
         out.push(next);

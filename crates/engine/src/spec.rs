@@ -402,8 +402,9 @@ pub struct MapSpec {
 /// Which objectives a precision target applies to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Targets {
-    /// The study's two, `rms_h1` (f1) and `roadhold` (f2): the objectives its 20 % target
-    /// was set for.
+    /// The comfort and road-holding pair: on the white road the study's `rms_h1` (f1) and
+    /// `roadhold` (f2), the objectives its 20 % target was set for; on a physical road
+    /// `acc_w_rms` and `tyre_load_rms`.
     #[default]
     Study,
     /// Every minimised objective of the road's family.
@@ -413,9 +414,9 @@ pub enum Targets {
 impl Targets {
     /// Whether the target applies to `o`.
     pub fn covers(self, o: &crate::objectives::Objective) -> bool {
-        use crate::objectives::{RMS_H1, ROADHOLD};
-        o.minimised
-            && (self == Targets::Minimised || o.name == RMS_H1.name || o.name == ROADHOLD.name)
+        use crate::objectives::{ACC_W_RMS, RMS_H1, ROADHOLD, TYRE_LOAD_RMS};
+        let pair = [&RMS_H1, &ROADHOLD, &ACC_W_RMS, &TYRE_LOAD_RMS];
+        o.minimised && (self == Targets::Minimised || pair.iter().any(|p| p.name == o.name))
     }
 
     /// The name on the command line.
@@ -579,13 +580,6 @@ impl MapSpec {
         let physical = self.road.physical();
         if let Some(p) = &self.precision {
             p.validate()?;
-            if physical {
-                return Err(invalid(
-                    "precision",
-                    p.target,
-                    "applies to the study's white road for now (a physical road's map runs a fixed number of roads)",
-                ));
-            }
             if self.variance_reduction == VarianceReduction::ControlVariate {
                 return Err(invalid(
                     "precision",

@@ -9,59 +9,66 @@ use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::precision::plan;
 use ridemap_engine::{LawRun, MapSpec, Parallelism, Precision, Targets, evaluate};
 
-/// A 4 × 4 map of passive and Skyhook to ±20 %: every cell's `rms_h1` and `roadhold`
-/// 95 % half-width (Stein's, `t₀.₉₇₅,ₙ₀₋₁ s₀ / √n`) is within 20 % of its value or the
-/// cell took the most runs; cells ran between `min_runs` and `max_runs` roads; the
+/// A 4 × 4 map of passive and Skyhook to ±20 %, on the study's white road and on class C at
+/// 80 km/h: every cell's targeted half-widths (`rms_h1` and `roadhold`, or `acc_w_rms` and
+/// `tyre_load_rms`; Stein's, `t₀.₉₇₅,ₙ₀₋₁ s₀ / √n`) are within 20 % of their values or
+/// the cell took the most runs; cells ran between `min_runs` and `max_runs` roads; the
 /// classes of run length are the law's duration halved; and one thread gives the same
 /// bits as two.
 #[test]
 fn precision_map_meets_its_target_with_the_same_bits() {
+    use ridemap_engine::objectives::{ACC_W_RMS, TYRE_LOAD_RMS};
+    use ridemap_engine::roads::{Iso8608Road, RoadModel};
     let laws = [Control::Passive, Control::Skyhook].map(|law| LawRun { law, duration: 200.0 });
-    let spec = MapSpec {
-        grid: Grid {
-            ks: LogAxis::new(1e3, 1e5, 4).unwrap(),
-            cs: LogAxis::new(3e2, 1e4, 4).unwrap(),
-        },
-        laws: laws.to_vec(),
-        precision: Some(Precision::new(0.2).with_runs(4, 24)),
-        ..MapSpec::default()
-    };
-    let p = spec.precision.unwrap();
-    let one = evaluate(
-        &MapSpec { parallelism: Parallelism::Threads(1), ..spec.clone() },
-        |_| {},
-        &|_| {},
-    )
-    .unwrap();
-    let two = evaluate(
-        &MapSpec { parallelism: Parallelism::Threads(2), ..spec.clone() },
-        |_| {},
-        &|_| {},
-    )
-    .unwrap();
-    let cells = spec.grid.cells();
-    for (m, (a, b)) in laws.iter().zip(one.maps.iter().zip(&two.maps)) {
-        let pl = plan(&spec, *m, &cells, &p).unwrap();
-        assert!(pl.lengths.contains(&200.0) && pl.lengths.iter().all(|&d| d <= 200.0));
-        for (i, (x, y)) in a.cells.iter().zip(&b.cells).enumerate() {
-            assert_eq!(x.objectives, y.objectives, "{} cell {i}: threads", m.law);
-            let n = x.get(&RMS_H1).per_run.len();
-            assert!((p.min_runs..=p.max_runs).contains(&n), "{} cell {i}: {n} runs", m.law);
-            for o in [&RMS_H1, &ROADHOLD] {
-                let e = x.get(o);
-                assert_eq!(e.per_run.len(), n);
-                let hw = p.half_width_of(&e.per_run);
-                assert!(
-                    hw <= p.target * e.value.abs() || n == p.max_runs,
-                    "{} cell {i} {}: ±{hw} on {} after {n} runs",
-                    m.law,
-                    o.name,
-                    e.value
-                );
+    let roads: [(std::sync::Arc<dyn RoadModel>, _); 2] = [
+        (MapSpec::default().road, [&RMS_H1, &ROADHOLD]),
+        (
+            std::sync::Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap()),
+            [&ACC_W_RMS, &TYRE_LOAD_RMS],
+        ),
+    ];
+    for (road, targeted) in roads {
+        let spec = MapSpec {
+            grid: Grid {
+                ks: LogAxis::new(1e4, 1e5, 4).unwrap(),
+                cs: LogAxis::new(3e2, 1e4, 4).unwrap(),
+            },
+            laws: laws.to_vec(),
+            precision: Some(Precision::new(0.2).with_runs(4, 24)),
+            road,
+            ..MapSpec::default()
+        };
+        let p = spec.precision.unwrap();
+        let run = |threads| {
+            let spec = MapSpec { parallelism: Parallelism::Threads(threads), ..spec.clone() };
+            evaluate(&spec, |_| {}, &|_| {}).unwrap()
+        };
+        let (one, two) = (run(1), run(2));
+        let cells = spec.grid.cells();
+        for (m, (a, b)) in laws.iter().zip(one.maps.iter().zip(&two.maps)) {
+            let pl = plan(&spec, *m, &cells, &p).unwrap();
+            assert!(pl.lengths.contains(&200.0) && pl.lengths.iter().all(|&d| d <= 200.0));
+            for (i, (x, y)) in a.cells.iter().zip(&b.cells).enumerate() {
+                assert_eq!(x.objectives, y.objectives, "{} cell {i}: threads", m.law);
+                let n = x.get(targeted[0]).per_run.len();
+                assert!((p.min_runs..=p.max_runs).contains(&n), "{} cell {i}: {n} runs", m.law);
+                for o in targeted {
+                    let e = x.get(o);
+                    assert_eq!(e.per_run.len(), n);
+                    let hw = p.half_width_of(&e.per_run);
+                    assert!(
+                        hw <= p.target * e.value.abs() || n == p.max_runs,
+                        "{} cell {i} {}: ±{hw} on {} after {n} runs",
+                        m.law,
+                        o.name,
+                        e.value
+                    );
+                }
             }
+            let runs: Vec<usize> =
+                a.cells.iter().map(|c| c.get(targeted[0]).per_run.len()).collect();
+            eprintln!("{} on {}: runs {runs:?}", m.law, spec.road.name());
         }
-        let runs: Vec<usize> = a.cells.iter().map(|c| c.get(&RMS_H1).per_run.len()).collect();
-        eprintln!("{}: runs {runs:?}", m.law);
     }
 }
 

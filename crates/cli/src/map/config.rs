@@ -93,8 +93,9 @@ pub struct MapConfig {
     pub min_runs: usize,
     /// Most runs of a precision-targeted cell. By default, 64.
     pub max_runs: usize,
-    /// The objectives a precision target applies to: `study` (rms_h1 and roadhold, the
-    /// study's f1 and f2) or `all` (every minimised objective). By default, `study`.
+    /// The objectives a precision target applies to: `study` (comfort and road holding:
+    /// rms_h1 and roadhold, the study's f1 and f2, or acc_w_rms and tyre_load_rms on a
+    /// physical road) or `all` (every minimised objective). By default, `study`.
     pub precision_objectives: String,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
