@@ -465,37 +465,24 @@ impl LawJob {
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut work = Work::new(self, pts)?;
-        let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
-        let mut check = vec![precision.min_runs; pts.len()];
-        let mut active: Vec<usize> = (0..pts.len()).collect();
+        let work = Work::new(self, pts)?;
+        let states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
         let max = precision.max_runs.min(self.params.runs);
-        for r in 0..max {
-            if active.is_empty() {
-                break;
-            }
-            work.run(self, r, &active, &mut states, progress)?;
-            let n = r + 1;
-            let mut still = Vec::with_capacity(active.len());
-            for i in active {
-                if n < check[i] {
-                    still.push(i);
-                    continue;
-                }
+        let mut ctx = (work, states);
+        crate::precision::sample(
+            &mut ctx,
+            pts.len(),
+            precision,
+            max,
+            |(work, states), r, cells| work.run(self, r, cells, states, progress),
+            |(work, states), i| {
                 let t = Instant::now();
-                let worst = self.worst_ratio(&states[i], pts[i], precision)?;
+                let worst = self.worst_ratio(&states[i], pts[i], precision);
                 work.spectral.add(t);
-                if worst <= 1.0 || n >= max {
-                    continue;
-                }
-                // The half-width goes as 1/√n with s₀ fixed: the runs that bring it to
-                // the target at today's value.
-                let want = (n as f64 * worst * worst).ceil() as usize;
-                check[i] = want.max(n + 1).min(max);
-                still.push(i);
-            }
-            active = still;
-        }
+                worst
+            },
+        )?;
+        let (work, states) = ctx;
         work.finish(self, states)
     }
 

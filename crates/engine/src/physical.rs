@@ -204,51 +204,42 @@ impl PhysicalJob {
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut timing = Timing::default();
-        let mut runs: Vec<Vec<[f64; 4]>> = pts.iter().map(|_| Vec::new()).collect();
-        let mut check = vec![precision.min_runs; pts.len()];
-        let mut active: Vec<usize> = (0..pts.len()).collect();
+        let runs: Vec<Vec<[f64; 4]>> = pts.iter().map(|_| Vec::new()).collect();
         let max = precision.max_runs.min(self.params.runs);
         let one = |i: usize, runs: &[[f64; 4]]| -> Result<CellEstimate, SimError> {
             let per: Vec<Vec<[f64; 4]>> = runs.iter().map(|m| vec![*m]).collect();
             Ok(self.cells(&[pts[i]], &per)?.remove(0))
         };
-        for r in 0..max {
-            if active.is_empty() {
-                break;
-            }
-            let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
-            let (ms, t) = self.run_one(&cells, r)?;
-            timing.simulate_s += t.simulate_s;
-            timing.spectral_s += t.spectral_s;
-            progress((self.burn_steps + self.steps) * cells.len() as u64);
-            for (&i, m) in active.iter().zip(ms) {
-                runs[i].push(m);
-            }
-            let n = r + 1;
-            let mut still = Vec::with_capacity(active.len());
-            for i in active {
-                if n < check[i] {
-                    still.push(i);
-                    continue;
+        let mut ctx = (runs, Timing::default());
+        crate::precision::sample(
+            &mut ctx,
+            pts.len(),
+            precision,
+            max,
+            |(runs, timing), r, active| {
+                let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
+                let (ms, t) = self.run_one(&cells, r)?;
+                timing.simulate_s += t.simulate_s;
+                timing.spectral_s += t.spectral_s;
+                progress((self.burn_steps + self.steps) * cells.len() as u64);
+                for (&i, m) in active.iter().zip(ms) {
+                    runs[i].push(m);
                 }
+                Ok(())
+            },
+            |(runs, _), i| {
                 let est = one(i, &runs[i])?;
-                let worst = est
+                Ok(est
                     .objectives
                     .iter()
                     .filter(|(o, _)| precision.objectives.covers(o))
                     .map(|(_, e)| {
                         precision.half_width_of(&e.per_run) / (precision.target * e.value.abs())
                     })
-                    .fold(0.0f64, f64::max);
-                if worst <= 1.0 || n >= max {
-                    continue;
-                }
-                check[i] = ((n as f64 * worst * worst).ceil() as usize).max(n + 1).min(max);
-                still.push(i);
-            }
-            active = still;
-        }
+                    .fold(0.0f64, f64::max))
+            },
+        )?;
+        let (runs, timing) = ctx;
         let out = (0..pts.len()).map(|i| one(i, &runs[i])).collect::<Result<Vec<_>, _>>()?;
         Ok((out, timing))
     }
