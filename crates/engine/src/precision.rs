@@ -13,7 +13,8 @@
 //!   about 1e-3.
 //!
 //! On a physical road, whose objectives are time-domain, only the settling counts (with the
-//! road's and the Wk filter's start-up), and a run is at least as long as its burn-in.
+//! road's and the Wk filter's start-up); a run is at least as long as its burn-in and
+//! [`PHYSICAL_MIN_RUN`].
 //!
 //! The cell runs the shortest **class** — the law's duration halved `k` times, never below
 //! a record of one minimal Welch segment (10 s on a physical road) — that holds the
@@ -26,6 +27,11 @@ use ridemap_control::Control;
 
 use crate::error::SimError;
 use crate::spec::{LawRun, MapSpec, Precision};
+
+/// The shortest run of a precision-targeted cell on a physical road, s: shorter runs' mean
+/// squares are too skewed for a first stage of a few runs to judge their spread (measured,
+/// class C at 80 km/h: 18.75 s runs' intervals covered 91.1 %, 75 s runs' 97.7 %).
+pub const PHYSICAL_MIN_RUN: f64 = 60.0;
 
 /// Welch bins per half-power bandwidth of the narrowest mode for `target`.
 pub fn bins_per_bandwidth(target: f64) -> f64 {
@@ -58,7 +64,7 @@ pub fn needs(
         let settle = settle
             .max(crate::simulate::road_settling(&*spec.road, 1e-3))
             .max(crate::physical::weighting_settling(1e-3));
-        return Ok((settle.max(crate::physical::MIN_DURATION), settle));
+        return Ok((settle.max(PHYSICAL_MIN_RUN), settle));
     }
     let segment = bins_per_bandwidth(precision.target) / bandwidth;
     Ok((1.5 * segment, settle))

@@ -120,3 +120,58 @@ fn precision_intervals_cover_the_schemes_expectation() {
     eprintln!("coverage {inside}/{total} = {coverage:.3}");
     assert!((coverage - 0.95).abs() <= 0.03, "coverage {coverage}");
 }
+
+/// The same on a physical road (class C at 80 km/h, time-domain objectives only): the
+/// reported half-widths of `acc_rms`, `travel_rms` and `tyre_load_rms` (RMS values, Stein's
+/// interval on the runs' RMS) cover the square root of the Euler scheme's exact expected
+/// mean square at the cell's run length and burn-in in 95 ± 3 % of intervals, on a 4 × 4
+/// passive map over 8 seeds at a 10 % target on every minimised objective (384 intervals;
+/// measured 97.7 % with runs of at least `PHYSICAL_MIN_RUN`, 91.1 % when 18.75 s runs were
+/// allowed).
+#[test]
+fn physical_precision_intervals_cover_the_schemes_expectation() {
+    use ridemap_engine::objectives::{ACC_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
+    use ridemap_engine::physical::{burn_steps, record_factor, run_steps};
+    use ridemap_engine::roads::Iso8608Road;
+    let law = LawRun { law: Control::Passive, duration: 300.0 };
+    let base = MapSpec {
+        grid: Grid {
+            ks: LogAxis::new(1e4, 1e5, 4).unwrap(),
+            cs: LogAxis::new(3e2, 1e4, 4).unwrap(),
+        },
+        laws: vec![law],
+        road: std::sync::Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap()),
+        precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
+        ..MapSpec::default()
+    };
+    let cells = base.grid.cells();
+    let p = base.precision.unwrap();
+    let pl = plan(&base, law, &cells, &p).unwrap();
+    let f = record_factor(base.dt).unwrap();
+    let (mut inside, mut total) = (0, 0);
+    for seed in 1..=8 {
+        let spec = MapSpec { seed, ..base.clone() };
+        let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
+        for (i, cell) in result.maps[0].cells.iter().enumerate() {
+            let k = pl.class_of[i];
+            let burn = burn_steps(pl.burn_in[k].unwrap(), spec.dt, f);
+            let steps = run_steps(pl.lengths[k], spec.dt, f);
+            let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
+            let want =
+                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, steps).unwrap();
+            let tyre = car.kt() / ((car.ms() + car.mu()) * 9.81);
+            for (o, slot, scale) in
+                [(&ACC_RMS, 1, 1.0), (&TRAVEL_RMS, 2, 1.0), (&TYRE_LOAD_RMS, 3, tyre)]
+            {
+                let e = cell.get(o);
+                let exact = scale * want[slot].unwrap().sqrt();
+                total += 1;
+                let ok = (e.value - exact).abs() <= p.half_width_of(&e.per_run);
+                inside += usize::from(ok);
+            }
+        }
+    }
+    let coverage = inside as f64 / total as f64;
+    eprintln!("coverage {inside}/{total} = {coverage:.3}");
+    assert!((coverage - 0.95).abs() <= 0.03, "coverage {coverage}");
+}
