@@ -4,7 +4,7 @@
 
 use ridemap_engine::control::Control;
 use ridemap_engine::exact::scheme_expectation;
-use ridemap_engine::objectives::{MS_ACC, MS_DISP, RMS_H1, ROADHOLD};
+use ridemap_engine::objectives::{MS_ACC, MS_DISP, Objective, RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
 use ridemap_engine::precision::plan;
 use ridemap_engine::{LawRun, MapSpec, Parallelism, Precision, Targets, evaluate};
@@ -72,6 +72,44 @@ fn precision_map_meets_its_target_with_the_same_bits() {
     }
 }
 
+/// An RMS objective's scale at a car (1, or the tyre stiffness over the static load).
+type Scale = fn(&ridemap_engine::model::QuarterCar) -> f64;
+
+/// The fraction of a passive precision map's intervals, over seeds 1 to 8 of `base`, that
+/// cover the square root (RMS objectives) or the value (mean squares) of the Euler scheme's
+/// exact expected mean square at each cell's run length and burn-in: `steps(burn-in s,
+/// run s)` gives the burn-in and recorded steps, `outputs` the objectives with their
+/// kernel output's index and scale (`None` for a mean square).
+fn coverage(
+    base: &MapSpec,
+    steps: impl Fn(f64, f64) -> (u64, u64),
+    outputs: &[(&Objective, usize, Option<Scale>)],
+) -> f64 {
+    let law = base.laws[0];
+    let p = base.precision.unwrap();
+    let pl = plan(base, law, &base.grid.cells(), &p).unwrap();
+    let (mut inside, mut total) = (0, 0);
+    for seed in 1..=8 {
+        let spec = MapSpec { seed, ..base.clone() };
+        let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
+        for (i, cell) in result.maps[0].cells.iter().enumerate() {
+            let (burn, run) = steps(pl.burn_in_of(i), pl.duration(i));
+            let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
+            let want =
+                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, run).unwrap();
+            for &(o, slot, scale) in outputs {
+                let ms = want[slot].unwrap();
+                let exact = scale.map_or(ms, |f| f(&car) * ms.sqrt());
+                let e = cell.get(o);
+                total += 1;
+                inside += usize::from((e.value - exact).abs() <= p.half_width_of(&e.per_run));
+            }
+        }
+    }
+    eprintln!("coverage {inside}/{total} = {:.3}", inside as f64 / total as f64);
+    inside as f64 / total as f64
+}
+
 /// The stopping rule does not understate its error: the reported 95 % half-width (Stein's)
 /// covers the exact expectation of the time-domain estimators `ms_disp` and `ms_acc` (the
 /// Euler scheme's own at the cell's run length and burn-in, start-up included: what the
@@ -82,43 +120,21 @@ fn precision_map_meets_its_target_with_the_same_bits() {
 /// spread happens to be small.
 #[test]
 fn precision_intervals_cover_the_schemes_expectation() {
-    let law = LawRun { law: Control::Passive, duration: 600.0 };
     let base = MapSpec {
         grid: Grid {
             ks: LogAxis::new(1e3, 1e5, 6).unwrap(),
             cs: LogAxis::new(3e2, 1e4, 6).unwrap(),
         },
-        laws: vec![law],
+        laws: vec![LawRun { law: Control::Passive, duration: 600.0 }],
         precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
         ..MapSpec::default()
     };
-    let cells = base.grid.cells();
-    let p = base.precision.unwrap();
-    let pl = plan(&base, law, &cells, &p).unwrap();
     let sp = base.spectral.plan(base.dt).unwrap();
-    let (mut inside, mut total) = (0, 0);
-    for seed in 1..=8 {
-        let spec = MapSpec { seed, ..base.clone() };
-        let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
-        for (i, cell) in result.maps[0].cells.iter().enumerate() {
-            let k = pl.class_of[i];
-            let burn = sp.burn_steps(pl.burn_in[k].unwrap(), spec.dt);
-            let (steps, _, _) = sp.records(pl.lengths[k], spec.dt, "duration").unwrap();
-            let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
-            let want =
-                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, steps).unwrap();
-            for (o, slot) in [(&MS_DISP, 0), (&MS_ACC, 1)] {
-                let e = cell.get(o);
-                total += 1;
-                inside += usize::from(
-                    (e.value - want[slot].unwrap()).abs() <= p.half_width_of(&e.per_run),
-                );
-            }
-        }
-    }
-    let coverage = inside as f64 / total as f64;
-    eprintln!("coverage {inside}/{total} = {coverage:.3}");
-    assert!((coverage - 0.95).abs() <= 0.03, "coverage {coverage}");
+    let steps = |burn: f64, run: f64| {
+        (sp.burn_steps(burn, base.dt), sp.records(run, base.dt, "duration").unwrap().0)
+    };
+    let c = coverage(&base, steps, &[(&MS_DISP, 0, None), (&MS_ACC, 1, None)]);
+    assert!((c - 0.95).abs() <= 0.03, "coverage {c}");
 }
 
 /// The same on a physical road (class C at 80 km/h, time-domain objectives only): the
@@ -133,45 +149,24 @@ fn physical_precision_intervals_cover_the_schemes_expectation() {
     use ridemap_engine::objectives::{ACC_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
     use ridemap_engine::physical::{burn_steps, record_factor, run_steps};
     use ridemap_engine::roads::Iso8608Road;
-    let law = LawRun { law: Control::Passive, duration: 300.0 };
     let base = MapSpec {
         grid: Grid {
             ks: LogAxis::new(1e4, 1e5, 4).unwrap(),
             cs: LogAxis::new(3e2, 1e4, 4).unwrap(),
         },
-        laws: vec![law],
+        laws: vec![LawRun { law: Control::Passive, duration: 300.0 }],
         road: std::sync::Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap()),
         precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
         ..MapSpec::default()
     };
-    let cells = base.grid.cells();
-    let p = base.precision.unwrap();
-    let pl = plan(&base, law, &cells, &p).unwrap();
     let f = record_factor(base.dt).unwrap();
-    let (mut inside, mut total) = (0, 0);
-    for seed in 1..=8 {
-        let spec = MapSpec { seed, ..base.clone() };
-        let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
-        for (i, cell) in result.maps[0].cells.iter().enumerate() {
-            let k = pl.class_of[i];
-            let burn = burn_steps(pl.burn_in[k].unwrap(), spec.dt, f);
-            let steps = run_steps(pl.lengths[k], spec.dt, f);
-            let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
-            let want =
-                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, steps).unwrap();
-            let tyre = car.kt() / ((car.ms() + car.mu()) * 9.81);
-            for (o, slot, scale) in
-                [(&ACC_RMS, 1, 1.0), (&TRAVEL_RMS, 2, 1.0), (&TYRE_LOAD_RMS, 3, tyre)]
-            {
-                let e = cell.get(o);
-                let exact = scale * want[slot].unwrap().sqrt();
-                total += 1;
-                let ok = (e.value - exact).abs() <= p.half_width_of(&e.per_run);
-                inside += usize::from(ok);
-            }
-        }
-    }
-    let coverage = inside as f64 / total as f64;
-    eprintln!("coverage {inside}/{total} = {coverage:.3}");
-    assert!((coverage - 0.95).abs() <= 0.03, "coverage {coverage}");
+    let steps = |burn: f64, run: f64| (burn_steps(burn, base.dt, f), run_steps(run, base.dt, f));
+    let one: Scale = |_| 1.0;
+    let tyre: Scale = |car| car.kt() / ((car.ms() + car.mu()) * 9.81);
+    let c = coverage(
+        &base,
+        steps,
+        &[(&ACC_RMS, 1, Some(one)), (&TRAVEL_RMS, 2, Some(one)), (&TYRE_LOAD_RMS, 3, Some(tyre))],
+    );
+    assert!((c - 0.95).abs() <= 0.03, "coverage {c}");
 }
