@@ -496,15 +496,16 @@ impl LawJob {
     ) -> Result<f64, SimError> {
         let w_max = self.plan.w_max();
         let all = state.pooled.as_ref().expect("runs ≥ 1").responses(&self.correction)?;
-        let mut worst = 0.0f64;
+        let mut values = Vec::new();
         for (o, per_run) in state.per_run.iter().filter(|(o, _)| precision.objectives.covers(o)) {
-            let (mean, _) = mean_se(per_run.iter().copied());
-            let value =
-                if o.is_spectral() { spectral_value(o, &all, w_max, ks, cs)? } else { mean };
-            let hw = precision.half_width_of(per_run);
-            worst = worst.max(hw / (precision.target * value.abs()));
+            let value = if o.is_spectral() {
+                spectral_value(o, &all, w_max, ks, cs)?
+            } else {
+                mean_se(per_run.iter().copied()).0
+            };
+            values.push((o, value, &per_run[..]));
         }
-        Ok(worst)
+        Ok(precision.worst_ratio(values))
     }
 }
 

@@ -229,14 +229,8 @@ impl PhysicalJob {
             },
             |(runs, _), i| {
                 let est = one(i, &runs[i])?;
-                Ok(est
-                    .objectives
-                    .iter()
-                    .filter(|(o, _)| precision.objectives.covers(o))
-                    .map(|(_, e)| {
-                        precision.half_width_of(&e.per_run) / (precision.target * e.value.abs())
-                    })
-                    .fold(0.0f64, f64::max))
+                Ok(precision
+                    .worst_ratio(est.objectives.iter().map(|(o, e)| (o, e.value, &e.per_run[..]))))
             },
         )?;
         let (runs, timing) = ctx;

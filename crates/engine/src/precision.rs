@@ -91,21 +91,6 @@ pub fn classes(spec: &MapSpec, run: LawRun) -> Result<Vec<f64>, SimError> {
     }
 }
 
-/// The index in [`classes`] of the class `cell` runs.
-///
-/// # Errors
-/// As [`needs`].
-pub fn class_of(
-    spec: &MapSpec,
-    run: LawRun,
-    classes: &[f64],
-    cell: (f64, f64),
-    precision: &Precision,
-) -> Result<usize, SimError> {
-    let (record, _) = needs(spec, run, cell, precision)?;
-    Ok(classes.iter().rposition(|&d| d >= record).unwrap_or(0))
-}
-
 /// What a precision-targeted law runs over a map's cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
@@ -213,10 +198,11 @@ mod tests {
         let (record, settle) = needs(&spec, run, (1e4, 1e3), &p).unwrap();
         assert!((10.0..13.0).contains(&record), "{record}");
         assert!(settle < record, "{settle}");
-        assert_eq!(class_of(&spec, run, &classes, (1e4, 1e3), &p).unwrap(), 5);
+        let pl = plan(&spec, run, &[(1e4, 1e3), (1e2, 1e5)], &p).unwrap();
+        assert_eq!(pl.class_of[0], 5);
         assert_eq!(bins_per_bandwidth(0.05), 2.0 / 0.05f64.sqrt());
         assert_eq!(bins_per_bandwidth(0.2), 4.47213595499958);
         assert!(needs(&spec, run, (1e2, 1e5), &p).unwrap().0 > 600.0);
-        assert_eq!(class_of(&spec, run, &classes, (1e2, 1e5), &p).unwrap(), 0);
+        assert_eq!(pl.class_of[1], 0);
     }
 }

@@ -496,11 +496,6 @@ impl Precision {
         Ok(())
     }
 
-    /// The 95 % half-width of a mean of `n ≥ 2` runs with standard error `se`.
-    pub fn half_width(n: usize, se: f64) -> f64 {
-        t_975(n - 1) * se
-    }
-
     /// The 95 % half-width a precision map reports for a mean of the values `per_run`
     /// (Stein's two-stage interval): `t₀.₉₇₅,ₙ₀₋₁ · s₀ / √n`, `s₀` the standard deviation
     /// of the first `n₀ = min_runs` runs, on which alone the run count depends. For normal
@@ -516,6 +511,20 @@ impl Precision {
         let mean = first.iter().sum::<f64>() / n0 as f64;
         let s0 = (first.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n0 - 1) as f64).sqrt();
         t_975(n0 - 1) * s0 / (per_run.len() as f64).sqrt()
+    }
+
+    /// The largest `half-width / (target · |value|)` over the targeted objectives among
+    /// `estimates` (each an objective, its value and its per-run values): at most 1 when
+    /// every one is within the target.
+    pub fn worst_ratio<'a>(
+        &self,
+        estimates: impl IntoIterator<Item = (&'a crate::objectives::Objective, f64, &'a [f64])>,
+    ) -> f64 {
+        estimates
+            .into_iter()
+            .filter(|(o, _, _)| self.objectives.covers(o))
+            .map(|(_, value, per_run)| self.half_width_of(per_run) / (self.target * value.abs()))
+            .fold(0.0, f64::max)
     }
 }
 

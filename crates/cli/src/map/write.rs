@@ -128,7 +128,7 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
                 row.push(format!("{duration:e}"));
                 let p = result.spec.precision.as_ref().expect("a precision map");
                 for (_, e) in cell.objectives.iter() {
-                    row.push(format!("{:e}", half_width(p, e)));
+                    row.push(format!("{:e}", p.half_width_of(&e.per_run)));
                 }
             }
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
@@ -159,9 +159,7 @@ fn precision_line(
         .cells
         .iter()
         .filter(|c| {
-            c.objectives
-                .iter()
-                .any(|(o, e)| p.objectives.covers(o) && half_width(p, e) > p.target * e.value.abs())
+            p.worst_ratio(c.objectives.iter().map(|(o, e)| (o, e.value, &e.per_run[..]))) > 1.0
         })
         .count();
     let targeted: Vec<&str> =
@@ -211,11 +209,6 @@ fn precision_plan(
 /// The runs a cell took (every objective has one value per run).
 fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
     cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
-}
-
-/// An estimate's reported 95 % half-width (Stein's, see `Precision::half_width_of`).
-fn half_width(p: &ridemap_engine::Precision, e: &ridemap_engine::ObjectiveEstimate) -> f64 {
-    p.half_width_of(&e.per_run)
 }
 
 fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Result<(), SimError> {
