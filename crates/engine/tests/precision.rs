@@ -170,3 +170,67 @@ fn physical_precision_intervals_cover_the_schemes_expectation() {
     );
     assert!((c - 0.95).abs() <= 0.03, "coverage {c}");
 }
+
+/// Skyhook and Groundhook have no exact expectation, so their intervals are checked
+/// against long-run references: for each law and class of run length, a fixed map of 96
+/// runs at that length on other roads (seed 1000), whose 1.96 se is about a quarter of
+/// the intervals' half-width (so the reference's own scatter alone lowers the expected
+/// coverage from 95 % to about 94.3 %). The reported half-widths of `acc_rms`,
+/// `travel_rms` and `tyre_load_rms` cover the reference in 95 ± 3 % of intervals per law,
+/// on a 3 × 3 map over 10 seeds at a 10 % target on every minimised objective (class C at
+/// 80 km/h, 270 intervals per law; measured Skyhook 96.3 %, Groundhook 93.0 %).
+#[test]
+fn semi_active_precision_intervals_cover_long_run_references() {
+    use ridemap_engine::objectives::{ACC_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
+    use ridemap_engine::roads::Iso8608Road;
+    let outputs = [&ACC_RMS, &TRAVEL_RMS, &TYRE_LOAD_RMS];
+    for law in [Control::Skyhook, Control::Groundhook] {
+        let base = MapSpec {
+            grid: Grid {
+                ks: LogAxis::new(1e4, 1e5, 3).unwrap(),
+                cs: LogAxis::new(3e2, 1e4, 3).unwrap(),
+            },
+            laws: vec![LawRun { law, duration: 300.0 }],
+            road: std::sync::Arc::new(Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap()),
+            precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
+            ..MapSpec::default()
+        };
+        let p = base.precision.unwrap();
+        let pl = plan(&base, base.laws[0], &base.grid.cells(), &p).unwrap();
+        let references: Vec<_> = pl
+            .lengths
+            .iter()
+            .map(|&duration| {
+                let spec = MapSpec {
+                    laws: vec![LawRun { law, duration }],
+                    runs: 96,
+                    seed: 1000,
+                    precision: None,
+                    ..base.clone()
+                };
+                evaluate(&spec, |_| {}, &|_| {}).unwrap().maps.remove(0)
+            })
+            .collect();
+        let (mut inside, mut total, mut ratio) = (0, 0, Vec::new());
+        for seed in 1..=10 {
+            let result = evaluate(&MapSpec { seed, ..base.clone() }, |_| {}, &|_| {}).unwrap();
+            for (i, cell) in result.maps[0].cells.iter().enumerate() {
+                let reference = &references[pl.class_of[i]].cells[i];
+                for o in outputs {
+                    let (e, r) = (cell.get(o), reference.get(o));
+                    let hw = p.half_width_of(&e.per_run);
+                    total += 1;
+                    inside += usize::from((e.value - r.value).abs() <= hw);
+                    ratio.push(1.96 * r.se / hw);
+                }
+            }
+        }
+        ratio.sort_by(f64::total_cmp);
+        let c = inside as f64 / total as f64;
+        eprintln!(
+            "{law}: coverage {inside}/{total} = {c:.3}; reference 1.96 se / half-width: median {:.2}",
+            ratio[ratio.len() / 2]
+        );
+        assert!((c - 0.95).abs() <= 0.03, "{law}: coverage {c}");
+    }
+}

@@ -61,7 +61,8 @@ pub struct LaneBatch {
     dt: f64,
     chunks: Vec<Chunk>,
     records: Vec<ChunkRecord>,
-    record_every: usize,
+    /// The recorder's rising weights `1, 2, …, D` for blocks of `D` steps.
+    weights: Vec<f64>,
     isa: Isa,
     outputs: OutputSet,
     len: usize,
@@ -79,7 +80,7 @@ impl LaneBatch {
             dt,
             chunks: Vec::new(),
             records: Vec::new(),
-            record_every: 0,
+            weights: vec![1.0],
             isa: Isa::Detect,
             outputs: OutputSet::Study,
             len: 0,
@@ -152,7 +153,7 @@ impl LaneBatch {
     /// `every` steps of later advances with [`Mode::record`]. By default, nothing is
     /// recorded.
     pub fn record_every(&mut self, every: usize) {
-        self.record_every = every.max(1);
+        self.weights = (1..=every.max(1)).map(|k| k as f64).collect();
     }
 
     /// Takes every lane's recorded `(x_s, x_u)` so far, in time order, and empties the
@@ -267,7 +268,7 @@ impl LaneBatch {
                 Step::<L, R, $rec, { $mask }> {
                     chunks: &mut self.chunks,
                     records: &mut self.records,
-                    every: self.record_every.max(1),
+                    weights: &self.weights,
                     scaled: self.scaled,
                     road,
                     scheme,

@@ -168,14 +168,14 @@ fn lanes<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const MASK: u8>(
 fn kernel<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const REC: bool, const MASK: u8>(
     ch: &mut Chunk,
     rec: &mut ChunkRecord,
-    every: usize,
+    weights: &[f64],
     road: &[R],
     step: S,
 ) {
     let mut st = load(ch);
     let mut sums = rec.sums;
     for z in road {
-        record::<M, REC>(&mut sums, rec, every, &st.0[0], &st.0[1]);
+        record::<M, REC>(&mut sums, rec, weights, &st.0[0], &st.0[1]);
         lanes::<M, R, S, ACC, MASK>(ch, z, &mut st, step);
     }
     store(ch, st);
@@ -204,7 +204,8 @@ fn kernel_pair<M: Madd, R: RoadRow, S: LaneStep, const ACC: bool, const MASK: u8
 pub(crate) struct Step<'a, L, R, const REC: bool, const MASK: u8> {
     pub(crate) chunks: &'a mut [Chunk],
     pub(crate) records: &'a mut [ChunkRecord],
-    pub(crate) every: usize,
+    /// The recorder's rising weights, one per step of a block.
+    pub(crate) weights: &'a [f64],
     pub(crate) scaled: Scaled,
     pub(crate) road: &'a [R],
     pub(crate) scheme: Scheme,
@@ -228,7 +229,7 @@ impl<L: DamperLaw, R: RoadRow, const REC: bool, const MASK: u8> KernelOp
 impl<L: DamperLaw, R: RoadRow, const REC: bool, const MASK: u8> Step<'_, L, R, REC, MASK> {
     #[inline(always)]
     fn with<M: Madd, S: LaneStep>(self, step: S) {
-        let (every, road) = (self.every, self.road);
+        let (weights, road) = (self.weights, self.road);
         if S::PAIRS && !REC {
             // Two chunks at a time: 32 lanes of independent work hide the step's latency
             // chain, and without a recorder's sums they still fit in the registers.
@@ -242,16 +243,16 @@ impl<L: DamperLaw, R: RoadRow, const REC: bool, const MASK: u8> Step<'_, L, R, R
             }
             if let ([ch], Some(rec)) = (pairs.into_remainder(), self.records.last_mut()) {
                 match self.accumulate {
-                    true => kernel::<M, R, S, true, false, MASK>(ch, rec, every, road, step),
-                    false => kernel::<M, R, S, false, false, MASK>(ch, rec, every, road, step),
+                    true => kernel::<M, R, S, true, false, MASK>(ch, rec, weights, road, step),
+                    false => kernel::<M, R, S, false, false, MASK>(ch, rec, weights, road, step),
                 }
             }
             return;
         }
         for (ch, rec) in self.chunks.iter_mut().zip(self.records.iter_mut()) {
             match self.accumulate {
-                true => kernel::<M, R, S, true, REC, MASK>(ch, rec, every, road, step),
-                false => kernel::<M, R, S, false, REC, MASK>(ch, rec, every, road, step),
+                true => kernel::<M, R, S, true, REC, MASK>(ch, rec, weights, road, step),
+                false => kernel::<M, R, S, false, REC, MASK>(ch, rec, weights, road, step),
             }
         }
     }

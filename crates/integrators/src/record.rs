@@ -52,12 +52,14 @@ pub(crate) struct BlockSums {
 pub(crate) fn record<M: Madd, const REC: bool>(
     sums: &mut BlockSums,
     rec: &mut ChunkRecord,
-    every: usize,
+    weights: &[f64],
     xs: &V,
     xu: &V,
 ) {
     if REC {
-        let k = (sums.count + 1) as f64;
+        // `count + 1` read from a table rather than converted, so that no conversion or
+        // broadcast takes a slot of the arithmetic units: a load broadcasts it.
+        let k = weights[sums.count];
         for l in 0..LANES {
             sums.sum_xs[l] += xs[l];
             sums.sum_xu[l] += xu[l];
@@ -65,10 +67,10 @@ pub(crate) fn record<M: Madd, const REC: bool>(
             sums.rise_xu[l] = M::madd(k, xu[l], sums.rise_xu[l]);
         }
         sums.count += 1;
-        if sums.count == every {
+        if sums.count == weights.len() {
             // By value, so that the sums' address never escapes the hot loop and they can
             // stay in registers between block ends.
-            emit(*sums, rec, every);
+            emit(*sums, rec, weights.len());
             *sums = BlockSums::default();
         }
     }
