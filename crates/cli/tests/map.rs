@@ -53,6 +53,31 @@ fn small_map_writes_its_files_and_refuses_to_overwrite() {
     assert_eq!(arr.shape(), &[3, 3]);
     let v: Vec<f64> = arr.into_vec().unwrap();
     assert_eq!(v[0], exact);
+    // map.nc (NetCDF-3 classic) holds every law's grids over (controller, k_s, c_s), the
+    // same bits as the .npy files, with units.
+    let mut nc = netcdf3::FileReader::open(dir.join("map.nc")).unwrap();
+    assert_eq!(nc.version(), netcdf3::Version::Classic);
+    let chars = nc.read_var_u8("controller").unwrap();
+    let width = chars.len() / 3;
+    let laws: Vec<String> = chars
+        .chunks(width)
+        .map(|c| String::from_utf8(c.iter().copied().take_while(|&b| b != 0).collect()).unwrap())
+        .collect();
+    assert_eq!(laws, ["passive", "skyhook", "groundhook"]);
+    let cube = nc.read_var_f64("roadhold_se").unwrap();
+    for (i, law) in laws.iter().enumerate() {
+        let npy = std::fs::read(dir.join(format!("npy/{law}_roadhold_se.npy"))).unwrap();
+        let want: Vec<f64> = npyz::NpyFile::new(&npy[..]).unwrap().into_vec().unwrap();
+        assert_eq!(cube[i * 9..(i + 1) * 9], want[..], "{law}");
+    }
+    assert_eq!(nc.read_var_f64("rms_h1_exact").unwrap(), v);
+    let (ds, _) = nc.close();
+    for (dim, n) in [("controller", 3), ("k_s", 3), ("c_s", 3)] {
+        assert_eq!(ds.dim_size(dim), Some(n), "{dim}");
+    }
+    for (var, unit) in [("rms_h1", "rad/s"), ("ms_acc_se", "rad/s⁵"), ("c_s", "N·s/m")] {
+        assert_eq!(ds.get_var_attr_as_string(var, "units").as_deref(), Some(unit), "{var}");
+    }
     let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
     assert!(summary.contains("as % of the passive value") && summary.contains("Position"));
     let manifest: serde_json::Value =

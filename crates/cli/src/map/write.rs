@@ -60,6 +60,7 @@ pub fn write_all(
 ) -> Result<Vec<String>, SimError> {
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
+    files.push(write_netcdf(result, dir)?);
     files.extend(write_optimum(result, config.refine, dir)?);
     files.extend(write_figures(result, dir)?);
     files.push(write_manifest(result, config, provenance, dir)?);
@@ -270,6 +271,120 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
         )?;
     }
     Ok(files)
+}
+
+/// The whole map in one NetCDF-3 classic file, `map.nc`, that `xarray.open_dataset` loads
+/// as a Dataset with dims `controller`, `k_s`, `c_s`: every objective `<name>` and its
+/// standard error `<name>_se` over `(controller, k_s, c_s)`, the passive car's exact values
+/// `<name>_exact` over `(k_s, c_s)`, each with `units`, `long_name` and, for the estimates,
+/// how they are estimated; the axes with their units; and the controllers' names as a
+/// character coordinate (`_Encoding = "utf-8"`, which xarray decodes to strings). With
+/// constraints, `feasible` (1 or 0) over `(controller, k_s, c_s)`; with a precision target,
+/// `runs` and `duration` (s).
+fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
+    use netcdf3::{DataSet, FileWriter, Version};
+    const NAME: &str = "map.nc";
+    let path = dir.join(NAME);
+    let err = |e: &dyn std::fmt::Debug| io_err(&path, format!("{e:?}"));
+    let grid = result.grid();
+    let names: Vec<&str> = result.maps.iter().map(|m| m.control.name()).collect();
+    let width = names.iter().map(|n| n.len()).max().unwrap_or(1);
+    let set = result.objectives();
+    let cube = ["controller", "k_s", "c_s"];
+    let mut lengths = Vec::new();
+    if result.spec.precision.is_some() {
+        for m in &result.maps {
+            let plan = precision_plan(result, m)?;
+            lengths.extend((0..m.cells.len()).map(|i| plan.duration(i)));
+        }
+    }
+    let mut ds = DataSet::new();
+    let mut data: Vec<(String, Vec<f64>)> = Vec::new();
+    (|| -> Result<(), netcdf3::error::InvalidDataSet> {
+        ds.add_fixed_dim("controller", names.len())?;
+        ds.add_fixed_dim("k_s", grid.ks.len())?;
+        ds.add_fixed_dim("c_s", grid.cs.len())?;
+        ds.add_fixed_dim("name_length", width)?;
+        ds.add_var_u8("controller", &["controller", "name_length"])?;
+        ds.add_var_attr_string("controller", "_Encoding", "utf-8")?;
+        ds.add_var_attr_string("controller", "long_name", "damper law")?;
+        for (axis, unit, what, values) in [
+            ("k_s", "N/m", "suspension spring stiffness", grid.ks.values()),
+            ("c_s", "N·s/m", "nominal damping coefficient", grid.cs.values()),
+        ] {
+            ds.add_var_f64(axis, &[axis])?;
+            ds.add_var_attr_string(axis, "units", unit)?;
+            ds.add_var_attr_string(axis, "long_name", what)?;
+            data.push((axis.to_string(), values));
+        }
+        let mut put = |name: String,
+                       unit: &str,
+                       what: String,
+                       estimate: Option<&str>,
+                       values: Vec<f64>|
+         -> Result<(), netcdf3::error::InvalidDataSet> {
+            ds.add_var_f64(&name, &cube)?;
+            ds.add_var_attr_string(&name, "units", unit)?;
+            ds.add_var_attr_string(&name, "long_name", what)?;
+            if let Some(e) = estimate {
+                ds.add_var_attr_string(&name, "estimate", e)?;
+            }
+            data.push((name, values));
+            Ok(())
+        };
+        let over = |f: &dyn Fn(&ridemap_engine::cells::CellEstimate) -> f64| -> Vec<f64> {
+            result.maps.iter().flat_map(|m| m.cells.iter().map(f)).collect()
+        };
+        for o in set {
+            let value = over(&|x| x.get(o).value);
+            put(o.name.into(), o.unit, o.meaning.into(), Some(o.estimate), value)?;
+            put(
+                format!("{}_se", o.name),
+                o.unit,
+                format!("standard error of {} over runs", o.name),
+                None,
+                over(&|x| x.get(o).se),
+            )?;
+        }
+        if !result.spec.constraints.is_empty() {
+            let f = |x: &ridemap_engine::cells::CellEstimate| {
+                f64::from(u8::from(result.spec.constraints.feasible(x)))
+            };
+            let what = "meets the constraints (1) or not (0)".into();
+            put("feasible".into(), "1", what, None, over(&f))?;
+        }
+        if result.spec.precision.is_some() {
+            let runs = over(&|x| cell_runs(x) as f64);
+            put("runs".into(), "1", "runs (roads) the cell took".into(), None, runs)?;
+            let what = "length of each run, s".into();
+            put("duration".into(), "s", what, None, lengths.clone())?;
+        }
+        if !result.exact.is_empty() {
+            for o in set {
+                let name = format!("{}_exact", o.name);
+                ds.add_var_f64(&name, &["k_s", "c_s"])?;
+                ds.add_var_attr_string(&name, "units", o.unit)?;
+                ds.add_var_attr_string(&name, "long_name", format!("passive exact {}", o.meaning))?;
+                data.push((name, result.exact.iter().map(|e| e[o]).collect()));
+            }
+        }
+        ds.add_global_attr_string("title", "ridemap response map")?;
+        ds.add_global_attr_string("road", result.spec.road.name())?;
+        ds.add_global_attr_string("road_description", result.spec.road.describe())?;
+        ds.add_global_attr_string("source", concat!("ridemap ", env!("CARGO_PKG_VERSION")))?;
+        Ok(())
+    })()
+    .map_err(|e| err(&e))?;
+    let chars: Vec<u8> =
+        names.iter().flat_map(|n| n.bytes().chain(std::iter::repeat(0)).take(width)).collect();
+    let mut w = FileWriter::create_new(&path).map_err(|e| err(&e))?;
+    w.set_def(&ds, Version::Classic, 0).map_err(|e| err(&e))?;
+    w.write_var_u8("controller", &chars).map_err(|e| err(&e))?;
+    for (name, values) in &data {
+        w.write_var_f64(name, values).map_err(|e| err(&e))?;
+    }
+    w.close().map_err(|e| err(&e))?;
+    Ok(NAME.into())
 }
 
 fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<String>, SimError> {
