@@ -19,9 +19,58 @@ pub fn sig(v: f64, digits: usize) -> String {
     }
 }
 
+/// `n` in superscript digits, with a superscript minus: `10` + `superscript(-3)` reads 10⁻³.
+fn superscript(n: i32) -> String {
+    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+    let plain = n.unsigned_abs().to_string();
+    let digits = plain.bytes().map(|c| DIGITS[usize::from(c - b'0')]);
+    (n < 0).then_some('⁻').into_iter().chain(digits).collect()
+}
+
+/// A log axis's tick: `10ⁿ` at a power of ten, `m·10ⁿ` between (m to one figure), for
+/// figures ready for a paper (not `1e2`).
+pub fn power_of_ten(v: f64) -> String {
+    if !v.is_finite() || v <= 0.0 {
+        return tick(v, 3);
+    }
+    let n = v.log10().floor() as i32;
+    let m = v / 10f64.powi(n);
+    let m = if (m.round() - m).abs() < 1e-6 * m { m.round() } else { m };
+    if m == 1.0 || m == 10.0 {
+        format!("10{}", superscript(n + i32::from(m == 10.0)))
+    } else {
+        format!("{}·10{}", sig(m, 2).trim_end_matches(".0"), superscript(n))
+    }
+}
+
+/// A linear axis's tick (a colour bar's): [`sig`], with a true minus sign (U+2212) and
+/// scientific notation as `1.2·10⁻³`.
+pub fn tick(v: f64, digits: usize) -> String {
+    let s = sig(v, digits);
+    let s = match s.split_once('e') {
+        Some((m, e)) => format!("{m}·10{}", superscript(e.parse().unwrap_or(0))),
+        None => s,
+    };
+    s.replacen('-', "−", 1)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::sig;
+    use super::{power_of_ten, sig, tick};
+
+    #[test]
+    fn ticks_for_papers() {
+        assert_eq!(power_of_ten(100.0), "10²");
+        assert_eq!(power_of_ten(1e5), "10⁵");
+        assert_eq!(power_of_ten(1e-3), "10⁻³");
+        assert_eq!(power_of_ten(2000.0), "2·10³");
+        assert_eq!(power_of_ten(1.0), "10⁰");
+        assert_eq!(power_of_ten(99.99999999), "10²");
+        assert_eq!(tick(-0.5, 2), "−0.50");
+        assert_eq!(tick(0.000123456, 3), "1.23·10⁻⁴");
+        assert_eq!(tick(-1.5e7, 2), "−1.5·10⁷");
+        assert_eq!(tick(12.5, 3), "12.5");
+    }
 
     #[test]
     fn significant_figures() {

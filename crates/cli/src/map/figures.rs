@@ -260,6 +260,31 @@ fn colour(t: f64) -> RGBColor {
     ViridisRGB::get_color(t.clamp(0.0, 1.0))
 }
 
+/// A diverging palette for signed values (ColorBrewer's RdBu, blue for negative, near-white
+/// at the middle, red for positive), `t` in [0, 1] with zero at ½.
+fn diverging(t: f64) -> RGBColor {
+    const ANCHORS: [(u8, u8, u8); 5] =
+        [(5, 113, 176), (146, 197, 222), (247, 247, 247), (244, 165, 130), (202, 0, 32)];
+    let x = t.clamp(0.0, 1.0) * (ANCHORS.len() - 1) as f64;
+    let i = (x.floor() as usize).min(ANCHORS.len() - 2);
+    let f = x - i as f64;
+    let mix = |a: u8, b: u8| (f64::from(a) + f * (f64::from(b) - f64::from(a))).round() as u8;
+    let (a, b) = (ANCHORS[i], ANCHORS[i + 1]);
+    RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
+
+/// How a figure colours its values: `(lo, hi, palette)`. Signed values drawn linearly
+/// (differences) get the diverging palette on a range symmetric about zero, so that zero
+/// is the neutral colour; everything else viridis on its range.
+fn palette(fig: &Figure, lo: f64, hi: f64) -> (f64, f64, fn(f64) -> RGBColor) {
+    if fig.linear && lo < 0.0 && hi > 0.0 {
+        let m = lo.abs().max(hi);
+        (-m, m, diverging)
+    } else {
+        (lo, hi, colour)
+    }
+}
+
 /// The smallest finite value over the cells `admit` lets in: `(index, value)`.
 fn minimum(fig: &Figure, admit: impl Fn(usize) -> bool) -> Option<(usize, f64)> {
     fig.values
@@ -325,6 +350,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     let (ks, cs) = (fig.grid.ks.values(), fig.grid.cs.values());
     let (ke, ce) = (edges(&ks), edges(&cs));
     let (lo, hi) = fig.range.unwrap_or_else(|| range(fig.values));
+    let (lo, hi, colour) = palette(fig, lo, hi);
     let log = !fig.linear && log_scale(&[lo, hi]);
     let t = |v: f64| if log { (v / lo).ln() / (hi / lo).ln() } else { (v - lo) / (hi - lo) };
     // A long caption (both minima) in a smaller font, so that it fits the plot's width.
@@ -346,8 +372,8 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         .x_desc(fig.axes[0].1)
         .y_desc(fig.axes[1].1)
         .label_style((FAMILY, 14))
-        .x_label_formatter(&|v| format!("{v:.0e}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .x_label_formatter(&|v| crate::format::power_of_ten(*v))
+        .y_label_formatter(&|v| crate::format::power_of_ten(*v))
         .draw()?;
     let nc = cs.len();
     chart.draw_series((0..ks.len()).flat_map(|i| (0..nc).map(move |j| (i, j))).map(|(i, j)| {
@@ -431,7 +457,9 @@ where
         .disable_mesh()
         .disable_x_axis()
         .label_style((FAMILY, 12))
-        .y_label_formatter(&|v| crate::format::sig(*v, 3))
+        .y_labels(6)
+        // A space ahead of each label keeps its minus sign clear of the tick mark.
+        .y_label_formatter(&|v| format!(" {}", crate::format::tick(*v, 3)))
         .draw()?;
     cb.draw_series(gradient)?;
     Ok(())
@@ -445,6 +473,7 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
     let log = !fig.linear && log_scale(fig.values);
     let height: Vec<f64> = fig.values.iter().map(|&v| if log { v.log10() } else { v }).collect();
     let (lo, hi) = range(&height);
+    let (clo, chi, colour) = palette(fig, lo, hi);
     let nc = cs.len();
     let (title, plot) = root.split_vertically(40);
     title.draw(&Text::new(fig.title.clone(), (20, 10), (FAMILY, 20)))?;
@@ -461,12 +490,24 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
         p.scale = 0.8;
         p.into_matrix()
     });
+    // Ticks at whole decades where the axes span a few, and none for k_s at its start:
+    // that corner is c_s's end, which labels it.
+    let decades = |l: &[f64]| (l[l.len() - 1] - l[0]).round().clamp(1.0, 6.0) as usize + 1;
+    let k_start = lk[0];
     chart
         .configure_axes()
         .label_style((FAMILY, 12))
-        .x_formatter(&|v| format!("{v:.1}"))
-        .z_formatter(&|v| format!("{v:.1}"))
-        .y_formatter(&|v| crate::format::sig(*v, 3))
+        .x_labels(decades(&lk))
+        .z_labels(decades(&lc))
+        .x_formatter(&|v| match (v - k_start).abs() < 1e-9 {
+            true => String::new(),
+            false => crate::format::power_of_ten(10f64.powf(*v)),
+        })
+        .z_formatter(&|v| crate::format::power_of_ten(10f64.powf(*v)))
+        .y_formatter(&|v| match log {
+            true => crate::format::power_of_ten(10f64.powf(*v)),
+            false => crate::format::tick(*v, 3),
+        })
         .draw()?;
     let index = |x: f64, z: f64| {
         let i = lk.iter().position(|&v| v == x).unwrap_or(0);
@@ -478,11 +519,11 @@ fn draw_surface<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) 
             let v = index(x, z);
             if v.is_finite() { v } else { lo }
         })
-        .style_func(&|&v| colour((v - lo) / (hi - lo)).mix(0.9).filled()),
+        .style_func(&|&v| colour((v - clo) / (chi - clo)).mix(0.9).filled()),
     )?;
-    let vertical = if log { format!("log10 of {}", fig.label) } else { fig.label.clone() };
+    let vertical = if log { format!("{} (log scale)", fig.label) } else { fig.label.clone() };
     root.draw(&Text::new(
-        format!("vertical: {vertical}; left axis: log10 c_s (N·s/m); right axis: log10 k_s (N/m)"),
+        format!("vertical: {vertical}; left: {}; right: {}", fig.axes[1].1, fig.axes[0].1),
         (20, 665),
         (FAMILY, 13),
     ))?;
