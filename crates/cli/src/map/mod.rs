@@ -4,6 +4,7 @@
 mod config;
 pub mod figures;
 mod provenance;
+mod report;
 pub mod sweep;
 mod write;
 

@@ -64,6 +64,7 @@ pub fn write_all(
     files.extend(write_optimum(result, config.refine, dir)?);
     files.extend(write_figures(result, dir)?);
     files.push(write_manifest(result, config, provenance, dir)?);
+    files.push(crate::map::report::write_report(result, dir, &files)?);
     Ok(files)
 }
 

@@ -1,0 +1,101 @@
+"""ridemap from Python: exact values, simulation and response maps of a quarter car.
+
+Settings are the command line's (``ridemap map --help`` lists them, with their defaults and
+units): keyword arguments take the TOML file's keys, for example ``ridemap.map(points=9,
+runs=3, duration=60, controllers=["passive", "skyhook"], road={"model": "iso8608:C"})``.
+Bad settings raise ``ValueError`` with the command line's message. The computation runs
+with the GIL released, on every core.
+
+Units: every array carries its unit in ``attrs["units"]`` (xarray) or in the objective
+tables of the map's ``attrs``; on the study's white road the objectives are per unit road
+PSD (see each ``long_name``), on an ISO 8608 road absolute SI values.
+"""
+
+import json
+
+import numpy as np
+
+from . import _ridemap
+
+__all__ = ["analytic", "simulate", "map"]
+__version__ = _ridemap.__version__
+
+
+def _settings(kwargs):
+    return json.dumps(kwargs)
+
+
+def _pairs(ks, cs):
+    k, c = np.broadcast_arrays(np.asarray(ks, dtype=float), np.asarray(cs, dtype=float))
+    return k.shape, list(zip(k.ravel().tolist(), c.ravel().tolist()))
+
+
+def analytic(ks, cs, **settings):
+    """The passive car's exact objectives at every ``(ks, cs)`` (numpy arrays broadcast
+    together): a dict of arrays of the broadcast shape, one per objective of the road
+    (``rms_h1``, ``roadhold``, ... on the white road; ``acc_w_rms``, ... on an ISO 8608
+    road). ``settings``: ``ms``, ``mu``, ``kt`` (kg, kg, N/m) and ``road`` (a dict of the
+    TOML ``[road]`` keys)."""
+    shape, points = _pairs(ks, cs)
+    out = _ridemap.analytic(points, _settings(settings))
+    return {name: np.asarray(v).reshape(shape) for name, v in out.items()}
+
+
+def simulate(ks, cs, **settings):
+    """Simulated time-domain objectives at every ``(ks, cs)`` (broadcast together), each
+    with ``<name>_se`` and, for the passive damper, ``<name>_exact``: a dict of arrays.
+    ``settings``: ``control`` (default ``"passive"``), ``runs`` (7), ``duration`` (600 s),
+    ``dt`` (1e-4 s), ``integrator`` (``"euler"``), ``seed`` (1), ``burn_in`` (``"auto"``
+    or seconds), ``floor``, ``ceiling``, ``alpha``, and the car and road as for
+    :func:`analytic`."""
+    shape, points = _pairs(ks, cs)
+    out = _ridemap.simulate(points, _settings(settings))
+    return {name: np.asarray(v).reshape(shape) for name, v in out.items()}
+
+
+def map(**settings):  # noqa: A001 - the command's name
+    """A response map as an ``xarray.Dataset`` with dims ``controller``, ``k_s``, ``c_s``:
+    every objective and its ``<name>_se`` over all three, the passive car's exact
+    ``<name>_exact`` over ``(k_s, c_s)``, each with ``units`` and ``long_name``. The same
+    numbers as ``ridemap map`` with the same settings."""
+    import xarray as xr
+
+    meta, grids = _ridemap.map(_settings(settings))
+    meta = json.loads(meta)
+    ks, cs = np.asarray(grids["k_s"]), np.asarray(grids["c_s"])
+    laws = meta["controllers"]
+    cube = (len(laws), len(ks), len(cs))
+    data = {}
+    for o in meta["objectives"]:
+        name = o["name"]
+        attrs = {"units": o["unit"], "long_name": o["meaning"], "estimate": o["estimate"]}
+        data[name] = (("controller", "k_s", "c_s"), np.asarray(grids[name]).reshape(cube), attrs)
+        se = {"units": o["unit"], "long_name": f"standard error of {name} over runs"}
+        data[f"{name}_se"] = (
+            ("controller", "k_s", "c_s"),
+            np.asarray(grids[f"{name}_se"]).reshape(cube),
+            se,
+        )
+        if f"{name}_exact" in grids:
+            exact = {"units": o["unit"], "long_name": f"passive exact {o['meaning']}"}
+            data[f"{name}_exact"] = (
+                ("k_s", "c_s"),
+                np.asarray(grids[f"{name}_exact"]).reshape(cube[1:]),
+                exact,
+            )
+    coords = {
+        "controller": ("controller", laws),
+        "k_s": ("k_s", ks, {"units": "N/m", "long_name": "suspension spring stiffness"}),
+        "c_s": ("c_s", cs, {"units": "N·s/m", "long_name": "nominal damping coefficient"}),
+    }
+    attrs = {
+        "road": meta["road"],
+        "road_description": meta["road_description"],
+        "runs": meta["runs"],
+        "seed": meta["seed"],
+        "dt": meta["dt"],
+        "integrator": meta["integrator"],
+        "durations_s": json.dumps(meta["durations_s"]),
+        "source": f"ridemap {__version__}",
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)

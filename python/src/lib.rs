@@ -1,0 +1,224 @@
+//! `ridemap._ridemap`: the engine behind the Python package (`python/ridemap/__init__.py`
+//! shapes its results into numpy arrays and xarray Datasets). Settings arrive as JSON
+//! objects of the CLI's TOML keys, so that defaults, validation and error messages are the
+//! command line's own (`ridemap::map::MapConfig`); bad settings raise `ValueError` with
+//! that message. The GIL is released while the engine computes.
+
+use std::collections::HashMap;
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use ridemap::map::MapConfig;
+use ridemap_engine::control::{Bounds, Control};
+use ridemap_engine::exact::PassiveSolution;
+use ridemap_engine::integrators::Scheme;
+use ridemap_engine::model::PeakSearch;
+use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate};
+use serde_json::{Value, json};
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// The CLI's defaults with `settings` (a JSON object of TOML keys) laid over them; unknown
+/// keys are errors, as in a TOML file (`ValueError` with serde's message naming the key).
+fn config(settings: &str) -> PyResult<MapConfig> {
+    let mut over: Value =
+        serde_json::from_str(settings).map_err(|e| value_error(format!("settings: {e}")))?;
+    // `duration` is every law's run length, as the command line's `--duration` (the TOML
+    // key leaves Groundhook its study's 1200 s).
+    let mut defaults = MapConfig::default();
+    if let Some(d) = over.as_object_mut().and_then(|o| o.remove("duration")) {
+        let seconds =
+            d.as_f64().ok_or_else(|| value_error(format!("`duration` = {d}: a number")))?;
+        defaults.set_every_duration(seconds);
+    }
+    let mut base = serde_json::to_value(defaults).map_err(|e| value_error(format!("{e}")))?;
+    if let (Value::Object(b), Value::Object(o)) = (&mut base, over) {
+        for (k, v) in o {
+            if let (Some(Value::Object(r)), Value::Object(v)) = (b.get_mut(&k), &v)
+                && k == "road"
+            {
+                r.extend(v.clone());
+                continue;
+            }
+            b.insert(k, v);
+        }
+    }
+    serde_json::from_value(base).map_err(|e| value_error(format!("settings: {e}")))
+}
+
+/// Every exact passive objective on `settings`' road (a JSON object with `road`, `ms`,
+/// `mu`, `kt`) at each point `(k_s, c_s)`: name → values.
+#[pyfunction]
+fn analytic(
+    py: Python<'_>,
+    points: Vec<(f64, f64)>,
+    settings: &str,
+) -> PyResult<HashMap<String, Vec<f64>>> {
+    let cfg = config(settings)?;
+    py.detach(|| -> Result<_, SimError> {
+        let road = cfg.road_at(0)?;
+        let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
+        let search = PeakSearch::default();
+        let mut out: HashMap<String, Vec<f64>> = HashMap::new();
+        for &(k, c) in &points {
+            let car = vehicle.at(k, c).build()?;
+            for (o, &x) in PassiveSolution::new(car, &*road, &search).values()?.iter() {
+                out.entry(o.name.to_string()).or_default().push(x);
+            }
+        }
+        Ok(out)
+    })
+    .map_err(value_error)
+}
+
+/// Simulated time-domain objectives at each point `(k_s, c_s)` with the CLI's `simulate`
+/// settings (`control`, `runs`, `duration`, `dt`, `integrator`, `seed`, `burn_in`, `floor`,
+/// `ceiling`, `alpha`, and the car and road as for `analytic`): name → values, with
+/// `<name>_se`, and `<name>_exact` for the passive damper.
+#[pyfunction]
+fn simulate(
+    py: Python<'_>,
+    points: Vec<(f64, f64)>,
+    settings: &str,
+) -> PyResult<HashMap<String, Vec<f64>>> {
+    let mut raw: serde_json::Map<String, Value> =
+        serde_json::from_str(settings).map_err(|e| value_error(format!("settings: {e}")))?;
+    let mut take = |k: &str, default: Value| raw.remove(k).unwrap_or(default);
+    let control = take("control", json!("passive"));
+    let runs = take("runs", json!(7));
+    let duration = take("duration", json!(600.0));
+    let dt = take("dt", json!(1e-4));
+    let integrator = take("integrator", json!("euler"));
+    let seed = take("seed", json!(1));
+    let burn_in = take("burn_in", json!("auto"));
+    let floor = take("floor", json!(0.5));
+    let ceiling = take("ceiling", json!(1.5));
+    let alpha = take("alpha", json!(0.5));
+    let cfg = config(&Value::Object(raw).to_string())?;
+    let num = |field: &str, v: &Value| {
+        v.as_f64().ok_or_else(|| value_error(format!("`{field}` = {v}: a number")))
+    };
+    let text = |field: &str, v: &Value| -> PyResult<String> {
+        v.as_str().map(String::from).ok_or_else(|| value_error(format!("`{field}` = {v}: text")))
+    };
+    let control: Control = text("control", &control)?.parse().map_err(value_error)?;
+    let scheme: Scheme = text("integrator", &integrator)?.parse().map_err(value_error)?;
+    let burn_in = match burn_in.as_str() {
+        Some("auto") => BurnIn::Auto,
+        _ => BurnIn::Seconds(num("burn_in", &burn_in)?),
+    };
+    let whole = |field: &str, v: &Value| {
+        v.as_u64().ok_or_else(|| value_error(format!("`{field}` = {v}: a whole number")))
+    };
+    let alpha = num("alpha", &alpha)?;
+    let bounds = Bounds::new(num("floor", &floor)?, num("ceiling", &ceiling)?)
+        .and_then(|b| b.with_alpha(alpha))
+        .map_err(value_error)?;
+    let params = SimParams {
+        control,
+        bounds,
+        scheme,
+        dt: num("dt", &dt)?,
+        duration: num("duration", &duration)?,
+        burn_in,
+        runs: whole("runs", &runs)? as usize,
+        seed: whole("seed", &seed)?,
+        road: cfg.road_at(0).map_err(value_error)?,
+        parallelism: Parallelism::Global,
+    };
+    let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
+    py.detach(|| -> Result<_, SimError> {
+        params.validate()?;
+        for &(k, c) in &points {
+            vehicle.at(k, c).build()?;
+        }
+        let info = ridemap_engine::simulate(vehicle, &points, &params)?;
+        let search = PeakSearch::default();
+        let mut out: HashMap<String, Vec<f64>> = HashMap::new();
+        for p in &info.points {
+            let car = vehicle.at(p.ks, p.cs).build()?;
+            let solution = PassiveSolution::new(car, &*params.road, &search);
+            for (o, e) in p.estimates.iter() {
+                let Some(e) = e else { continue };
+                out.entry(o.name.to_string()).or_default().push(e.value);
+                out.entry(format!("{}_se", o.name)).or_default().push(e.se);
+                if control == Control::Passive {
+                    let x = solution.value(o).unwrap_or(f64::NAN);
+                    out.entry(format!("{}_exact", o.name)).or_default().push(x);
+                }
+            }
+        }
+        Ok(out)
+    })
+    .map_err(value_error)
+}
+
+/// A response map with `settings` (a JSON object of the CLI's TOML keys): a JSON text of
+/// its description (controllers, axes, objectives with units and meanings, road) and the
+/// grids, name → values in (controller, k_s, c_s) order (`<name>`, `<name>_se`) or
+/// (k_s, c_s) order (`<name>_exact`, the passive car's).
+#[pyfunction]
+fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<f64>>)> {
+    let cfg = config(settings)?;
+    py.detach(|| -> Result<_, SimError> {
+        cfg.validate()?;
+        if cfg.is_sweep() {
+            return Err(ridemap_engine::invalid(
+                "road.speed",
+                "a list",
+                "one speed: a sweep is the command line's `map`; from Python, call map once \
+                 per speed",
+            ));
+        }
+        let spec = cfg.to_spec(Parallelism::Global)?;
+        let result = evaluate(&spec, |_| {}, &|_| {})?;
+        let grid = result.grid();
+        let mut grids: HashMap<String, Vec<f64>> = HashMap::new();
+        grids.insert("k_s".into(), grid.ks.values());
+        grids.insert("c_s".into(), grid.cs.values());
+        let mut objectives = Vec::new();
+        for o in result.objectives() {
+            grids.insert(
+                o.name.into(),
+                result.maps.iter().flat_map(|m| m.cells.iter().map(|c| c.get(o).value)).collect(),
+            );
+            grids.insert(
+                format!("{}_se", o.name),
+                result.maps.iter().flat_map(|m| m.cells.iter().map(|c| c.get(o).se)).collect(),
+            );
+            if !result.exact.is_empty() {
+                grids.insert(
+                    format!("{}_exact", o.name),
+                    result.exact.iter().map(|e| e[o]).collect(),
+                );
+            }
+            objectives.push(json!({
+                "name": o.name, "unit": o.unit, "meaning": o.meaning, "estimate": o.estimate,
+            }));
+        }
+        let meta = json!({
+            "controllers": result.maps.iter().map(|m| m.control.name()).collect::<Vec<_>>(),
+            "objectives": objectives,
+            "road": result.spec.road.name(),
+            "road_description": result.spec.road.describe(),
+            "runs": cfg.runs,
+            "seed": cfg.seed,
+            "dt": cfg.dt,
+            "integrator": cfg.integrator,
+            "durations_s": result.maps.iter().map(|m| (m.control.name().to_string(), json!(m.duration))).collect::<serde_json::Map<_, _>>(),
+        });
+        Ok((meta.to_string(), grids))
+    })
+    .map_err(value_error)
+}
+
+#[pymodule]
+fn _ridemap(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(analytic, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(map, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

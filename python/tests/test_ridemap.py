@@ -1,0 +1,90 @@
+"""The Python package against the command line and the exact solution.
+
+The command line is the built `ridemap` binary: `RIDEMAP_BIN`, or target/release/ridemap
+at the repository's root (`.ci/run` builds it before these tests).
+"""
+
+import json
+import math
+import os
+import pathlib
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import ridemap
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = os.environ.get("RIDEMAP_BIN", str(ROOT / "target" / "release" / "ridemap"))
+
+
+def cli(*args):
+    return subprocess.run([BIN, *args], check=True, capture_output=True, text=True).stdout
+
+
+def test_map_equals_the_command_lines_map(tmp_path):
+    """The issue's check: the same settings give the CLI's numbers, bit for bit, with units."""
+    ds = ridemap.map(points=5, runs=2, duration=20)
+    assert dict(ds.sizes) == {"controller": 3, "k_s": 5, "c_s": 5}
+    assert list(ds.controller.values) == ["passive", "skyhook", "groundhook"]
+    out = tmp_path / "map"
+    cli("map", "--points", "5", "--runs", "2", "--duration", "20", "--out", str(out))
+    ref = xr.open_dataset(out / "map.nc")
+    assert set(ref.data_vars) <= set(ds.data_vars)
+    for name in ref.data_vars:
+        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
+        assert ds[name].attrs["units"] == ref[name].attrs["units"], name
+    assert ds.rms_h1.attrs["units"] == "rad/s" and ds.k_s.attrs["units"] == "N/m"
+
+
+def test_analytic_broadcasts_and_equals_the_command_line():
+    ks = np.array([[1e4], [2e4]])
+    cs = np.array([600.0, 1500.0, 4000.0])
+    values = ridemap.analytic(ks, cs)
+    assert values["rms_h1"].shape == (2, 3)
+    ref = json.loads(cli("analytic", "--ks", "20000", "--cs", "1500", "--json"))
+    for name, v in values.items():
+        assert v[1, 1] == ref[name], name
+    # A physics check independent of the code: the body's resonance lies near the
+    # sprung mass on the series springs, sqrt(k_s k_t / (k_s + k_t) / M_s) / 2π.
+    k, kt, ms = 1e4, 1e5, 250.0
+    f = math.sqrt(k * kt / (k + kt) / ms) / (2 * math.pi)
+    light = ridemap.analytic(k, 300.0)
+    assert abs(light["peak_hz"] - f) / f < 0.05
+
+
+def test_simulate_agrees_with_the_exact_solution():
+    """Passive simulation against the exact (Lyapunov) values: within 4 standard errors."""
+    s = ridemap.simulate([1e4, 3e4], [1500.0, 3000.0], runs=8, duration=60, seed=3)
+    for name in ("ms_disp", "ms_acc"):
+        z = (s[name] - s[f"{name}_exact"]) / s[f"{name}_se"]
+        assert np.all(np.abs(z) < 4), (name, z)
+
+
+def test_bad_input_raises_the_command_lines_message():
+    with pytest.raises(ValueError, match=r"`points` = 1 is out of range"):
+        ridemap.map(points=1)
+    with pytest.raises(ValueError, match="unknown field `pointz`"):
+        ridemap.map(pointz=3)
+    with pytest.raises(ValueError, match=r"`ks` = -1 is out of range"):
+        ridemap.analytic(-1.0, 100.0)
+
+
+def test_the_gil_is_released_while_mapping():
+    """Another Python thread runs while a map computes."""
+    done = threading.Event()
+    ticks = 0
+
+    def work():
+        ridemap.map(points=7, runs=2, duration=30, controllers=["passive", "skyhook"])
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    while not done.is_set():
+        ticks += 1
+    t.join()
+    assert ticks > 10_000, ticks
