@@ -17,7 +17,7 @@ import numpy as np
 
 from . import _ridemap
 
-__all__ = ["analytic", "simulate", "map"]
+__all__ = ["analytic", "simulate", "map", "optimize"]
 __version__ = _ridemap.__version__
 
 
@@ -99,3 +99,13 @@ def map(**settings):  # noqa: A001 - the command's name
         "source": f"ridemap {__version__}",
     }
     return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def optimize(control="passive", objective="rms_h1", exact=False, final_runs=None, **settings):
+    """The continuous optimum of ``objective`` for the law ``control``, as the command
+    line's ``optimize``: Nelder–Mead over (ln k_s, ln c_s) inside the start map's box (9 × 9
+    unless ``points`` is given), from its best cell. ``exact=True`` uses the passive car's
+    exact values; otherwise the optimum is re-evaluated over ``final_runs`` roads (default
+    4 × ``runs``). A dict: ``k_s`` (N/m), ``c_s`` (N·s/m), ``value`` and ``value_se`` (in
+    ``unit``), ``converged``, ``on_boundary``, ``start`` (the best cell), ..."""
+    return json.loads(_ridemap.optimize(control, objective, exact, final_runs, _settings(settings)))

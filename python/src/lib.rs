@@ -214,11 +214,93 @@ fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<
     .map_err(value_error)
 }
 
+/// The continuous optimum of `objective` for `control` (the CLI's `optimize`): settings as
+/// for `map` (the start map's grid, 9 × 9 unless `points` is given, is the search's box),
+/// `exact` for the passive car's exact values, `final_runs` roads at the optimum (default
+/// 4 × `runs`). A JSON text of the CLI's `optimize --json` fields that describe the result.
+#[pyfunction]
+#[pyo3(signature = (control, objective, exact, final_runs, settings))]
+fn optimize(
+    py: Python<'_>,
+    control: &str,
+    objective: &str,
+    exact: bool,
+    final_runs: Option<i64>,
+    settings: &str,
+) -> PyResult<String> {
+    use ridemap_engine::objectives::for_road;
+    use ridemap_engine::optimize::Termination;
+    use ridemap_engine::refine::{RefineSpec, refine};
+    let law: Control = control.parse().map_err(value_error)?;
+    let has_points =
+        serde_json::from_str::<Value>(settings).ok().is_some_and(|v| v.get("points").is_some());
+    let mut cfg = config(settings)?;
+    if !has_points {
+        cfg.points = 9;
+    }
+    cfg.controllers = vec![law.name().to_string()];
+    py.detach(|| -> Result<_, SimError> {
+        if cfg.is_sweep() {
+            return Err(ridemap_engine::invalid(
+                "speed",
+                "a list",
+                "must be one speed for optimize",
+            ));
+        }
+        let spec = cfg.to_spec(Parallelism::Global)?;
+        let set = for_road(&*spec.road);
+        let o =
+            set.iter().copied().find(|o| o.name == objective && o.minimised).ok_or_else(|| {
+                let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
+                ridemap_engine::invalid(
+                    "objective",
+                    objective,
+                    format!("must be one of {} on this road", names.join(", ")),
+                )
+            })?;
+        let run = ridemap_engine::LawRun { law, duration: spec.laws[0].duration };
+        let mut rs = RefineSpec::new(spec.clone(), run, o, exact);
+        if let Some(n) = final_runs {
+            let max = ridemap_engine::spec::MAX_RUNS;
+            if n < 2 || n > max as i64 {
+                return Err(ridemap_engine::invalid(
+                    "final-runs",
+                    n,
+                    format!("must be a whole number from 2 to {max}"),
+                ));
+            }
+            rs.final_runs = Some(n as usize);
+        }
+        let r = refine(&rs)?;
+        Ok(json!({
+            "control": r.law.name(),
+            "objective": o.name,
+            "unit": o.unit,
+            "exact": r.exact,
+            "k_s": r.optimum.ks,
+            "c_s": r.optimum.cs,
+            "value": r.optimum.value,
+            "value_se": r.optimum.se,
+            "search_value": r.search_value,
+            "evaluations": r.evaluations,
+            "converged": r.termination == Termination::Converged,
+            "on_boundary": r.on_boundary,
+            "start": {"k_s": r.start.ks, "c_s": r.start.cs, "value": r.start.value,
+                      "value_se": r.start.se, "cells": r.start_cells},
+            "final_runs": r.final_runs,
+            "road": spec.road.name(),
+        })
+        .to_string())
+    })
+    .map_err(value_error)
+}
+
 #[pymodule]
 fn _ridemap(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analytic, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(map, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -88,3 +88,15 @@ def test_the_gil_is_released_while_mapping():
         ticks += 1
     t.join()
     assert ticks > 10_000, ticks
+
+
+def test_optimize_equals_the_command_line():
+    """The exact road-holding optimum, as `ridemap optimize --exact --json` gives it."""
+    got = ridemap.optimize(control="passive", objective="roadhold", exact=True)
+    ref = json.loads(cli("optimize", "--control", "passive", "--objective", "roadhold",
+                         "--exact", "--json"))
+    for key in ("k_s", "c_s", "value", "converged"):
+        assert got[key] == ref[key], key
+    assert got["unit"] == "-" and got["converged"]
+    with pytest.raises(ValueError, match=r"`objective` = comfort is out of range"):
+        ridemap.optimize(objective="comfort")
