@@ -228,7 +228,7 @@ fn optimize(
     final_runs: Option<i64>,
     settings: &str,
 ) -> PyResult<String> {
-    use ridemap_engine::objectives::for_road;
+    use ridemap_engine::objectives::minimised_named;
     use ridemap_engine::optimize::Termination;
     use ridemap_engine::refine::{RefineSpec, refine};
     let law: Control = control.parse().map_err(value_error)?;
@@ -248,16 +248,7 @@ fn optimize(
             ));
         }
         let spec = cfg.to_spec(Parallelism::Global)?;
-        let set = for_road(&*spec.road);
-        let o =
-            set.iter().copied().find(|o| o.name == objective && o.minimised).ok_or_else(|| {
-                let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
-                ridemap_engine::invalid(
-                    "objective",
-                    objective,
-                    format!("must be one of {} on this road", names.join(", ")),
-                )
-            })?;
+        let o = minimised_named(objective, &*spec.road)?;
         let run = ridemap_engine::LawRun { law, duration: spec.laws[0].duration };
         let mut rs = RefineSpec::new(spec.clone(), run, o, exact);
         if let Some(n) = final_runs {

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::{Objective, for_road};
+use ridemap_engine::objectives::minimised_named;
 use ridemap_engine::optimize::Termination;
 use ridemap_engine::refine::{RefineSpec, Refined, refine};
 use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
@@ -82,7 +82,7 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
     }
     cfg.controllers = vec![args.control.name().to_string()];
     let spec: MapSpec = cfg.to_spec(parallelism)?;
-    let objective = objective(&args.objective, &spec)?;
+    let objective = minimised_named(&args.objective, &*spec.road)?;
     let law = LawRun { law: args.control, duration: spec.laws[0].duration };
     let mut rs = RefineSpec::new(spec.clone(), law, objective, args.exact);
     if let Some(n) = args.final_runs {
@@ -112,15 +112,6 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
         json_text(&r, &spec, seconds, map_cost)
     } else {
         table(&r, &spec, seconds, map_cost)
-    })
-}
-
-/// The objective called `name`, a minimised one of the road's family.
-fn objective(name: &str, spec: &MapSpec) -> Result<&'static Objective, SimError> {
-    let set = for_road(&*spec.road);
-    set.iter().copied().find(|o| o.name == name && o.minimised).ok_or_else(|| {
-        let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
-        invalid("objective", name, format!("must be one of {} on this road", names.join(", ")))
     })
 }
 

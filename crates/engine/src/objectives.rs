@@ -366,6 +366,25 @@ pub fn for_road(road: &dyn RoadModel) -> ObjectiveSet {
     Family::of(road).objectives()
 }
 
+/// The minimised objective called `name` among `road`'s (what `optimize` may minimise).
+///
+/// # Errors
+/// [`crate::SimError::InvalidSetting`] naming `objective` and listing the road's choices.
+pub fn minimised_named(
+    name: &str,
+    road: &dyn RoadModel,
+) -> Result<&'static Objective, crate::SimError> {
+    let set = for_road(road);
+    set.iter().copied().find(|o| o.name == name && o.minimised).ok_or_else(|| {
+        let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
+        crate::invalid(
+            "objective",
+            name,
+            format!("must be one of {} on this road", names.join(", ")),
+        )
+    })
+}
+
 /// Reads the spectral objectives from an estimate of the responses.
 pub trait ResponseEstimate {
     /// `∫₀^{w_max} |R|² dw` (rad/s), the DC value replaced by `dc` where given.

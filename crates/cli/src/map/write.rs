@@ -94,14 +94,8 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
         header.extend(set.iter().map(|o| format!("{}_hw", o.name)));
     }
     w.write_record(&header).map_err(|e| io_err(&path, e))?;
-    let cells = result.spec.grid.cells();
     for m in &result.maps {
-        let durations = if precise {
-            let plan = precision_plan(result, m)?;
-            (0..cells.len()).map(|i| plan.duration(i)).collect()
-        } else {
-            vec![m.duration; cells.len()]
-        };
+        let durations = cell_durations(result, m)?;
         for ((cell, ex), duration) in m.cells.iter().zip(&result.exact).zip(durations) {
             let mut row = vec![
                 m.control.name().to_string(),
@@ -208,6 +202,15 @@ fn precision_plan(
     ridemap_engine::precision::plan(&result.spec, run, &result.spec.grid.cells(), p)
 }
 
+/// Each cell's run length, s: its precision class's, or the law's.
+fn cell_durations(result: &MapResult, m: &ControllerMap) -> Result<Vec<f64>, SimError> {
+    if result.spec.precision.is_none() {
+        return Ok(vec![m.duration; m.cells.len()]);
+    }
+    let plan = precision_plan(result, m)?;
+    Ok((0..m.cells.len()).map(|i| plan.duration(i)).collect())
+}
+
 /// The runs a cell took (every objective has one value per run).
 fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
     cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
@@ -293,11 +296,8 @@ fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     let set = result.objectives();
     let cube = ["controller", "k_s", "c_s"];
     let mut lengths = Vec::new();
-    if result.spec.precision.is_some() {
-        for m in &result.maps {
-            let plan = precision_plan(result, m)?;
-            lengths.extend((0..m.cells.len()).map(|i| plan.duration(i)));
-        }
+    for m in &result.maps {
+        lengths.extend(cell_durations(result, m)?);
     }
     let mut ds = DataSet::new();
     let mut data: Vec<(String, Vec<f64>)> = Vec::new();
@@ -358,7 +358,7 @@ fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
             let runs = over(&|x| cell_runs(x) as f64);
             put("runs".into(), "1", "runs (roads) the cell took".into(), None, runs)?;
             let what = "length of each run, s".into();
-            put("duration".into(), "s", what, None, lengths.clone())?;
+            put("duration".into(), "s", what, None, std::mem::take(&mut lengths))?;
         }
         if !result.exact.is_empty() {
             for o in set {
