@@ -137,7 +137,7 @@ pub fn run(args: &BoundsArgs, parallelism: Parallelism) -> Result<String, SimErr
     let result = bounds_study(&bs)?;
     let dir = target.product();
     let mut files = vec![write_csv(&result, &dir)?];
-    files.extend(write_figures(&result, &dir)?);
+    files.extend(write_figures(&result, cfg.dpi, &dir)?);
     let path = dir.join("summary.md");
     std::fs::write(&path, summary(&result, &how)).map_err(|e| io_err(&path, e))?;
     files.push("summary.md".into());
@@ -194,7 +194,7 @@ fn write_csv(r: &BoundsResult, dir: &Path) -> Result<String, SimError> {
     Ok("bounds.csv".into())
 }
 
-fn write_figures(r: &BoundsResult, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_figures(r: &BoundsResult, dpi: u32, dir: &Path) -> Result<Vec<String>, SimError> {
     let sub = dir.join("figures");
     std::fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let grid = r.spec.grid();
@@ -223,7 +223,7 @@ fn write_figures(r: &BoundsResult, dir: &Path) -> Result<Vec<String>, SimError> 
             axes: [("floor", "floor factor (of c_s)"), ("ceiling", "ceiling factor (of c_s)")],
         };
         let stem = format!("bounds_{}_percent", o.name);
-        figures::heatmap(&fig, &sub, &stem).map_err(|e| io_err(&sub, e))?;
+        figures::heatmap(&fig, &sub, &stem, dpi).map_err(|e| io_err(&sub, e))?;
         files.push(format!("figures/{stem}.png"));
         files.push(format!("figures/{stem}.svg"));
     }

@@ -398,6 +398,10 @@ struct MapArgs {
     /// Output directory (default ridemap-out); an existing one is refused without --force.
     #[arg(long)]
     out: Option<String>,
+    /// The PNG figures' resolution, dots per inch, in [50, 600] (default 100: a top view
+    /// 9 × 7 in, 900 × 700 pixels; 300 for print). The SVGs are the same at any.
+    #[arg(long)]
+    dpi: Option<u32>,
     /// Replace an existing output directory.
     #[arg(long)]
     force: bool,
@@ -515,6 +519,9 @@ fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     }
     if let Some(v) = &args.out {
         cfg.out = v.clone();
+    }
+    if let Some(v) = args.dpi {
+        cfg.dpi = v;
     }
     if let Some(v) = &args.variance_reduction {
         cfg.variance_reduction = v.clone();

@@ -104,6 +104,8 @@ fn bad_settings_exit_2_and_write_nothing() {
         (vec!["--controllers", "passive,sky"], "`controllers` = sky"),
         (vec!["--duration", "-3"], "`duration` = -3"),
         (vec!["--variance-reduction", "magic"], "`variance_reduction` = magic"),
+        (vec!["--dpi", "20"], "`dpi` = 20 is out of range: must be in [50, 600] dots per inch"),
+        (vec!["--dpi", "1200"], "`dpi` = 1200"),
     ] {
         let mut a = vec!["map", "--out", out];
         a.extend(args.iter());

@@ -99,6 +99,10 @@ pub struct MapConfig {
     pub precision_objectives: String,
     /// Output directory. By default, `ridemap-out`.
     pub out: String,
+    /// The PNG figures' resolution, dots per inch: a top view is 9 × 7 in, 900 × 700
+    /// pixels at 100 dpi, 2700 × 2100 at 300 (the SVGs are the same at any). By default,
+    /// 100.
+    pub dpi: u32,
 }
 
 /// A precision as written: `"20%"`, `"0.2"` or a number.
@@ -268,6 +272,7 @@ impl Default for MapConfig {
             max_runs: Precision::default().max_runs,
             precision_objectives: "study".into(),
             out: "ridemap-out".into(),
+            dpi: crate::map::figures::DEFAULT_DPI,
         }
     }
 }
@@ -343,6 +348,11 @@ impl MapConfig {
     /// # Errors
     /// [`SimError::InvalidSetting`].
     pub fn validate(&self) -> Result<(), SimError> {
+        let dpi = crate::map::figures::DPI_RANGE;
+        if !dpi.contains(&self.dpi) {
+            let allowed = format!("must be in [{}, {}] dots per inch", dpi.start(), dpi.end());
+            return Err(invalid("dpi", self.dpi, allowed));
+        }
         if !(2..=501).contains(&self.points) {
             return Err(invalid("points", self.points, "must be in [2, 501] per axis"));
         }

@@ -132,7 +132,7 @@ pub fn write_sweep(
             if constrained { format!(" ({})", constraints.describe()) } else { String::new() }
         );
         let stem = format!("optimum_vs_speed_{}", o.name);
-        figures::lines(&title, "speed (km/h)", &panels, &sub, &stem)
+        figures::lines(&title, "speed (km/h)", &panels, &sub, &stem, config.dpi)
             .map_err(|e| io_err(&sub, e))?;
         files.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
     }

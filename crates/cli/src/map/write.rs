@@ -61,8 +61,8 @@ pub fn write_all(
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
     files.push(write_netcdf(result, dir)?);
-    files.extend(write_optimum(result, config.refine, dir)?);
-    files.extend(write_figures(result, dir)?);
+    files.extend(write_optimum(result, config.refine, config.dpi, dir)?);
+    files.extend(write_figures(result, config.dpi, dir)?);
     files.push(write_manifest(result, config, provenance, dir)?);
     files.push(crate::map::report::write_report(result, dir, &files)?);
     Ok(files)
@@ -388,7 +388,12 @@ fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     Ok(NAME.into())
 }
 
-fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_optimum(
+    result: &MapResult,
+    refine: bool,
+    dpi: u32,
+    dir: &Path,
+) -> Result<Vec<String>, SimError> {
     let rows = optima(result);
     if refine {
         eprintln!("ridemap map: refining every law's optima by simulation (--refine)");
@@ -439,7 +444,7 @@ fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<Str
         }
     }
     fronts.push(result.spec.parallelism.install(|| exact_front(result, 8))??);
-    write_fronts(result, &fronts, dir)?;
+    write_fronts(result, &fronts, dpi, dir)?;
     let path = dir.join("summary.md");
     let mut md = summary(result, &rows);
     refined_table(&mut md, result, &refined);
@@ -456,7 +461,12 @@ fn write_optimum(result: &MapResult, refine: bool, dir: &Path) -> Result<Vec<Str
 
 /// pareto.csv and figures/pareto.{png,svg}: every law's front of comfort against road
 /// holding from its cells, and the passive car's exact front refined between them.
-fn write_fronts(result: &MapResult, fronts: &[Front], dir: &Path) -> Result<(), SimError> {
+fn write_fronts(
+    result: &MapResult,
+    fronts: &[Front],
+    dpi: u32,
+    dir: &Path,
+) -> Result<(), SimError> {
     let (c, r) = pair(&result.spec);
     let physical = result.spec.road.physical();
     let path = dir.join("pareto.csv");
@@ -521,6 +531,7 @@ fn write_fronts(result: &MapResult, fronts: &[Front], dir: &Path) -> Result<(), 
         &[panel],
         &sub,
         "pareto",
+        dpi,
     )
     .map_err(|e| io_err(&sub, e))
 }
@@ -959,15 +970,15 @@ fn cell_at<'m>(
     m.cells.iter().find(|c| c.ks == r.k_s && c.cs == r.c_s)
 }
 
-fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_figures(result: &MapResult, dpi: u32, dir: &Path) -> Result<Vec<String>, SimError> {
     let sub = dir.join("figures");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let mut files = Vec::new();
     let mut pairs = Vec::new();
     let fig_err = |e: figures::FigureError| io_err(&sub, e);
     let mut both = |fig: &Figure, stem: &str| -> Result<(), SimError> {
-        figures::heatmap(fig, &sub, &format!("{stem}_top")).map_err(fig_err)?;
-        figures::surface(fig, &sub, &format!("{stem}_iso")).map_err(fig_err)?;
+        figures::heatmap(fig, &sub, &format!("{stem}_top"), dpi).map_err(fig_err)?;
+        figures::surface(fig, &sub, &format!("{stem}_iso"), dpi).map_err(fig_err)?;
         for v in ["top", "iso"] {
             for ext in ["png", "svg"] {
                 files.push(format!("figures/{stem}_{v}.{ext}"));
@@ -1065,7 +1076,7 @@ fn write_figures(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError
                     ..numerical.clone()
                 };
                 let stem = format!("passive_{name}_exact_vs_numerical");
-                figures::side_by_side(&analytic, &numerical, &sub, &stem).map_err(fig_err)?;
+                figures::side_by_side(&analytic, &numerical, &sub, &stem, dpi).map_err(fig_err)?;
                 pairs.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
                 let rel: Vec<f64> =
                     values.iter().zip(&exact_v).map(|(n, e)| 100.0 * (n / e - 1.0)).collect();
