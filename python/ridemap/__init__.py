@@ -56,49 +56,29 @@ def simulate(ks, cs, **settings):
 def map(**settings):  # noqa: A001 - the command's name
     """A response map as an ``xarray.Dataset`` with dims ``controller``, ``k_s``, ``c_s``:
     every objective and its ``<name>_se`` over all three, the passive car's exact
-    ``<name>_exact`` over ``(k_s, c_s)``, each with ``units`` and ``long_name``. The same
-    numbers as ``ridemap map`` with the same settings."""
+    ``<name>_exact`` over ``(k_s, c_s)``, and where they apply ``feasible`` (constraints) or
+    ``runs``, ``duration`` and ``<name>_hw`` (a precision target), each with ``units`` and
+    ``long_name``. The same variables, numbers and attributes as the ``map.nc`` that
+    ``ridemap map`` writes with the same settings."""
     import xarray as xr
 
     meta, grids = _ridemap.map(_settings(settings))
     meta = json.loads(meta)
-    ks, cs = np.asarray(grids["k_s"]), np.asarray(grids["c_s"])
-    laws = meta["controllers"]
-    cube = (len(laws), len(ks), len(cs))
+    coords = {"controller": ("controller", meta["controllers"])}
+    for a in meta["axes"]:
+        attrs = {"units": a["units"], "long_name": a["long_name"]}
+        coords[a["name"]] = (a["name"], np.asarray(grids[a["name"]]), attrs)
+    shape = {"controller": len(meta["controllers"])}
+    shape.update({a["name"]: len(grids[a["name"]]) for a in meta["axes"]})
     data = {}
-    for o in meta["objectives"]:
-        name = o["name"]
-        attrs = {"units": o["unit"], "long_name": o["meaning"], "estimate": o["estimate"]}
-        data[name] = (("controller", "k_s", "c_s"), np.asarray(grids[name]).reshape(cube), attrs)
-        se = {"units": o["unit"], "long_name": f"standard error of {name} over runs"}
-        data[f"{name}_se"] = (
-            ("controller", "k_s", "c_s"),
-            np.asarray(grids[f"{name}_se"]).reshape(cube),
-            se,
-        )
-        if f"{name}_exact" in grids:
-            exact = {"units": o["unit"], "long_name": f"passive exact {o['meaning']}"}
-            data[f"{name}_exact"] = (
-                ("k_s", "c_s"),
-                np.asarray(grids[f"{name}_exact"]).reshape(cube[1:]),
-                exact,
-            )
-    coords = {
-        "controller": ("controller", laws),
-        "k_s": ("k_s", ks, {"units": "N/m", "long_name": "suspension spring stiffness"}),
-        "c_s": ("c_s", cs, {"units": "N·s/m", "long_name": "nominal damping coefficient"}),
-    }
-    attrs = {
-        "road": meta["road"],
-        "road_description": meta["road_description"],
-        "runs": meta["runs"],
-        "seed": meta["seed"],
-        "dt": meta["dt"],
-        "integrator": meta["integrator"],
-        "durations_s": json.dumps(meta["durations_s"]),
-        "source": f"ridemap {__version__}",
-    }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    for v in meta["variables"]:
+        attrs = {"units": v["units"], "long_name": v["long_name"]}
+        if v["estimate"] is not None:
+            attrs["estimate"] = v["estimate"]
+        dims = tuple(v["dims"])
+        values = np.asarray(grids[v["name"]]).reshape([shape[d] for d in dims])
+        data[v["name"]] = (dims, values, attrs)
+    return xr.Dataset(data, coords=coords, attrs=meta["attrs"])
 
 
 def optimize(control="passive", objective="rms_h1", exact=False, final_runs=None, **settings):

@@ -156,11 +156,12 @@ fn simulate(
 }
 
 /// A response map with `settings` (a JSON object of the CLI's TOML keys): a JSON text of
-/// its description (controllers, axes, objectives with units and meanings, road) and the
-/// grids, name → values in (controller, k_s, c_s) order (`<name>`, `<name>_se`) or
-/// (k_s, c_s) order (`<name>_exact`, the passive car's).
+/// its description (`controllers`, `axes` and `variables` with their dims, units and
+/// meanings, `attrs`) and the grids, name → values in their dims' order: the same list as
+/// the CLI's `map.nc` (`ridemap::map::dataset`).
 #[pyfunction]
 fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<f64>>)> {
+    use ridemap::map::dataset::{Attr, dataset};
     let cfg = config(settings)?;
     py.detach(|| -> Result<_, SimError> {
         cfg.validate()?;
@@ -173,41 +174,42 @@ fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<
             ));
         }
         let spec = cfg.to_spec(Parallelism::Global)?;
-        let result = evaluate(&spec, |_| {}, &|_| {})?;
-        let grid = result.grid();
+        let map = dataset(&evaluate(&spec, |_| {}, &|_| {})?)?;
         let mut grids: HashMap<String, Vec<f64>> = HashMap::new();
-        grids.insert("k_s".into(), grid.ks.values());
-        grids.insert("c_s".into(), grid.cs.values());
-        let mut objectives = Vec::new();
-        for o in result.objectives() {
-            grids.insert(
-                o.name.into(),
-                result.maps.iter().flat_map(|m| m.cells.iter().map(|c| c.get(o).value)).collect(),
-            );
-            grids.insert(
-                format!("{}_se", o.name),
-                result.maps.iter().flat_map(|m| m.cells.iter().map(|c| c.get(o).se)).collect(),
-            );
-            if !result.exact.is_empty() {
-                grids.insert(
-                    format!("{}_exact", o.name),
-                    result.exact.iter().map(|e| e[o]).collect(),
-                );
-            }
-            objectives.push(json!({
-                "name": o.name, "unit": o.unit, "meaning": o.meaning, "estimate": o.estimate,
-            }));
-        }
+        let axes: Vec<Value> = map
+            .axes
+            .into_iter()
+            .map(|(name, units, long_name, values)| {
+                grids.insert(name.into(), values);
+                json!({"name": name, "units": units, "long_name": long_name})
+            })
+            .collect();
+        let variables: Vec<Value> = map
+            .variables
+            .into_iter()
+            .map(|v| {
+                let meta = json!({
+                    "name": v.name, "dims": v.dims, "units": v.units,
+                    "long_name": v.long_name, "estimate": v.estimate,
+                });
+                grids.insert(v.name, v.values);
+                meta
+            })
+            .collect();
+        let attrs: serde_json::Map<String, Value> = map
+            .attrs
+            .into_iter()
+            .map(|(k, a)| {
+                let v = match a {
+                    Attr::Text(t) => json!(t),
+                    Attr::Int(i) => json!(i),
+                    Attr::Float(x) => json!(x),
+                };
+                (k.to_string(), v)
+            })
+            .collect();
         let meta = json!({
-            "controllers": result.maps.iter().map(|m| m.control.name()).collect::<Vec<_>>(),
-            "objectives": objectives,
-            "road": result.spec.road.name(),
-            "road_description": result.spec.road.describe(),
-            "runs": cfg.runs,
-            "seed": cfg.seed,
-            "dt": cfg.dt,
-            "integrator": cfg.integrator,
-            "durations_s": result.maps.iter().map(|m| (m.control.name().to_string(), json!(m.duration))).collect::<serde_json::Map<_, _>>(),
+            "controllers": map.controllers, "axes": axes, "variables": variables, "attrs": attrs,
         });
         Ok((meta.to_string(), grids))
     })

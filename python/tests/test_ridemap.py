@@ -32,12 +32,33 @@ def test_map_equals_the_command_lines_map(tmp_path):
     assert list(ds.controller.values) == ["passive", "skyhook", "groundhook"]
     out = tmp_path / "map"
     cli("map", "--points", "5", "--runs", "2", "--duration", "20", "--out", str(out))
-    ref = xr.open_dataset(out / "map.nc")
-    assert set(ref.data_vars) <= set(ds.data_vars)
-    for name in ref.data_vars:
-        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
-        assert ds[name].attrs["units"] == ref[name].attrs["units"], name
+    same_as_file(ds, out / "map.nc")
     assert ds.rms_h1.attrs["units"] == "rad/s" and ds.k_s.attrs["units"] == "N/m"
+
+
+def same_as_file(ds, path):
+    """`ds` holds `path`'s variables, values (bit for bit), attributes and description."""
+    ref = xr.open_dataset(path)
+    assert set(ref.data_vars) == set(ds.data_vars)
+    for name in list(ref.data_vars) + ["k_s", "c_s"]:
+        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
+        for key, value in ref[name].attrs.items():
+            assert ds[name].attrs[key] == value, (name, key)
+    assert list(ds.controller.values) == list(ref.controller.values)
+    assert ds.attrs == ref.attrs
+
+
+def test_a_precision_map_equals_the_command_lines(tmp_path):
+    """A precision-targeted map carries each cell's runs, run length and half-widths, as
+    the CLI's map.nc does, and every targeted half-width meets the target or the cap."""
+    ds = ridemap.map(points=3, precision="20%", max_runs=8, controllers=["passive", "skyhook"])
+    out = tmp_path / "map"
+    cli("map", "--points", "3", "--precision", "20%", "--max-runs", "8",
+        "--controllers", "passive,skyhook", "--out", str(out))
+    same_as_file(ds, out / "map.nc")
+    met = (ds.rms_h1_hw <= 0.2 * np.abs(ds.rms_h1)) | (ds.runs == 8)
+    assert bool(met.all())
+    assert ds.rms_h1_hw.attrs["units"] == "rad/s" and ds.duration.attrs["units"] == "s"
 
 
 def test_analytic_broadcasts_and_equals_the_command_line():

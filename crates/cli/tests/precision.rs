@@ -46,6 +46,16 @@ fn a_precision_map_reports_its_runs_and_half_widths() {
             assert!(v(&format!("{o}_hw")) <= 0.2 * v(o).abs() || n == 16, "{r:?}");
         }
     }
+    // map.nc holds the same runs, run lengths and half-widths, over (controller, k_s, c_s)
+    // in map.csv's row order.
+    let mut nc = netcdf3::FileReader::open(d.join("m/map.nc")).unwrap();
+    for name in ["runs", "duration", "rms_h1_hw", "roadhold_hw", "ms_acc_hw"] {
+        let grid = nc.read_var_f64(name).unwrap();
+        let csv: Vec<f64> = rows.iter().map(|r| r[col(name)].parse().unwrap()).collect();
+        assert_eq!(grid, csv, "{name}");
+    }
+    let (ds, _) = nc.close();
+    assert_eq!(ds.get_var_attr_as_string("rms_h1_hw", "units").as_deref(), Some("rad/s"));
     let md = std::fs::read_to_string(d.join("m/summary.md")).unwrap();
     assert!(md.contains("**to ±20.0 % (95 %)** on rms_h1 and roadhold"), "{md}");
     assert!(d.join("m/figures/passive_simulated_time_top.png").exists());

@@ -2,6 +2,7 @@
 //! `MapSpec`), and output ([`write`], atomic: figures, tables, grids, manifest).
 
 mod config;
+pub mod dataset;
 pub mod figures;
 mod provenance;
 mod report;

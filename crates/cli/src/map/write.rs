@@ -203,7 +203,7 @@ fn precision_plan(
 }
 
 /// Each cell's run length, s: its precision class's, or the law's.
-fn cell_durations(result: &MapResult, m: &ControllerMap) -> Result<Vec<f64>, SimError> {
+pub(super) fn cell_durations(result: &MapResult, m: &ControllerMap) -> Result<Vec<f64>, SimError> {
     if result.spec.precision.is_none() {
         return Ok(vec![m.duration; m.cells.len()]);
     }
@@ -212,7 +212,7 @@ fn cell_durations(result: &MapResult, m: &ControllerMap) -> Result<Vec<f64>, Sim
 }
 
 /// The runs a cell took (every objective has one value per run).
-fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
+pub(super) fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
     cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
 }
 
@@ -286,103 +286,59 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
 /// constraints, `feasible` (1 or 0) over `(controller, k_s, c_s)`; with a precision target,
 /// `runs` and `duration` (s).
 fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
+    use crate::map::dataset::{Attr, dataset};
     use netcdf3::{DataSet, FileWriter, Version};
     const NAME: &str = "map.nc";
     let path = dir.join(NAME);
     let err = |e: &dyn std::fmt::Debug| io_err(&path, format!("{e:?}"));
-    let grid = result.grid();
-    let names: Vec<&str> = result.maps.iter().map(|m| m.control.name()).collect();
-    let width = names.iter().map(|n| n.len()).max().unwrap_or(1);
-    let set = result.objectives();
-    let cube = ["controller", "k_s", "c_s"];
-    let mut lengths = Vec::new();
-    for m in &result.maps {
-        lengths.extend(cell_durations(result, m)?);
-    }
+    let map = dataset(result)?;
+    let width = map.controllers.iter().map(|n| n.len()).max().unwrap_or(1);
     let mut ds = DataSet::new();
-    let mut data: Vec<(String, Vec<f64>)> = Vec::new();
     (|| -> Result<(), netcdf3::error::InvalidDataSet> {
-        ds.add_fixed_dim("controller", names.len())?;
-        ds.add_fixed_dim("k_s", grid.ks.len())?;
-        ds.add_fixed_dim("c_s", grid.cs.len())?;
+        ds.add_fixed_dim("controller", map.controllers.len())?;
+        for (axis, _, _, values) in &map.axes {
+            ds.add_fixed_dim(*axis, values.len())?;
+        }
         ds.add_fixed_dim("name_length", width)?;
         ds.add_var_u8("controller", &["controller", "name_length"])?;
         ds.add_var_attr_string("controller", "_Encoding", "utf-8")?;
         ds.add_var_attr_string("controller", "long_name", "damper law")?;
-        for (axis, unit, what, values) in [
-            ("k_s", "N/m", "suspension spring stiffness", grid.ks.values()),
-            ("c_s", "N·s/m", "nominal damping coefficient", grid.cs.values()),
-        ] {
-            ds.add_var_f64(axis, &[axis])?;
-            ds.add_var_attr_string(axis, "units", unit)?;
-            ds.add_var_attr_string(axis, "long_name", what)?;
-            data.push((axis.to_string(), values));
+        for (axis, unit, what, _) in &map.axes {
+            ds.add_var_f64(axis, &[*axis])?;
+            ds.add_var_attr_string(axis, "units", *unit)?;
+            ds.add_var_attr_string(axis, "long_name", *what)?;
         }
-        let mut put = |name: String,
-                       unit: &str,
-                       what: String,
-                       estimate: Option<&str>,
-                       values: Vec<f64>|
-         -> Result<(), netcdf3::error::InvalidDataSet> {
-            ds.add_var_f64(&name, &cube)?;
-            ds.add_var_attr_string(&name, "units", unit)?;
-            ds.add_var_attr_string(&name, "long_name", what)?;
-            if let Some(e) = estimate {
-                ds.add_var_attr_string(&name, "estimate", e)?;
-            }
-            data.push((name, values));
-            Ok(())
-        };
-        let over = |f: &dyn Fn(&ridemap_engine::cells::CellEstimate) -> f64| -> Vec<f64> {
-            result.maps.iter().flat_map(|m| m.cells.iter().map(f)).collect()
-        };
-        for o in set {
-            let value = over(&|x| x.get(o).value);
-            put(o.name.into(), o.unit, o.meaning.into(), Some(o.estimate), value)?;
-            put(
-                format!("{}_se", o.name),
-                o.unit,
-                format!("standard error of {} over runs", o.name),
-                None,
-                over(&|x| x.get(o).se),
-            )?;
-        }
-        if !result.spec.constraints.is_empty() {
-            let f = |x: &ridemap_engine::cells::CellEstimate| {
-                f64::from(u8::from(result.spec.constraints.feasible(x)))
-            };
-            let what = "meets the constraints (1) or not (0)".into();
-            put("feasible".into(), "1", what, None, over(&f))?;
-        }
-        if result.spec.precision.is_some() {
-            let runs = over(&|x| cell_runs(x) as f64);
-            put("runs".into(), "1", "runs (roads) the cell took".into(), None, runs)?;
-            let what = "length of each run, s".into();
-            put("duration".into(), "s", what, None, std::mem::take(&mut lengths))?;
-        }
-        if !result.exact.is_empty() {
-            for o in set {
-                let name = format!("{}_exact", o.name);
-                ds.add_var_f64(&name, &["k_s", "c_s"])?;
-                ds.add_var_attr_string(&name, "units", o.unit)?;
-                ds.add_var_attr_string(&name, "long_name", format!("passive exact {}", o.meaning))?;
-                data.push((name, result.exact.iter().map(|e| e[o]).collect()));
+        for v in &map.variables {
+            ds.add_var_f64(&v.name, v.dims)?;
+            ds.add_var_attr_string(&v.name, "units", &v.units)?;
+            ds.add_var_attr_string(&v.name, "long_name", &v.long_name)?;
+            if let Some(e) = v.estimate {
+                ds.add_var_attr_string(&v.name, "estimate", e)?;
             }
         }
-        ds.add_global_attr_string("title", "ridemap response map")?;
-        ds.add_global_attr_string("road", result.spec.road.name())?;
-        ds.add_global_attr_string("road_description", result.spec.road.describe())?;
-        ds.add_global_attr_string("source", concat!("ridemap ", env!("CARGO_PKG_VERSION")))?;
+        for (name, value) in &map.attrs {
+            match value {
+                Attr::Text(t) => ds.add_global_attr_string(name, t)?,
+                Attr::Int(i) => ds.add_global_attr_i32(name, vec![*i])?,
+                Attr::Float(x) => ds.add_global_attr_f64(name, vec![*x])?,
+            }
+        }
         Ok(())
     })()
     .map_err(|e| err(&e))?;
-    let chars: Vec<u8> =
-        names.iter().flat_map(|n| n.bytes().chain(std::iter::repeat(0)).take(width)).collect();
+    let chars: Vec<u8> = map
+        .controllers
+        .iter()
+        .flat_map(|n| n.bytes().chain(std::iter::repeat(0)).take(width))
+        .collect();
     let mut w = FileWriter::create_new(&path).map_err(|e| err(&e))?;
     w.set_def(&ds, Version::Classic, 0).map_err(|e| err(&e))?;
     w.write_var_u8("controller", &chars).map_err(|e| err(&e))?;
-    for (name, values) in &data {
-        w.write_var_f64(name, values).map_err(|e| err(&e))?;
+    for (axis, _, _, values) in &map.axes {
+        w.write_var_f64(axis, values).map_err(|e| err(&e))?;
+    }
+    for v in &map.variables {
+        w.write_var_f64(&v.name, &v.values).map_err(|e| err(&e))?;
     }
     w.close().map_err(|e| err(&e))?;
     Ok(NAME.into())
@@ -1120,6 +1076,14 @@ fn write_manifest(
     }
     units.insert("*_se".into(), json!("standard error over runs"));
     units.insert("*_exact".into(), json!("analytic, passive"));
+    if result.spec.precision.is_some() {
+        units.insert("*_hw".into(), json!("95 % half-width (t quantile over the runs' spread)"));
+        units.insert("runs".into(), json!("1: runs (roads) the cell took"));
+        units.insert("duration".into(), json!("s: length of each of the cell's runs"));
+    }
+    if !result.spec.constraints.is_empty() {
+        units.insert("feasible".into(), json!("1: meets the constraints (1) or not (0)"));
+    }
     let manifest = json!({
         "ridemap_version": env!("CARGO_PKG_VERSION"),
         "provenance": provenance.json(),
