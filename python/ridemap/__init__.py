@@ -86,6 +86,7 @@ def optimize(control="passive", objective="rms_h1", exact=False, final_runs=None
     line's ``optimize``: Nelder–Mead over (ln k_s, ln c_s) inside the start map's box (9 × 9
     unless ``points`` is given), from its best cell. ``exact=True`` uses the passive car's
     exact values; otherwise the optimum is re-evaluated over ``final_runs`` roads (default
-    4 × ``runs``). A dict: ``k_s`` (N/m), ``c_s`` (N·s/m), ``value`` and ``value_se`` (in
-    ``unit``), ``converged``, ``on_boundary``, ``start`` (the best cell), ..."""
+    4 × ``runs``). A dict of the fields of ``ridemap optimize --json`` but its wall time:
+    ``k_s`` (N/m), ``c_s`` (N·s/m), ``value`` and ``value_se`` (in ``unit``), ``converged``,
+    ``on_boundary``, ``start`` (the best cell), ``simulated_s``, ..."""
     return json.loads(_ridemap.optimize(control, objective, exact, final_runs, _settings(settings)))

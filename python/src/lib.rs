@@ -230,60 +230,17 @@ fn optimize(
     final_runs: Option<i64>,
     settings: &str,
 ) -> PyResult<String> {
-    use ridemap_engine::objectives::minimised_named;
-    use ridemap_engine::optimize::Termination;
-    use ridemap_engine::refine::{RefineSpec, refine};
+    use ridemap::optimum::{START_POINTS, describe, search};
     let law: Control = control.parse().map_err(value_error)?;
     let has_points =
         serde_json::from_str::<Value>(settings).ok().is_some_and(|v| v.get("points").is_some());
     let mut cfg = config(settings)?;
     if !has_points {
-        cfg.points = 9;
+        cfg.points = START_POINTS;
     }
-    cfg.controllers = vec![law.name().to_string()];
     py.detach(|| -> Result<_, SimError> {
-        if cfg.is_sweep() {
-            return Err(ridemap_engine::invalid(
-                "speed",
-                "a list",
-                "must be one speed for optimize",
-            ));
-        }
-        let spec = cfg.to_spec(Parallelism::Global)?;
-        let o = minimised_named(objective, &*spec.road)?;
-        let run = ridemap_engine::LawRun { law, duration: spec.laws[0].duration };
-        let mut rs = RefineSpec::new(spec.clone(), run, o, exact);
-        if let Some(n) = final_runs {
-            let max = ridemap_engine::spec::MAX_RUNS;
-            if n < 2 || n > max as i64 {
-                return Err(ridemap_engine::invalid(
-                    "final-runs",
-                    n,
-                    format!("must be a whole number from 2 to {max}"),
-                ));
-            }
-            rs.final_runs = Some(n as usize);
-        }
-        let r = refine(&rs)?;
-        Ok(json!({
-            "control": r.law.name(),
-            "objective": o.name,
-            "unit": o.unit,
-            "exact": r.exact,
-            "k_s": r.optimum.ks,
-            "c_s": r.optimum.cs,
-            "value": r.optimum.value,
-            "value_se": r.optimum.se,
-            "search_value": r.search_value,
-            "evaluations": r.evaluations,
-            "converged": r.termination == Termination::Converged,
-            "on_boundary": r.on_boundary,
-            "start": {"k_s": r.start.ks, "c_s": r.start.cs, "value": r.start.value,
-                      "value_se": r.start.se, "cells": r.start_cells},
-            "final_runs": r.final_runs,
-            "road": spec.road.name(),
-        })
-        .to_string())
+        let (spec, rs) = search(&cfg, law, objective, exact, final_runs, Parallelism::Global)?;
+        Ok(describe(&ridemap_engine::refine::refine(&rs)?, &spec).to_string())
     })
     .map_err(value_error)
 }

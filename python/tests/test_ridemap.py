@@ -116,7 +116,8 @@ def test_optimize_equals_the_command_line():
     got = ridemap.optimize(control="passive", objective="roadhold", exact=True)
     ref = json.loads(cli("optimize", "--control", "passive", "--objective", "roadhold",
                          "--exact", "--json"))
-    for key in ("k_s", "c_s", "value", "converged"):
+    assert set(got) == set(ref) - {"seconds"}
+    for key in got:
         assert got[key] == ref[key], key
     assert got["unit"] == "-" and got["converged"]
     with pytest.raises(ValueError, match=r"`objective` = comfort is out of range"):

@@ -13,8 +13,8 @@ use ridemap_engine::optimize::LogAxis;
 use ridemap_engine::refine::{RefineSpec, refine};
 use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
 
-use crate::optimize::START_POINTS;
 use crate::{MapArgs, map_config};
+use ridemap::optimum::START_POINTS;
 
 /// `ridemap bounds`'s own flags.
 #[derive(Debug, clap::Args)]

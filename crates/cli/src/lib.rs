@@ -8,5 +8,6 @@
 
 pub mod format;
 pub mod map;
+pub mod optimum;
 pub mod target;
 pub mod units;

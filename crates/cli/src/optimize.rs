@@ -2,17 +2,14 @@
 
 use std::fmt::Write as _;
 
+use ridemap::optimum::{START_POINTS, describe, map_cost, search};
 use ridemap_engine::control::Control;
-use ridemap_engine::objectives::minimised_named;
 use ridemap_engine::optimize::Termination;
-use ridemap_engine::refine::{RefineSpec, Refined, refine};
-use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
+use ridemap_engine::refine::{Refined, refine};
+use ridemap_engine::{MapSpec, Parallelism, SimError, invalid};
 use serde_json::json;
 
 use crate::{MapArgs, map_config};
-
-/// The start map's points per axis unless `--points` or the TOML file sets them.
-pub const START_POINTS: usize = 9;
 
 /// `ridemap optimize`'s own flags.
 #[derive(Debug, clap::Args)]
@@ -77,24 +74,8 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
     if m.points.is_none() && !toml_points {
         cfg.points = START_POINTS;
     }
-    if cfg.is_sweep() {
-        return Err(invalid("speed", "a list", "must be one speed for optimize"));
-    }
-    cfg.controllers = vec![args.control.name().to_string()];
-    let spec: MapSpec = cfg.to_spec(parallelism)?;
-    let objective = minimised_named(&args.objective, &*spec.road)?;
-    let law = LawRun { law: args.control, duration: spec.laws[0].duration };
-    let mut rs = RefineSpec::new(spec.clone(), law, objective, args.exact);
-    if let Some(n) = args.final_runs {
-        if n < 2 || n > ridemap_engine::spec::MAX_RUNS as i64 {
-            return Err(invalid(
-                "final-runs",
-                n,
-                format!("must be a whole number from 2 to {}", ridemap_engine::spec::MAX_RUNS),
-            ));
-        }
-        rs.final_runs = Some(n as usize);
-    }
+    let (spec, mut rs) =
+        search(&cfg, args.control, &args.objective, args.exact, args.final_runs, parallelism)?;
     for pair in &args.octave_limits {
         let bad = || invalid("octave-limits", pair, "must be CENTRE_HZ=GAIN, e.g. 2=1.2");
         let (f, g) = pair.split_once('=').ok_or_else(bad)?;
@@ -107,57 +88,16 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
     let t0 = std::time::Instant::now();
     let r = refine(&rs)?;
     let seconds = t0.elapsed().as_secs_f64();
-    let map_cost = map_cost(&spec, &r);
     Ok(if args.json {
-        json_text(&r, &spec, seconds, map_cost)
+        json_text(&r, &spec, seconds)
     } else {
-        table(&r, &spec, seconds, map_cost)
+        table(&r, &spec, seconds, map_cost(&spec, &r))
     })
 }
 
-/// The simulated time a study-sized map of this law (41 × 41 cells, the same runs,
-/// duration and burn-in) would take, s.
-fn map_cost(spec: &MapSpec, r: &Refined) -> f64 {
-    41.0 * 41.0 * spec.runs as f64 * (r.burn_in + spec.laws[0].duration)
-}
-
-fn json_text(r: &Refined, spec: &MapSpec, seconds: f64, map_cost: f64) -> String {
-    let o = r.objective;
-    let v = json!({
-        "control": r.law.name(),
-        "objective": o.name,
-        "unit": o.unit,
-        "exact": r.exact,
-        "k_s": r.optimum.ks,
-        "c_s": r.optimum.cs,
-        "value": r.optimum.value,
-        "value_se": r.optimum.se,
-        "search_value": r.search_value,
-        "evaluations": r.evaluations,
-        "batches": r.batches,
-        "iterations": r.iterations,
-        "restarts": r.restarts,
-        "converged": r.termination == Termination::Converged,
-        "on_boundary": r.on_boundary,
-        "start": {
-            "k_s": r.start.ks, "c_s": r.start.cs, "value": r.start.value, "value_se": r.start.se,
-            "cells": r.start_cells,
-        },
-        "runs": spec.runs,
-        "final_runs": r.final_runs,
-        "duration_s": spec.laws[0].duration,
-        "burn_in_s": r.burn_in,
-        "simulated_s": {
-            "start_map": r.simulated_s[0],
-            "search": r.simulated_s[1],
-            "final": r.simulated_s[2],
-            "total": r.simulated_s.iter().sum::<f64>(),
-            "study_map_41x41": if r.exact { 0.0 } else { map_cost },
-        },
-        "constraints": spec.constraints.describe(),
-        "road": spec.road.name(),
-        "seconds": seconds,
-    });
+fn json_text(r: &Refined, spec: &MapSpec, seconds: f64) -> String {
+    let mut v = describe(r, spec);
+    v["seconds"] = json!(seconds);
     let mut text = serde_json::to_string_pretty(&v).expect("a JSON value");
     text.push('\n');
     text

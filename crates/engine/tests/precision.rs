@@ -171,11 +171,54 @@ fn physical_precision_intervals_cover_the_schemes_expectation() {
     assert!((c - 0.95).abs() <= 0.03, "coverage {c}");
 }
 
+/// The coverage of `law`'s reported half-widths of `outputs` on the precision map `base`
+/// over seeds 1 to 10, against long-run references: for each class of run length, a fixed
+/// map of 96 runs at that length on other roads (seed 1000).
+fn coverage_of_references(base: &MapSpec, outputs: &[&Objective], seeds: u64) -> f64 {
+    let law = base.laws[0].law;
+    let p = base.precision.unwrap();
+    let pl = plan(base, base.laws[0], &base.grid.cells(), &p).unwrap();
+    let references: Vec<_> = pl
+        .lengths
+        .iter()
+        .map(|&duration| {
+            let spec = MapSpec {
+                laws: vec![LawRun { law, duration }],
+                runs: 96,
+                seed: 1000,
+                precision: None,
+                ..base.clone()
+            };
+            evaluate(&spec, |_| {}, &|_| {}).unwrap().maps.remove(0)
+        })
+        .collect();
+    let (mut inside, mut total, mut ratio) = (0, 0, Vec::new());
+    for seed in 1..=seeds {
+        let result = evaluate(&MapSpec { seed, ..base.clone() }, |_| {}, &|_| {}).unwrap();
+        for (i, cell) in result.maps[0].cells.iter().enumerate() {
+            let reference = &references[pl.class_of[i]].cells[i];
+            for &o in outputs {
+                let (e, r) = (cell.get(o), reference.get(o));
+                let hw = p.half_width_of(&e.per_run);
+                total += 1;
+                inside += usize::from((e.value - r.value).abs() <= hw);
+                ratio.push(1.96 * r.se / hw);
+            }
+        }
+    }
+    ratio.sort_by(f64::total_cmp);
+    let c = inside as f64 / total as f64;
+    eprintln!(
+        "{law}: coverage {inside}/{total} = {c:.3}; reference 1.96 se / half-width: median {:.2}",
+        ratio[ratio.len() / 2]
+    );
+    c
+}
+
 /// Skyhook and Groundhook have no exact expectation, so their intervals are checked
-/// against long-run references: for each law and class of run length, a fixed map of 96
-/// runs at that length on other roads (seed 1000), whose 1.96 se is about a quarter of
-/// the intervals' half-width (so the reference's own scatter alone lowers the expected
-/// coverage from 95 % to about 94.3 %). The reported half-widths of `acc_rms`,
+/// against long-run references ([`coverage_of_references`]), whose 1.96 se is about a
+/// quarter of the intervals' half-width (so the reference's own scatter alone lowers the
+/// expected coverage from 95 % to about 94.3 %). The reported half-widths of `acc_rms`,
 /// `travel_rms` and `tyre_load_rms` cover the reference in 95 ± 3 % of intervals per law,
 /// on a 3 × 3 map over 10 seeds at a 10 % target on every minimised objective (class C at
 /// 80 km/h, 270 intervals per law; measured Skyhook 96.3 %, Groundhook 93.0 %).
@@ -183,7 +226,6 @@ fn physical_precision_intervals_cover_the_schemes_expectation() {
 fn semi_active_precision_intervals_cover_long_run_references() {
     use ridemap_engine::objectives::{ACC_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
     use ridemap_engine::roads::Iso8608Road;
-    let outputs = [&ACC_RMS, &TRAVEL_RMS, &TYRE_LOAD_RMS];
     for law in [Control::Skyhook, Control::Groundhook] {
         let base = MapSpec {
             grid: Grid {
@@ -195,42 +237,31 @@ fn semi_active_precision_intervals_cover_long_run_references() {
             precision: Some(Precision::new(0.1).with_objectives(Targets::Minimised)),
             ..MapSpec::default()
         };
-        let p = base.precision.unwrap();
-        let pl = plan(&base, base.laws[0], &base.grid.cells(), &p).unwrap();
-        let references: Vec<_> = pl
-            .lengths
-            .iter()
-            .map(|&duration| {
-                let spec = MapSpec {
-                    laws: vec![LawRun { law, duration }],
-                    runs: 96,
-                    seed: 1000,
-                    precision: None,
-                    ..base.clone()
-                };
-                evaluate(&spec, |_| {}, &|_| {}).unwrap().maps.remove(0)
-            })
-            .collect();
-        let (mut inside, mut total, mut ratio) = (0, 0, Vec::new());
-        for seed in 1..=10 {
-            let result = evaluate(&MapSpec { seed, ..base.clone() }, |_| {}, &|_| {}).unwrap();
-            for (i, cell) in result.maps[0].cells.iter().enumerate() {
-                let reference = &references[pl.class_of[i]].cells[i];
-                for o in outputs {
-                    let (e, r) = (cell.get(o), reference.get(o));
-                    let hw = p.half_width_of(&e.per_run);
-                    total += 1;
-                    inside += usize::from((e.value - r.value).abs() <= hw);
-                    ratio.push(1.96 * r.se / hw);
-                }
-            }
-        }
-        ratio.sort_by(f64::total_cmp);
-        let c = inside as f64 / total as f64;
-        eprintln!(
-            "{law}: coverage {inside}/{total} = {c:.3}; reference 1.96 se / half-width: median {:.2}",
-            ratio[ratio.len() / 2]
-        );
+        let c = coverage_of_references(&base, &[&ACC_RMS, &TRAVEL_RMS, &TYRE_LOAD_RMS], 10);
+        assert!((c - 0.95).abs() <= 0.03, "{law}: coverage {c}");
+    }
+}
+
+/// The same on the study's white road for its own objectives and target: the reported
+/// half-widths of the spectral `rms_h1` and `roadhold` (Welch over each run) cover the
+/// long-run references in 95 ± 3 % of intervals per law, on a 4 × 4 map over 20 seeds at
+/// the study's 20 % (640 intervals per law; measured Skyhook 95.3 %, Groundhook 96.9 %,
+/// Groundhook's references' 1.96 se a median 0.72 of the half-width, since most of its
+/// cells took the most runs). Too long for CI (4 min): run with `--ignored`.
+#[test]
+#[ignore = "minutes: the study's white-road coverage, run by hand"]
+fn semi_active_white_road_intervals_cover_long_run_references() {
+    for law in [Control::Skyhook, Control::Groundhook] {
+        let base = MapSpec {
+            grid: Grid {
+                ks: LogAxis::new(3e3, 3e4, 4).unwrap(),
+                cs: LogAxis::new(3e2, 3e3, 4).unwrap(),
+            },
+            laws: vec![LawRun { law, duration: 600.0 }],
+            precision: Some(Precision::new(0.2)),
+            ..MapSpec::default()
+        };
+        let c = coverage_of_references(&base, &[&RMS_H1, &ROADHOLD], 20);
         assert!((c - 0.95).abs() <= 0.03, "{law}: coverage {c}");
     }
 }
