@@ -85,17 +85,19 @@ fn simulate(
 ) -> PyResult<HashMap<String, Vec<f64>>> {
     let mut raw: serde_json::Map<String, Value> =
         serde_json::from_str(settings).map_err(|e| value_error(format!("settings: {e}")))?;
+    // The command line's `simulate` defaults: the study's settings, as for a map.
+    let study = MapConfig::default();
     let mut take = |k: &str, default: Value| raw.remove(k).unwrap_or(default);
-    let control = take("control", json!("passive"));
-    let runs = take("runs", json!(7));
-    let duration = take("duration", json!(600.0));
-    let dt = take("dt", json!(1e-4));
-    let integrator = take("integrator", json!("euler"));
-    let seed = take("seed", json!(1));
+    let control = take("control", json!(Control::Passive.name()));
+    let runs = take("runs", json!(study.runs));
+    let duration = take("duration", json!(study.duration));
+    let dt = take("dt", json!(study.dt));
+    let integrator = take("integrator", json!(study.integrator));
+    let seed = take("seed", json!(study.seed));
     let burn_in = take("burn_in", json!("auto"));
-    let floor = take("floor", json!(0.5));
-    let ceiling = take("ceiling", json!(1.5));
-    let alpha = take("alpha", json!(0.5));
+    let floor = take("floor", json!(study.floor));
+    let ceiling = take("ceiling", json!(study.ceiling));
+    let alpha = take("alpha", json!(study.alpha));
     let cfg = config(&Value::Object(raw).to_string())?;
     let num = |field: &str, v: &Value| {
         v.as_f64().ok_or_else(|| value_error(format!("`{field}` = {v}: a number")))

@@ -85,6 +85,18 @@ def test_simulate_agrees_with_the_exact_solution():
         assert np.all(np.abs(z) < 4), (name, z)
 
 
+def test_simulate_defaults_are_the_command_lines():
+    """With only a duration given, the numbers of `ridemap simulate` with its defaults
+    (runs, step, seed, burn-in, bounds), bit for bit, for a passive and a semi-active law."""
+    for control in ("passive", "groundhook"):
+        got = ridemap.simulate(2e4, 1500.0, control=control, duration=20)
+        ref = json.loads(cli("simulate", "--ks", "20000", "--cs", "1500", "--control",
+                             control, "--duration", "20", "--json"))
+        assert set(got) == set(ref), control
+        for name, v in ref.items():
+            assert got[name] == v, (control, name)
+
+
 def test_bad_input_raises_the_command_lines_message():
     with pytest.raises(ValueError, match=r"`points` = 1 is out of range"):
         ridemap.map(points=1)

@@ -204,37 +204,41 @@ struct SimulateArgs {
     #[arg(long, default_value = "passive", help = law_help())]
     control: Control,
     /// Independent runs (roads), at least 2.
-    #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2), default_value_t = 7)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2), default_value_t = STUDY.runs)]
     runs: usize,
     /// Simulated time per run after the burn-in, s.
-    #[arg(long, default_value_t = 600.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = STUDY.duration, allow_negative_numbers = true)]
     duration: f64,
     /// Time step, s.
-    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = STUDY.dt, allow_negative_numbers = true)]
     dt: f64,
     /// Integrator: euler (the study's) or rk4.
     #[arg(long, default_value = "euler")]
     integrator: Scheme,
     /// Seed of the road streams.
-    #[arg(long, allow_negative_numbers = true, value_parser = seed, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, value_parser = seed, default_value_t = STUDY.seed)]
     seed: u64,
     /// Burn-in before accumulating, s, or `auto` (until the start from rest has died
     /// out to 1e-3 of the stationary covariance, at most 10 % of the duration).
     #[arg(long, default_value = "auto", allow_negative_numbers = true)]
     burn_in: String,
     /// Semi-active floor, as a factor of c_s.
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = STUDY.floor, allow_negative_numbers = true)]
     floor: f64,
     /// Semi-active ceiling, as a factor of c_s.
-    #[arg(long, default_value_t = 1.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = STUDY.ceiling, allow_negative_numbers = true)]
     ceiling: f64,
     /// The hybrid law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook.
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = STUDY.alpha, allow_negative_numbers = true)]
     alpha: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
 }
+
+/// `simulate`'s defaults: the study's settings, as for a map (the Python `simulate` reads
+/// the same).
+static STUDY: std::sync::LazyLock<MapConfig> = std::sync::LazyLock::new(MapConfig::default);
 
 /// A parser of a whole-number flag that names the flag, the value and the range.
 fn whole(field: &'static str, min: usize) -> impl Fn(&str) -> Result<usize, String> + Clone {
