@@ -49,6 +49,7 @@ pub fn run(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimE
     for (field, set) in [
         ("controllers", m.controllers.is_some()),
         ("out", m.out.is_some()),
+        ("dpi", m.dpi.is_some()),
         ("force", m.force),
         ("resume", m.resume),
         ("shard", m.shard.is_some()),

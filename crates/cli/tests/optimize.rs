@@ -79,6 +79,7 @@ fn optimize_refuses_bad_settings() {
         ),
         (vec!["optimize", "--objective", "rms_h1", "--final-runs", "1"], "`final-runs` = 1"),
         (vec!["optimize", "--objective", "rms_h1", "--out", "x"], "`out` = given"),
+        (vec!["optimize", "--objective", "rms_h1", "--dpi", "300"], "`dpi` = given"),
         (
             vec!["optimize", "--objective", "roadhold", "--exact", "--octave-limits", "2:1.9"],
             "`octave-limits` = 2:1.9",
