@@ -68,9 +68,11 @@ pub(crate) fn record<M: Madd, const REC: bool>(
         }
         sums.count += 1;
         if sums.count == weights.len() {
-            // By value, so that the sums' address never escapes the hot loop and they can
-            // stay in registers between block ends.
-            emit(*sums, rec, weights.len());
+            // A copy, so that the sums' address never escapes the hot loop and they can
+            // stay in registers between block ends: `black_box` makes the copy its own
+            // memory, where LLVM would otherwise hand `emit` (which only reads it) the
+            // locals' own slot and keep the sums there (measured: half the speed).
+            emit(std::hint::black_box(*sums), rec, weights.len());
             *sums = BlockSums::default();
         }
     }
@@ -84,11 +86,14 @@ fn emit(sums: BlockSums, rec: &mut ChunkRecord, every: usize) {
     let d = every as f64;
     let norm = 1.0 / (d * (d + 1.0));
     if rec.blocks > 0 {
-        let tri = |prev: &V, sum: &V, rise: &V| -> V {
-            std::array::from_fn(|l| (prev[l] + ((d + 1.0) * sum[l] - rise[l])) * norm)
-        };
-        rec.xs.push(tri(&rec.prev_rise_xs, &sums.sum_xs, &sums.rise_xs));
-        rec.xu.push(tri(&rec.prev_rise_xu, &sums.sum_xu, &sums.rise_xu));
+        // Plain loops rather than `array::from_fn` over a closure, which stayed a call.
+        let (mut xs, mut xu) = ([0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            xs[l] = (rec.prev_rise_xs[l] + ((d + 1.0) * sums.sum_xs[l] - sums.rise_xs[l])) * norm;
+            xu[l] = (rec.prev_rise_xu[l] + ((d + 1.0) * sums.sum_xu[l] - sums.rise_xu[l])) * norm;
+        }
+        rec.xs.push(xs);
+        rec.xu.push(xu);
     }
     rec.prev_rise_xs = sums.rise_xs;
     rec.prev_rise_xu = sums.rise_xu;
