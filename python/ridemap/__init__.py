@@ -43,7 +43,9 @@ def analytic(ks, cs, **settings):
 
 def simulate(ks, cs, **settings):
     """Simulated time-domain objectives at every ``(ks, cs)`` (broadcast together), each
-    with ``<name>_se`` and, for the passive damper, ``<name>_exact``: a dict of arrays.
+    with ``<name>_se`` and, where the model gives it, ``<name>_exact`` (the passive car's,
+    and on an ISO 8608 road the ``active-lqr`` car's time-domain objectives, as ``ridemap
+    simulate``): a dict of arrays.
     ``settings``: ``control`` (default ``"passive"``), ``runs`` (7), ``duration`` (600 s),
     ``dt`` (1e-4 s), ``integrator`` (``"euler"``), ``seed`` (1), ``burn_in`` (``"auto"``
     or seconds), ``floor``, ``ceiling``, ``alpha``, and the car and road as for

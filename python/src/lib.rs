@@ -141,13 +141,15 @@ fn simulate(
         let mut out: HashMap<String, Vec<f64>> = HashMap::new();
         for p in &info.points {
             let car = vehicle.at(p.ks, p.cs).build()?;
-            let solution = PassiveSolution::new(car, &*params.road, &search);
+            let known = ridemap::exact::Exact::new(control, car, &*params.road, &search)?;
             for (o, e) in p.estimates.iter() {
                 let Some(e) = e else { continue };
                 out.entry(o.name.to_string()).or_default().push(e.value);
                 out.entry(format!("{}_se", o.name)).or_default().push(e.se);
-                if control == Control::Passive {
-                    let x = solution.value(o).unwrap_or(f64::NAN);
+                // As the CLI's: the passive car's, and the LQR car's on a physical road;
+                // NaN where a covered value is left out, so that the points stay aligned.
+                if known.covers(o) {
+                    let x = known.value(o).unwrap_or(f64::NAN);
                     out.entry(format!("{}_exact", o.name)).or_default().push(x);
                 }
             }

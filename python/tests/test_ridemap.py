@@ -95,6 +95,15 @@ def test_simulate_defaults_are_the_command_lines():
         assert set(got) == set(ref), control
         for name, v in ref.items():
             assert got[name] == v, (control, name)
+    # The LQR car on a physical road, with its exact (Lyapunov) values beside the estimates.
+    got = ridemap.simulate(2e4, 1500.0, control="active-lqr", duration=20, runs=2,
+                           road={"model": "iso8608:C"})
+    ref = json.loads(cli("simulate", "--ks", "20000", "--cs", "1500", "--control",
+                         "active-lqr", "--road", "iso8608:C", "--duration", "20", "--runs",
+                         "2", "--json"))
+    assert "acc_w_rms_exact" in ref and set(got) == set(ref)
+    for name, v in ref.items():
+        assert got[name] == v, ("active-lqr", name)
 
 
 def test_bad_input_raises_the_command_lines_message():

@@ -6,6 +6,7 @@
 //! plotters and indicatif (the validation harness writes its own CSV reports); the
 //! computing is `ridemap-engine`'s.
 
+pub mod exact;
 pub mod format;
 pub mod map;
 pub mod optimum;

@@ -1065,29 +1065,7 @@ fn simulate(
     }
     let p = &info.points[0];
     let search = PeakSearch::default();
-    let solution = PassiveSolution::new(car, &*params.road, &search);
-    // An exact value outside the range where it is accurate is left out, not fatal: the
-    // simulation does not depend on it.
-    // The LQR car is linear too: its closed loop's exact values (Lyapunov) on a physical road.
-    let active = (args.control == Control::ActiveLqr && params.road.physical())
-        .then(|| ridemap_engine::exact::active_lqr(&car, &*params.road))
-        .transpose()?;
-    let exact = |o: &ridemap_engine::objectives::Objective| -> Result<Option<f64>, SimError> {
-        use ridemap_engine::objectives::{ACC_RMS, ACC_W_RMS, TRAVEL_RMS, TYRE_LOAD_RMS};
-        match (args.control, &active) {
-            (Control::Passive, _) => Ok(solution.value(o).ok()),
-            (Control::ActiveLqr, Some(a)) => Ok([
-                (&ACC_RMS, a.acc_rms),
-                (&ACC_W_RMS, a.acc_w_rms),
-                (&TRAVEL_RMS, a.travel_rms),
-                (&TYRE_LOAD_RMS, a.tyre_load_rms),
-            ]
-            .into_iter()
-            .find(|(x, _)| x.name == o.name)
-            .map(|(_, v)| v)),
-            _ => Ok(None),
-        }
-    };
+    let known = ridemap::exact::Exact::new(args.control, car, &*params.road, &search)?;
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
     if args.json {
@@ -1095,7 +1073,7 @@ fn simulate(
         for &(o, e) in &estimates {
             v.insert(o.name.into(), json!(e.value));
             v.insert(format!("{}_se", o.name), json!(e.se));
-            if let Some(x) = exact(o)? {
+            if let Some(x) = known.value(o) {
                 v.insert(format!("{}_exact", o.name), json!(x));
             }
         }
@@ -1129,7 +1107,7 @@ fn simulate(
             o.name.to_string(),
             sig(e.value, 6),
             sig(e.se, 2),
-            exact(o)?.map_or("-".to_string(), |v| sig(v, 6)),
+            known.value(o).map_or("-".to_string(), |v| sig(v, 6)),
             o.unit.to_string(),
         ]);
     }

@@ -283,6 +283,7 @@ fn draw_lines<DB: DrawingBackend>(
         let (y0, y1) = range(&ys);
         let pad = 0.05 * (x1 - x0);
         let (x0, x1) = (x0 - pad, x1 + pad);
+        let log = panel.log && y0 > 0.0;
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
@@ -297,8 +298,16 @@ fn draw_lines<DB: DrawingBackend>(
                     .light_line_style(light)
                     // A log axis's minor lines at 2, 3, … 9 of each decade (plotters'
                     // default draws 99 a decade, a grey band).
-                    .y_max_light_lines(if panel.log { 1 } else { 10 })
-                    .y_label_formatter(&|v| crate::format::sig(*v, 3))
+                    .y_max_light_lines(if log { 1 } else { 10 })
+                    // As the heat maps' axes: `10²`, `2·10³` on a log axis (1, 2 and 5 of
+                    // each decade labelled: plotters puts a key point at every one of
+                    // 1 … 9, and their labels crowd the decade's top), a true minus and
+                    // `·10⁻³` on a linear one.
+                    .y_label_formatter(&|v| match log {
+                        true if one_two_five(*v) => crate::format::power_of_ten(*v),
+                        true => String::new(),
+                        false => crate::format::tick(*v, 3),
+                    })
                     .draw()?;
                 let (stroke, dot, key) = (s.px(2), s.px(4), s.at(20));
                 for (k, (name, points)) in panel.lines.iter().enumerate() {
@@ -328,7 +337,7 @@ fn draw_lines<DB: DrawingBackend>(
             b.margin(s.px(10)).x_label_area_size(s.px(40)).y_label_area_size(s.px(80));
             b
         };
-        if panel.log && y0 > 0.0 {
+        if log {
             let (y0, y1) = (y0 / 1.2, y1 * 1.2);
             draw!(builder(area).build_cartesian_2d(x0..x1, (y0..y1).log_scale())?);
         } else {
@@ -338,6 +347,12 @@ fn draw_lines<DB: DrawingBackend>(
     }
     root.present()?;
     Ok(())
+}
+
+/// Whether `v` is 1, 2 or 5 times a power of ten.
+fn one_two_five(v: f64) -> bool {
+    let m = v / 10f64.powf(v.log10().floor());
+    [1.0, 2.0, 5.0, 10.0].iter().any(|k| (m - k).abs() < 1e-6 * k)
 }
 
 /// Whether to colour (and stack) on a log scale: positive values spanning over a decade
@@ -720,7 +735,14 @@ mod tests {
         };
         let log = Panel { label: "k_s (N/m)".into(), log: true, ..panel.clone() };
         lines("sweep", "speed (km/h)", &[panel, log], &dir, "sweep", 150).unwrap();
-        assert!(std::fs::read_to_string(dir.join("sweep.svg")).unwrap().contains("passive"));
+        let sweep = std::fs::read_to_string(dir.join("sweep.svg")).unwrap();
+        assert!(sweep.contains("passive"));
+        // The log panel's ticks as the heat maps' (its one key point, 1, as `10⁰`, not
+        // `1.00`); the linear panel's as numbers.
+        assert!(sweep.contains(">\n10⁰\n<") && !sweep.contains("1.00"), "log ticks: {sweep}");
+        assert!(sweep.contains(">\n0.500\n<"), "linear ticks: {sweep}");
+        assert!([1.0, 2e3, 5e-3, 10.0].into_iter().all(one_two_five));
+        assert!(![3.0, 4e3, 9.9, 0.7].into_iter().any(one_two_five));
         side_by_side(&fig, &fig, &dir, "pair", 72).unwrap();
         assert_eq!(&std::fs::read(dir.join("pair.png")).unwrap()[..4], b"\x89PNG");
         surface(&fig, &dir, "iso", DEFAULT_DPI).unwrap();

@@ -12,11 +12,9 @@ use base64::Engine as _;
 use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
 
-const NAME: &str = "report.html";
+use crate::map::write::io_err;
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::Io(format!("could not write {}: {e}", path.display()))
-}
+const NAME: &str = "report.html";
 
 /// `s` with `&`, `<`, `>` and `"` escaped for HTML text and attributes.
 fn escape(s: &str) -> String {

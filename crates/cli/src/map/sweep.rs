@@ -14,6 +14,7 @@ use serde_json::json;
 
 use crate::format::sig;
 use crate::map::figures::{self, Panel};
+use crate::map::write::io_err;
 use crate::map::{MapConfig, Provenance, comfort};
 
 /// One speed's map.
@@ -27,10 +28,6 @@ pub struct SpeedMap {
     pub dir: String,
     /// The map.
     pub result: MapResult,
-}
-
-fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::Io(format!("could not write {}: {e}", path.display()))
 }
 
 /// The rows the sweep reports: each law's optima, constrained where there are constraints.

@@ -25,7 +25,7 @@ use crate::map::figures::{self, Figure};
 use crate::map::{MapConfig, Provenance};
 use crate::target::Target;
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
+pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Io(format!("could not write {}: {e}", path.display()))
 }
 
