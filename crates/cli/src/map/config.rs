@@ -348,11 +348,6 @@ impl MapConfig {
     /// # Errors
     /// [`SimError::InvalidSetting`].
     pub fn validate(&self) -> Result<(), SimError> {
-        let dpi = crate::map::figures::DPI_RANGE;
-        if !dpi.contains(&self.dpi) {
-            let allowed = format!("must be in [{}, {}] dots per inch", dpi.start(), dpi.end());
-            return Err(invalid("dpi", self.dpi, allowed));
-        }
         if !(2..=501).contains(&self.points) {
             return Err(invalid("points", self.points, "must be in [2, 501] per axis"));
         }
@@ -478,6 +473,13 @@ impl MapConfig {
                     ),
                 ));
             }
+        }
+        // Last, as the field is: with several bad settings, the first in the file's order
+        // is named.
+        let dpi = crate::map::figures::DPI_RANGE;
+        if !dpi.contains(&self.dpi) {
+            let allowed = format!("must be in [{}, {}] dots per inch", dpi.start(), dpi.end());
+            return Err(invalid("dpi", self.dpi, allowed));
         }
         Ok(())
     }
