@@ -5,7 +5,7 @@ use ridemap_engine::SimError;
 use ridemap_engine::control::Control;
 use ridemap_engine::exact::{ActiveSolution, PassiveSolution, active_lqr};
 use ridemap_engine::model::{PeakSearch, QuarterCar};
-use ridemap_engine::objectives::{ACC_RMS, ACC_W_RMS, Objective, TRAVEL_RMS, TYRE_LOAD_RMS};
+use ridemap_engine::objectives::Objective;
 use ridemap_engine::roads::RoadModel;
 
 /// What is known exactly at one point for one law: every passive objective (Lyapunov, on
@@ -52,15 +52,6 @@ impl<'a> Exact<'a> {
     }
 
     fn active_value(&self, o: &Objective) -> Option<f64> {
-        let a = self.active.as_ref()?;
-        [
-            (&ACC_RMS, a.acc_rms),
-            (&ACC_W_RMS, a.acc_w_rms),
-            (&TRAVEL_RMS, a.travel_rms),
-            (&TYRE_LOAD_RMS, a.tyre_load_rms),
-        ]
-        .into_iter()
-        .find(|(x, _)| x.name == o.name)
-        .map(|(_, v)| v)
+        self.active.as_ref()?.value(o)
     }
 }

@@ -33,14 +33,24 @@ pub fn power_of_ten(v: f64) -> String {
     if !v.is_finite() || v <= 0.0 {
         return tick(v, 3);
     }
-    let n = v.log10().floor() as i32;
-    let m = v / 10f64.powi(n);
-    let m = if (m.round() - m).abs() < 1e-6 * m { m.round() } else { m };
+    let (n, m) = decade(v);
     if m == 1.0 || m == 10.0 {
         format!("10{}", superscript(n + i32::from(m == 10.0)))
     } else {
         format!("{}·10{}", sig(m, 2).trim_end_matches(".0"), superscript(n))
     }
+}
+
+/// Positive `v` as `m · 10ⁿ` with `m` in [1, 10], snapped to a whole number within 1e-6.
+fn decade(v: f64) -> (i32, f64) {
+    let n = v.log10().floor() as i32;
+    let m = v / 10f64.powi(n);
+    (n, if (m.round() - m).abs() < 1e-6 * m { m.round() } else { m })
+}
+
+/// Whether positive `v` is 1, 2 or 5 times a power of ten: the log-axis ticks worth a label.
+pub fn one_two_five(v: f64) -> bool {
+    v.is_finite() && v > 0.0 && [1.0, 2.0, 5.0, 10.0].contains(&decade(v).1)
 }
 
 /// A linear axis's tick (a colour bar's): [`sig`], with a true minus sign (U+2212) and

@@ -16,7 +16,8 @@ use ridemap_spectral::Weighting;
 
 use crate::error::{SimError, invalid};
 use crate::objectives::{
-    Estimand, Family, Objective, PerObjective, Response, TYRE_LOAD_RMS, for_road, lift_off, sag,
+    ACC_RMS, ACC_W_RMS, Estimand, Family, Objective, PerObjective, Response, TRAVEL_RMS,
+    TYRE_LOAD_RMS, for_road, lift_off, sag,
 };
 
 /// The car (continuous `x' = A x + b z`, or a scheme's `x_{n+1} = A x_n + b z_n`) driven by
@@ -905,6 +906,22 @@ pub struct ActiveSolution {
     pub force_rms: f64,
     /// Kleinman iterations.
     pub iterations: usize,
+}
+
+impl ActiveSolution {
+    /// The closed loop's exact value of `o`: one of its time-domain objectives
+    /// (`acc_rms`, `acc_w_rms`, `travel_rms`, `tyre_load_rms`), none for the others.
+    pub fn value(&self, o: &Objective) -> Option<f64> {
+        [
+            (&ACC_RMS, self.acc_rms),
+            (&ACC_W_RMS, self.acc_w_rms),
+            (&TRAVEL_RMS, self.travel_rms),
+            (&TYRE_LOAD_RMS, self.tyre_load_rms),
+        ]
+        .into_iter()
+        .find(|(x, _)| x.name == o.name)
+        .map(|(_, v)| v)
+    }
 }
 
 /// The cost `J` of [`ActiveSolution`] for values of `E[a_s²]`, `E[(x_u − z)²]`,

@@ -175,8 +175,8 @@ impl LaneBatch {
             xu.clear();
         }
         // A tile of rows at a time, lane by lane: the tile stays in L1 while each lane's
-        // column is copied out in one sized `extend` (no per-value capacity check), where
-        // pushing value by value into 32 vectors cost 7 % of a recording run.
+        // column is copied out in one sized `extend`, with no per-value capacity check
+        // (measurements: benches/README).
         const TILE: usize = 64;
         for (r, lanes) in self.records.iter().zip(out.chunks_mut(LANES)) {
             for (xs, xu) in lanes.iter_mut() {

@@ -71,7 +71,7 @@ pub(crate) fn record<M: Madd, const REC: bool>(
             // A copy, so that the sums' address never escapes the hot loop and they can
             // stay in registers between block ends: `black_box` makes the copy its own
             // memory, where LLVM would otherwise hand `emit` (which only reads it) the
-            // locals' own slot and keep the sums there (measured: half the speed).
+            // locals' own slot and keep the sums there (benches/README).
             emit(std::hint::black_box(*sums), rec, weights.len());
             *sums = BlockSums::default();
         }

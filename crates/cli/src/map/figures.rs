@@ -304,7 +304,7 @@ fn draw_lines<DB: DrawingBackend>(
                     // 1 … 9, and their labels crowd the decade's top), a true minus and
                     // `·10⁻³` on a linear one.
                     .y_label_formatter(&|v| match log {
-                        true if one_two_five(*v) => crate::format::power_of_ten(*v),
+                        true if crate::format::one_two_five(*v) => crate::format::power_of_ten(*v),
                         true => String::new(),
                         false => crate::format::tick(*v, 3),
                     })
@@ -347,12 +347,6 @@ fn draw_lines<DB: DrawingBackend>(
     }
     root.present()?;
     Ok(())
-}
-
-/// Whether `v` is 1, 2 or 5 times a power of ten.
-fn one_two_five(v: f64) -> bool {
-    let m = v / 10f64.powf(v.log10().floor());
-    [1.0, 2.0, 5.0, 10.0].iter().any(|k| (m - k).abs() < 1e-6 * k)
 }
 
 /// Whether to colour (and stack) on a log scale: positive values spanning over a decade
@@ -741,6 +735,7 @@ mod tests {
         // `1.00`); the linear panel's as numbers.
         assert!(sweep.contains(">\n10⁰\n<") && !sweep.contains("1.00"), "log ticks: {sweep}");
         assert!(sweep.contains(">\n0.500\n<"), "linear ticks: {sweep}");
+        use crate::format::one_two_five;
         assert!([1.0, 2e3, 5e-3, 10.0].into_iter().all(one_two_five));
         assert!(![3.0, 4e3, 9.9, 0.7].into_iter().any(one_two_five));
         side_by_side(&fig, &fig, &dir, "pair", 72).unwrap();
