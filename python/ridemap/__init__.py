@@ -3,8 +3,11 @@
 Settings are the command line's (``ridemap map --help`` lists them, with their defaults and
 units): keyword arguments take the TOML file's keys, for example ``ridemap.map(points=9,
 runs=3, duration=60, controllers=["passive", "skyhook"], road={"model": "iso8608:C"})``.
-Bad settings raise ``ValueError`` with the command line's message. The computation runs
-with the GIL released, on every core.
+Bad settings raise ``ValueError`` with the command line's message. As the command line,
+``map`` and ``simulate`` refuse a run estimated to need more memory than the system has
+available, or than ``max_memory`` (``"4G"``, ``"512M"``: the command line's
+``--max-memory``), before it starts. The computation runs with the GIL released, on every
+core.
 
 Units: every array carries its unit in ``attrs["units"]`` (xarray) or in the objective
 tables of the map's ``attrs``; on the study's white road the objectives are per unit road
@@ -12,6 +15,7 @@ PSD (see each ``long_name``), on an ISO 8608 road absolute SI values.
 """
 
 import json
+import math
 
 import numpy as np
 
@@ -21,8 +25,20 @@ __all__ = ["analytic", "simulate", "map", "optimize"]
 __version__ = _ridemap.__version__
 
 
+def _plain(value):
+    """`value` for JSON, which has no NaN or infinity: those as ``{"__float__": "nan"}``
+    (``"inf"``, ``"-inf"``), so that the settings' checks name them as the command line's."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return {"__float__": "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")}
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
 def _settings(kwargs):
-    return json.dumps(kwargs)
+    return json.dumps(_plain(kwargs), allow_nan=False)
 
 
 def _pairs(ks, cs):

@@ -2,13 +2,17 @@
 //! shapes its results into numpy arrays and xarray Datasets). Settings arrive as JSON
 //! objects of the CLI's TOML keys, so that defaults, validation and error messages are the
 //! command line's own (`ridemap::map::MapConfig`); bad settings raise `ValueError` with
-//! that message. The GIL is released while the engine computes.
+//! that message (a non-finite number arrives as `{"__float__": "nan"}`, which JSON cannot
+//! hold, and is checked as the command line checks it). `map` and `simulate` share the
+//! command line's memory guard (`ridemap::memory`, the settings' `max_memory`). The GIL is
+//! released while the engine computes.
 
 use std::collections::HashMap;
 
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeWarning, PyValueError};
 use pyo3::prelude::*;
 use ridemap::map::MapConfig;
+use ridemap::memory::Memory;
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::Scheme;
@@ -17,25 +21,92 @@ use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate
 use serde_json::{Value, json};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(e.to_string())
+    PyValueError::new_err(ridemap::say::readable(&e.to_string()))
 }
 
-/// The CLI's defaults with `settings` (a JSON object of TOML keys) laid over them; unknown
-/// keys are errors, as in a TOML file (`ValueError` with serde's message naming the key).
-fn config(settings: &str) -> PyResult<MapConfig> {
-    let mut over: Value =
-        serde_json::from_str(settings).map_err(|e| value_error(format!("settings: {e}")))?;
+/// The key of a non-finite number, which JSON cannot hold: the package sends `nan`, `inf`
+/// and `-inf` as `{"__float__": "nan"}` (`ridemap/__init__.py`).
+const NON_FINITE: &str = "__float__";
+
+/// `v` as a number: a JSON number, or a non-finite one in its object.
+fn number(v: &Value) -> Option<f64> {
+    if let Some(x) = v.as_f64() {
+        return Some(x);
+    }
+    let o = v.as_object().filter(|o| o.len() == 1)?;
+    match o.get(NON_FINITE)?.as_str()? {
+        "nan" => Some(f64::NAN),
+        "inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        _ => None,
+    }
+}
+
+/// Whether `v` holds a non-finite number anywhere.
+fn has_non_finite(v: &Value) -> bool {
+    match v {
+        Value::Object(o) => number(v).is_some() || o.values().any(has_non_finite),
+        Value::Array(a) => a.iter().any(has_non_finite),
+        _ => false,
+    }
+}
+
+/// `v` as TOML, which holds non-finite numbers (`None` for JSON's null: a key left out).
+fn to_toml(v: &Value) -> Option<toml::Value> {
+    Some(match v {
+        Value::Null => return None,
+        Value::Bool(b) => toml::Value::Boolean(*b),
+        Value::Number(n) => match n.as_i64() {
+            Some(i) => toml::Value::Integer(i),
+            None => toml::Value::Float(n.as_f64()?),
+        },
+        Value::String(t) => toml::Value::String(t.clone()),
+        Value::Array(a) => toml::Value::Array(a.iter().filter_map(to_toml).collect()),
+        Value::Object(o) => match number(v) {
+            Some(x) if !x.is_finite() => toml::Value::Float(x),
+            _ => toml::Value::Table(
+                o.iter().filter_map(|(k, v)| Some((k.clone(), to_toml(v)?))).collect(),
+            ),
+        },
+    })
+}
+
+/// A JSON object of settings from the package, with its own key taken out: `max_memory`
+/// (as the CLI's `--max-memory`: by default, what the system has available), the memory
+/// guard of `map` and `simulate`, as the command line's.
+fn settings(text: &str) -> PyResult<(serde_json::Map<String, Value>, Memory)> {
+    let mut over: serde_json::Map<String, Value> =
+        serde_json::from_str(text).map_err(|e| value_error(format!("settings: {e}")))?;
+    let flag = match over.remove("max_memory") {
+        None | Some(Value::Null) => None,
+        Some(Value::String(t)) => Some(t),
+        Some(v) => Some(v.to_string()),
+    };
+    let memory = Memory::from_flag(flag.as_deref()).map_err(value_error)?;
+    Ok((over, memory))
+}
+
+/// The CLI's defaults with `over` (TOML keys) laid over them; unknown keys are errors, as
+/// in a TOML file (`ValueError` with serde's message naming the key), and every value is
+/// checked as the command line checks it.
+fn config(mut over: serde_json::Map<String, Value>) -> PyResult<MapConfig> {
     // `duration` is every law's run length, as the command line's `--duration` (the TOML
     // key leaves Groundhook its study's 1200 s).
     let mut defaults = MapConfig::default();
-    if let Some(d) = over.as_object_mut().and_then(|o| o.remove("duration")) {
+    let mut non_finite = None;
+    if let Some(d) = over.remove("duration") {
         let seconds =
-            d.as_f64().ok_or_else(|| value_error(format!("`duration` = {d}: a number")))?;
-        defaults.set_every_duration(seconds);
+            number(&d).ok_or_else(|| value_error(format!("`duration` = {d}: a number")))?;
+        if seconds.is_finite() {
+            defaults.set_every_duration(seconds);
+        } else {
+            // JSON cannot hold it: set below, where the checks name it.
+            non_finite = Some(seconds);
+        }
     }
-    let mut base = serde_json::to_value(defaults).map_err(|e| value_error(format!("{e}")))?;
-    if let (Value::Object(b), Value::Object(o)) = (&mut base, over) {
-        for (k, v) in o {
+    let mut base = serde_json::to_value(&defaults).map_err(value_error)?;
+    if let Value::Object(b) = &mut base {
+        for (k, v) in over {
             if let (Some(Value::Object(r)), Value::Object(v)) = (b.get_mut(&k), &v)
                 && k == "road"
             {
@@ -45,7 +116,18 @@ fn config(settings: &str) -> PyResult<MapConfig> {
             b.insert(k, v);
         }
     }
-    serde_json::from_value(base).map_err(|e| value_error(format!("settings: {e}")))
+    let mut cfg: MapConfig = if has_non_finite(&base) {
+        // Through TOML, which holds them, so that the value is checked and named as a
+        // TOML file's or a flag's would be.
+        let table = to_toml(&base).unwrap_or(toml::Value::Table(Default::default()));
+        table.try_into().map_err(|e| value_error(format!("settings: {e}")))?
+    } else {
+        serde_json::from_value(base).map_err(|e| value_error(format!("settings: {e}")))?
+    };
+    if let Some(seconds) = non_finite {
+        cfg.set_every_duration(seconds);
+    }
+    Ok(cfg)
 }
 
 /// Every exact passive objective on `settings`' road (a JSON object with `road`, `ms`,
@@ -56,7 +138,7 @@ fn analytic(
     points: Vec<(f64, f64)>,
     settings: &str,
 ) -> PyResult<HashMap<String, Vec<f64>>> {
-    let cfg = config(settings)?;
+    let cfg = config(self::settings(settings)?.0)?;
     py.detach(|| -> Result<_, SimError> {
         let road = cfg.road_at(0)?;
         let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
@@ -83,8 +165,7 @@ fn simulate(
     points: Vec<(f64, f64)>,
     settings: &str,
 ) -> PyResult<HashMap<String, Vec<f64>>> {
-    let mut raw: serde_json::Map<String, Value> =
-        serde_json::from_str(settings).map_err(|e| value_error(format!("settings: {e}")))?;
+    let (mut raw, memory) = self::settings(settings)?;
     // The command line's `simulate` defaults: the study's settings, as for a map.
     let study = MapConfig::default();
     let mut take = |k: &str, default: Value| raw.remove(k).unwrap_or(default);
@@ -98,9 +179,9 @@ fn simulate(
     let floor = take("floor", json!(study.floor));
     let ceiling = take("ceiling", json!(study.ceiling));
     let alpha = take("alpha", json!(study.alpha));
-    let cfg = config(&Value::Object(raw).to_string())?;
+    let cfg = config(raw)?;
     let num = |field: &str, v: &Value| {
-        v.as_f64().ok_or_else(|| value_error(format!("`{field}` = {v}: a number")))
+        number(v).ok_or_else(|| value_error(format!("`{field}` = {v}: a number")))
     };
     let text = |field: &str, v: &Value| -> PyResult<String> {
         v.as_str().map(String::from).ok_or_else(|| value_error(format!("`{field}` = {v}: text")))
@@ -131,32 +212,40 @@ fn simulate(
         parallelism: Parallelism::Global,
     };
     let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
-    py.detach(|| -> Result<_, SimError> {
-        params.validate()?;
-        for &(k, c) in &points {
-            vehicle.at(k, c).build()?;
-        }
-        let info = ridemap_engine::simulate(vehicle, &points, &params)?;
-        let search = PeakSearch::default();
-        let mut out: HashMap<String, Vec<f64>> = HashMap::new();
-        for p in &info.points {
-            let car = vehicle.at(p.ks, p.cs).build()?;
-            let known = ridemap::exact::Exact::new(control, car, &*params.road, &search)?;
-            for (o, e) in p.estimates.iter() {
-                let Some(e) = e else { continue };
-                out.entry(o.name.to_string()).or_default().push(e.value);
-                out.entry(format!("{}_se", o.name)).or_default().push(e.se);
-                // As the CLI's: the passive car's, and the LQR car's on a physical road;
-                // NaN where a covered value is left out, so that the points stay aligned.
-                if known.covers(o) {
-                    let x = known.value(o).unwrap_or(f64::NAN);
-                    out.entry(format!("{}_exact", o.name)).or_default().push(x);
+    let (out, scheme_bias) = py
+        .detach(|| -> Result<_, SimError> {
+            for &(k, c) in &points {
+                vehicle.at(k, c).build()?;
+            }
+            params.validate()?;
+            memory.check(ridemap_engine::simulate::memory_bytes(points.len(), &params))?;
+            let info = ridemap_engine::simulate(vehicle, &points, &params)?;
+            let search = PeakSearch::default();
+            let mut out: HashMap<String, Vec<f64>> = HashMap::new();
+            for p in &info.points {
+                let car = vehicle.at(p.ks, p.cs).build()?;
+                let known = ridemap::exact::Exact::new(control, car, &*params.road, &search)?;
+                for (o, e) in p.estimates.iter() {
+                    let Some(e) = e else { continue };
+                    out.entry(o.name.to_string()).or_default().push(e.value);
+                    out.entry(format!("{}_se", o.name)).or_default().push(e.se);
+                    // As the CLI's: the passive car's, and the LQR car's on a physical road;
+                    // NaN where a covered value is left out, so that the points stay aligned.
+                    if known.covers(o) {
+                        let x = known.value(o).unwrap_or(f64::NAN);
+                        out.entry(format!("{}_exact", o.name)).or_default().push(x);
+                    }
                 }
             }
-        }
-        Ok(out)
-    })
-    .map_err(value_error)
+            Ok((out, info.scheme_bias))
+        })
+        .map_err(value_error)?;
+    // As the command line's warning on stderr.
+    if let Some(b) = scheme_bias {
+        let text = std::ffi::CString::new(b.to_string()).expect("no NUL in a message");
+        PyErr::warn(py, &py.get_type::<PyRuntimeWarning>(), &text, 1)?;
+    }
+    Ok(out)
 }
 
 /// A response map with `settings` (a JSON object of the CLI's TOML keys): a JSON text of
@@ -166,6 +255,7 @@ fn simulate(
 #[pyfunction]
 fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<f64>>)> {
     use ridemap::map::dataset::{Attr, dataset};
+    let (settings, memory) = self::settings(settings)?;
     let cfg = config(settings)?;
     py.detach(|| -> Result<_, SimError> {
         cfg.validate()?;
@@ -178,6 +268,8 @@ fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<
             ));
         }
         let spec = cfg.to_spec(Parallelism::Global)?;
+        // The command line's guard: a map that would not fit is refused before it starts.
+        memory.check(spec.memory_bytes()?)?;
         let map = dataset(&evaluate(&spec, |_| {}, &|_| {})?)?;
         let mut grids: HashMap<String, Vec<f64>> = HashMap::new();
         let axes: Vec<Value> = map
@@ -236,8 +328,8 @@ fn optimize(
 ) -> PyResult<String> {
     use ridemap::optimum::{START_POINTS, describe, search};
     let law: Control = control.parse().map_err(value_error)?;
-    let has_points =
-        serde_json::from_str::<Value>(settings).ok().is_some_and(|v| v.get("points").is_some());
+    let settings = self::settings(settings)?.0;
+    let has_points = settings.contains_key("points");
     let mut cfg = config(settings)?;
     if !has_points {
         cfg.points = START_POINTS;

@@ -24,10 +24,10 @@ pub struct BoundsArgs {
     pub control: Control,
     /// The design point's stiffness, N/m (with --cs; without both, the law's refined
     /// comfort optimum: rms_h1 on the white road, acc_w_rms on a physical one).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = crate::real("ks", "finite and > 0 (N/m)"), allow_negative_numbers = true)]
     pub ks: Option<f64>,
     /// The design point's damping, N·s/m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = crate::real("cs", "finite and > 0 (N·s/m)"), allow_negative_numbers = true)]
     pub cs: Option<f64>,
     /// Floor factors as LO,HI,N (log-spaced; default 0.0625,1,5: × 2 apart, 0.5 among them).
     #[arg(long)]
@@ -105,9 +105,10 @@ pub fn run(args: &BoundsArgs, parallelism: Parallelism) -> Result<String, SimErr
     let (point, how) = match (args.ks, args.cs) {
         (Some(k), Some(c)) => ((k, c), "the given design point".to_string()),
         (None, None) => {
-            eprintln!(
+            ridemap::say!(
                 "ridemap bounds: finding {}'s {} optimum first (optimize)",
-                args.control, comfort.name
+                args.control,
+                comfort.name
             );
             let r = refine(&RefineSpec::new(spec.clone(), law, comfort, false))?;
             (

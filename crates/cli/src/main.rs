@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand};
 use ridemap::format::sig;
 use ridemap::map::{self, MapConfig, Provenance};
+use ridemap::memory::Memory;
 use ridemap::target::Target;
 use ridemap::units;
 use ridemap_engine::control::{Bounds, Control};
@@ -78,7 +79,7 @@ enum Command {
         points: usize,
         /// Steps per lane, timed after an untimed warm-up of a quarter of them (at most
         /// 250 000).
-        #[arg(long, default_value_t = 1e5)]
+        #[arg(long, value_parser = real("steps", "a whole number in [1, 1e13]"), default_value_t = 1e5)]
         steps: f64,
         /// Integrator: euler or rk4.
         #[arg(long, default_value = "euler")]
@@ -100,19 +101,19 @@ enum Command {
 #[derive(Debug, Args)]
 struct CarArgs {
     /// Suspension stiffness k_s, N/m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("ks", "finite and > 0 (N/m)"), allow_negative_numbers = true)]
     ks: f64,
     /// Suspension damping c_s (nominal for semi-active laws), N·s/m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("cs", "finite and > 0 (N·s/m)"), allow_negative_numbers = true)]
     cs: f64,
     /// Sprung mass M_s, kg.
-    #[arg(long, default_value_t = 250.0, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("ms", "finite and > 0 (kg)"), default_value_t = 250.0, allow_negative_numbers = true)]
     ms: f64,
     /// Unsprung mass M_u, kg.
-    #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("mu", "finite and > 0 (kg)"), default_value_t = 25.0, allow_negative_numbers = true)]
     mu: f64,
     /// Tyre stiffness k_u, N/m.
-    #[arg(long, default_value_t = 1e5, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("kt", "finite and > 0 (N/m)"), default_value_t = 1e5, allow_negative_numbers = true)]
     kt: f64,
 }
 
@@ -139,14 +140,14 @@ struct RoadArgs {
     speed: Option<String>,
     /// Low-frequency cut-off of an ISO 8608 road, cycle/m; 0 for the pure velocity-white
     /// road (default 0.011).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("cutoff", "finite, ≥ 0 and ≤ 1 (cycle/m)"), allow_negative_numbers = true)]
     cutoff: Option<f64>,
     /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("gd0", "finite, > 0 and ≤ 1 (m³)"), allow_negative_numbers = true)]
     gd0: Option<f64>,
     /// Waviness w of an ISO 8608 road, Gd(n) ∝ n^-w: 2 (the standard's, the default), or
     /// 1 … 3.5 for a measured road (a bank of first-order states).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("waviness", "2 (the standard's) or 1 … 3.5"), allow_negative_numbers = true)]
     waviness: Option<f64>,
 }
 
@@ -207,10 +208,10 @@ struct SimulateArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2), default_value_t = STUDY.runs)]
     runs: usize,
     /// Simulated time per run after the burn-in, s.
-    #[arg(long, default_value_t = STUDY.duration, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("duration", "finite and > 0 s"), default_value_t = STUDY.duration, allow_negative_numbers = true)]
     duration: f64,
     /// Time step, s.
-    #[arg(long, default_value_t = STUDY.dt, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("dt", "in (0, 0.1] s"), default_value_t = STUDY.dt, allow_negative_numbers = true)]
     dt: f64,
     /// Integrator: euler (the study's) or rk4.
     #[arg(long, default_value = "euler")]
@@ -223,13 +224,13 @@ struct SimulateArgs {
     #[arg(long, default_value = "auto", allow_negative_numbers = true)]
     burn_in: String,
     /// Semi-active floor, as a factor of c_s.
-    #[arg(long, default_value_t = STUDY.floor, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("floor", "finite and > 0 (a factor of c_s)"), default_value_t = STUDY.floor, allow_negative_numbers = true)]
     floor: f64,
     /// Semi-active ceiling, as a factor of c_s.
-    #[arg(long, default_value_t = STUDY.ceiling, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("ceiling", "finite and ≥ floor (a factor of c_s)"), default_value_t = STUDY.ceiling, allow_negative_numbers = true)]
     ceiling: f64,
     /// The hybrid law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook.
-    #[arg(long, default_value_t = STUDY.alpha, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("alpha", "in [0, 1] (1: Skyhook, 0: Groundhook)"), default_value_t = STUDY.alpha, allow_negative_numbers = true)]
     alpha: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -245,6 +246,42 @@ fn whole(field: &'static str, min: usize) -> impl Fn(&str) -> Result<usize, Stri
     move |s: &str| match s.trim().parse::<usize>() {
         Ok(v) if v >= min => Ok(v),
         _ => Err(format!("`{field}` = {s} is out of range: it must be a whole number ≥ {min}")),
+    }
+}
+
+/// A parser of a number flag that names the flag, the value and its range where the
+/// text is not a number (the range itself is checked with the other settings, which name
+/// it the same way).
+fn real(field: &'static str, range: &'static str) -> impl Fn(&str) -> Result<f64, String> + Clone {
+    move |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("`{field}` = {s} is out of range: it must be a number, {range}"))
+    }
+}
+
+/// As [`real`], for a whole-number flag whose range is checked with the settings.
+fn count(
+    field: &'static str,
+    range: &'static str,
+) -> impl Fn(&str) -> Result<usize, String> + Clone {
+    move |s: &str| {
+        s.trim().parse::<usize>().map_err(|_| {
+            format!("`{field}` = {s} is out of range: it must be a whole number {range}")
+        })
+    }
+}
+
+/// A parser of `--dpi`: a whole number in the figures' range, as a TOML file's `dpi`.
+fn dpi(s: &str) -> Result<u32, String> {
+    let range = ridemap::map::figures::DPI_RANGE;
+    match s.trim().parse::<u32>() {
+        Ok(v) if range.contains(&v) => Ok(v),
+        _ => Err(format!(
+            "`dpi` = {s} is out of range: must be in [{}, {}] dots per inch",
+            range.start(),
+            range.end()
+        )),
     }
 }
 
@@ -329,13 +366,13 @@ struct MapArgs {
     #[arg(long, allow_negative_numbers = true, value_parser = whole("runs", 2))]
     runs: Option<usize>,
     /// Simulated time per run, s, for every law (default 600; Groundhook 1200).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("duration", "finite and > 0 s"), allow_negative_numbers = true)]
     duration: Option<f64>,
     /// One law's simulated time per run, LAW=SECONDS (repeatable, or comma-separated).
     #[arg(long, value_delimiter = ',')]
     law_duration: Vec<String>,
     /// Groundhook's simulated time per run, s (the same as --law-duration groundhook=S).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("groundhook_duration", "finite and > 0 s"), allow_negative_numbers = true)]
     groundhook_duration: Option<f64>,
     /// Comma-separated laws (default: the study's passive, skyhook, groundhook; `map --help` lists every law).
     #[arg(long, value_delimiter = ',')]
@@ -352,10 +389,10 @@ struct MapArgs {
     #[arg(long)]
     precision: Option<String>,
     /// With --precision: runs of every cell before its first check (default 5, ≥ 3).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = count("min_runs", "in [3, 10000]"), allow_negative_numbers = true)]
     min_runs: Option<usize>,
     /// With --precision: the most runs a cell takes (default 64).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = count("max_runs", "in [min_runs, 10000]"), allow_negative_numbers = true)]
     max_runs: Option<usize>,
     /// With --precision: the objectives it applies to, study (comfort and road holding:
     /// rms_h1 and roadhold, the study's f1 and f2, or acc_w_rms and tyre_load_rms on a
@@ -372,26 +409,26 @@ struct MapArgs {
     speed: Option<Vec<String>>,
     /// Low-frequency cut-off of an ISO 8608 road, cycle/m; 0 for the pure velocity-white
     /// road (default 0.011).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("cutoff", "finite, ≥ 0 and ≤ 1 (cycle/m)"), allow_negative_numbers = true)]
     cutoff: Option<f64>,
     /// Gd(n0) of the road iso8608 (a measured road), m³ at n0 = 0.1 cycle/m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("gd0", "finite, > 0 and ≤ 1 (m³)"), allow_negative_numbers = true)]
     gd0: Option<f64>,
     /// Waviness w of an ISO 8608 road, Gd(n) ∝ n^-w: 2 (the standard's, the default), or
     /// 1 … 3.5 for a measured road (a bank of first-order states).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("waviness", "2 (the standard's) or 1 … 3.5"), allow_negative_numbers = true)]
     waviness: Option<f64>,
     /// The hybrid law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook (default 0.5).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("alpha", "in [0, 1] (1: Skyhook, 0: Groundhook)"), allow_negative_numbers = true)]
     alpha: Option<f64>,
     /// Most static deflection M_s g / k_s, m: constrained optima beside the others.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("max_sag", "finite and > 0 m"), allow_negative_numbers = true)]
     max_sag: Option<f64>,
     /// Working space, m: 3 × travel_rms must fit it (constrained optima).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("max_travel", "finite and > 0 m"), allow_negative_numbers = true)]
     max_travel: Option<f64>,
     /// Most Gaussian probability that the tyre lifts off (constrained optima).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, value_parser = real("max_lift_off", "a probability in (0, 1)"), allow_negative_numbers = true)]
     max_lift_off: Option<f64>,
     /// Also refine each law's optimum of each minimised objective by simulation:
     /// Nelder–Mead over (ln k_s, ln c_s) from the best cell on the map's roads, then 4 ×
@@ -404,14 +441,16 @@ struct MapArgs {
     out: Option<String>,
     /// The PNG figures' resolution, dots per inch, in [50, 600] (default 100: a top view
     /// 9 × 7 in, 900 × 700 pixels; 300 for print). The SVGs are the same at any.
-    #[arg(long)]
+    #[arg(long, value_parser = dpi)]
     dpi: Option<u32>,
-    /// Replace an existing output directory.
+    /// Replace an existing output directory: only an untouched ridemap output (what its
+    /// files.json lists, unchanged, and nothing else); any other file in it is refused.
     #[arg(long)]
     force: bool,
-    /// Continue a run into the same --out that was killed: the work units it finished are
-    /// kept (in its staging directory) and only the rest computed; the output is the same
-    /// bits as one uninterrupted run.
+    /// Continue a run into the same --out that was killed or failed (a full disk): the work
+    /// units it finished are kept (in its staging directory) and only the rest computed;
+    /// the output is the same bits as one uninterrupted run. A damaged checkpoint (failing
+    /// its checksum) is computed again; checkpoints of other settings are refused.
     #[arg(long)]
     resume: bool,
     /// Compute only shard I of N of the work units (I from 0; `auto/N` reads I from
@@ -425,10 +464,12 @@ struct MergeArgs {
     /// The shards' output directories (every shard of one split, once each).
     #[arg(required = true)]
     shards: Vec<std::path::PathBuf>,
-    /// Output directory of the merged map.
+    /// Output directory of the merged map (apart from the shards: not one, in one, or
+    /// holding one).
     #[arg(long)]
     out: String,
-    /// Replace an existing output directory.
+    /// Replace an existing output directory: only an untouched ridemap output (what its
+    /// files.json lists, unchanged, and nothing else).
     #[arg(long)]
     force: bool,
 }
@@ -457,7 +498,7 @@ fn main() -> ExitCode {
     match result {
         Ok(text) => emit(&text),
         Err(e) => {
-            eprintln!("error: {e}");
+            ridemap::say!("error: {}", ridemap::say::readable(&e.to_string()));
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
@@ -472,7 +513,7 @@ fn emit(text: &str) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: could not write the output to stdout: {e}");
+            ridemap::say!("error: could not write the output to stdout: {e}");
             ExitCode::FAILURE
         }
     }
@@ -592,7 +633,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     let target = ridemap::target::Target::prepare(&out, args.force, args.resume)?;
     let laws: Vec<String> =
         spec.laws.iter().map(|r| format!("{} ({} s per run)", r.law, r.duration)).collect();
-    eprintln!(
+    ridemap::say!(
         "ridemap map: {} × {} cells, {} runs, {}, {} at dt = {} s",
         cfg.points,
         cfg.points,
@@ -612,7 +653,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
             None => plan.units(),
         };
         let done: Vec<UnitResult> = if args.resume {
-            units::load(&target.units(), &plan)
+            resumed(&target.units(), &plan)?
                 .into_iter()
                 .filter(|u| wanted.contains(&u.id))
                 .collect()
@@ -622,21 +663,28 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
         let todo: Vec<UnitId> =
             wanted.iter().filter(|id| !done.iter().any(|d| d.id == **id)).copied().collect();
         if args.resume {
-            eprintln!(
-                "ridemap map: resuming, {} of {} work units already done",
+            ridemap::say!(
+                "ridemap map: resuming, {} of {} work units already done{}",
                 done.len(),
-                wanted.len()
+                wanted.len(),
+                if done.is_empty() {
+                    " (no usable checkpoints of an earlier run: starting afresh)"
+                } else {
+                    ""
+                }
             );
         }
         bar.set_length(plan.lane_steps(&todo));
         let (dir, failed) = (target.units(), std::sync::Mutex::new(None));
-        let results = plan.run_units(&todo, &|n| bar.inc(n), &|u| {
-            if let Err(e) = units::save(&dir, fingerprint, u) {
-                failed.lock().expect("not poisoned").get_or_insert(e);
-            }
-        })?;
+        let results = plan
+            .run_units(&todo, &|n| bar.inc(n), &|u| {
+                if let Err(e) = units::save(&dir, fingerprint, u) {
+                    failed.lock().expect("not poisoned").get_or_insert(e);
+                }
+            })
+            .map_err(|e| kept(e, &dir))?;
         if let Some(e) = failed.into_inner().expect("not poisoned") {
-            return Err(e);
+            return Err(kept(e, &dir));
         }
         Ok((plan, done, results, wanted))
     });
@@ -644,16 +692,18 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     let (plan, mut done, results, wanted) = computed??;
     done.extend(results);
     let provenance = started.with_fingerprint(plan.fingerprint());
+    let units_dir = target.units();
     if let Some((index, count)) = shard {
-        return write_shard(target, &cfg, &plan, index, count, &wanted, &provenance);
+        return write_shard(target, &cfg, &plan, index, count, &wanted, &provenance)
+            .map_err(|e| kept(e, &units_dir));
     }
     let result = spec.parallelism.install(|| plan.assemble(done, t0.elapsed().as_secs_f64()))??;
     for m in &result.maps {
         if let Some(t) = &m.transient {
-            eprintln!("warning: {}: {}", m.control, transient_text(t, m.duration));
+            ridemap::say!("warning: {}: {}", m.control, transient_text(t, m.duration));
         }
     }
-    let files = map::write(&result, &cfg, &provenance, target)?;
+    let files = map::write(&result, &cfg, &provenance, target).map_err(|e| kept(e, &units_dir))?;
     let mut text =
         format!("wrote {} files to {} in {:.1} s:\n", files.len(), out.display(), result.seconds);
     for f in files {
@@ -693,7 +743,7 @@ fn run_sweep(
     let mut maps = Vec::with_capacity(specs.len());
     let mut files = Vec::new();
     for (spec, (mps, label)) in specs.iter().zip(&speeds) {
-        eprintln!(
+        ridemap::say!(
             "ridemap map: {} at {label} ({} m/s): {} × {} cells, {} runs, {}",
             spec.road.name(),
             sig(*mps, 4),
@@ -721,7 +771,11 @@ fn run_sweep(
         let (result, provenance) = result?;
         for m in &result.maps {
             if let Some(tr) = &m.transient {
-                eprintln!("warning: {label}: {}: {}", m.control, transient_text(tr, m.duration));
+                ridemap::say!(
+                    "warning: {label}: {}: {}",
+                    m.control,
+                    transient_text(tr, m.duration)
+                );
             }
         }
         let dir = format!("speed-{}", label.replace(['/', '.'], "_"));
@@ -806,6 +860,7 @@ fn merge(args: &MergeArgs, parallelism: Parallelism) -> Result<String, SimError>
     cfg.out = args.out.clone();
     let spec = cfg.to_spec(parallelism)?;
     let out = std::path::PathBuf::from(&args.out);
+    apart_from_shards(&out, &shards)?;
     let target = Target::prepare(&out, args.force, false)?;
     let t0 = std::time::Instant::now();
     let result = spec.parallelism.install(|| {
@@ -817,14 +872,148 @@ fn merge(args: &MergeArgs, parallelism: Parallelism) -> Result<String, SimError>
                 "a shard made by this version of ridemap (its fingerprint differs)",
             ));
         }
-        let all: Vec<UnitResult> =
-            shards.iter().flat_map(|s| units::load(&s.dir.join("units"), &plan)).collect();
+        let mut all: Vec<UnitResult> = Vec::new();
+        for s in &shards {
+            all.extend(shard_units_checked(s, &plan)?);
+        }
         let provenance = Provenance::now(&spec).with_fingerprint(plan.fingerprint());
         plan.assemble(all, t0.elapsed().as_secs_f64()).map(|r| (r, provenance))
     })?;
     let (result, provenance) = result?;
     let files = map::write(&result, &cfg, &provenance, target)?;
     Ok(format!("merged {n} shards into {} files in {}\n", files.len(), out.display()))
+}
+
+/// The checkpoints a `--resume` continues from: the sound ones of `plan` in `dir`. A damaged
+/// one (changed, cut short) is named, removed and computed again, as if the kill had come
+/// before it; checkpoints of another configuration are refused (the run that was stopped
+/// had other settings: resuming with these would silently throw its work away).
+fn resumed(dir: &std::path::Path, plan: &MapPlan) -> Result<Vec<UnitResult>, SimError> {
+    let stored = units::load(dir, plan);
+    if let Some(first) = stored.foreign.first() {
+        return Err(SimError::Unusable {
+            field: "resume".into(),
+            value: dir.display().to_string(),
+            reason: format!(
+                "its checkpoints must be of this run's configuration, but {} of them ({} \
+                 among them) are of another configuration: the run that was stopped had other \
+                 settings. Rerun with those to continue it, or without --resume to start \
+                 afresh (which discards them)",
+                stored.foreign.len(),
+                first.file_name().unwrap_or_default().to_string_lossy()
+            ),
+        });
+    }
+    for (file, why) in &stored.damaged {
+        ridemap::say!(
+            "warning: checkpoint {} is damaged ({why}): it is discarded and its work unit \
+             computed again",
+            file.display()
+        );
+        let _ = std::fs::remove_file(file);
+    }
+    Ok(stored.units)
+}
+
+/// `e`, saying that the checkpoints in `dir` are kept for `--resume` (a run that fails
+/// after some work, for want of space say, keeps them: see `Target`'s drop).
+fn kept(e: SimError, dir: &std::path::Path) -> SimError {
+    let n = std::fs::read_dir(dir).map_or(0, |d| {
+        d.filter(|e| e.as_ref().is_ok_and(|e| e.path().extension().is_some_and(|x| x == "json")))
+            .count()
+    });
+    if n == 0 {
+        return e;
+    }
+    let (units, are) = if n == 1 { ("work unit", "is") } else { ("work units", "are") };
+    let note = format!(
+        "the {n} {units} finished {are} kept in {}: once the cause is fixed, the same command \
+         with --resume continues from them",
+        dir.display()
+    );
+    match e {
+        SimError::Io(what) => SimError::Io(format!("{what}; {note}")),
+        SimError::Unusable { field, value, reason } => {
+            SimError::Unusable { field, value, reason: format!("{reason}; {note}") }
+        }
+        e => e,
+    }
+}
+
+/// `merge`'s output must be apart from its inputs: not a shard, inside one or holding one
+/// (compared as real paths, however they are spelled), so a merge never replaces a shard.
+fn apart_from_shards(out: &std::path::Path, shards: &[units::Shard]) -> Result<(), SimError> {
+    // The real path of `out`, which need not exist: its longest existing ancestor's, and
+    // the rest as given.
+    let mut real = std::path::absolute(out).unwrap_or_else(|_| out.to_path_buf());
+    let mut rest = Vec::new();
+    while !real.exists() {
+        let (Some(name), Some(parent)) = (real.file_name(), real.parent()) else { break };
+        rest.push(name.to_os_string());
+        real = parent.to_path_buf();
+    }
+    let mut real = real.canonicalize().unwrap_or(real);
+    real.extend(rest.iter().rev());
+    for s in shards {
+        let Ok(shard) = s.dir.canonicalize() else { continue };
+        let how = if real == shard {
+            "is"
+        } else if real.starts_with(&shard) {
+            "is inside"
+        } else if shard.starts_with(&real) {
+            "holds"
+        } else {
+            continue;
+        };
+        return Err(SimError::Unusable {
+            field: "out".into(),
+            value: out.display().to_string(),
+            reason: format!(
+                "it must be a directory apart from the shards merged (it {how} shard {}, \
+                 and a merge must not change its inputs)",
+                s.dir.display()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The work units of shard `s`, each it should hold present and sound; or a refusal naming
+/// the shard and the file (a unit changed, cut short, missing or of another configuration).
+fn shard_units_checked(s: &units::Shard, plan: &MapPlan) -> Result<Vec<UnitResult>, SimError> {
+    let dir = s.dir.join("units");
+    let refuse = |what: String| SimError::Unusable {
+        field: "shard".into(),
+        value: s.dir.display().to_string(),
+        reason: format!(
+            "its work units must be sound, and {what}; remove the shard's directory and run \
+             it again (map --shard {}/{} with its settings)",
+            s.index, s.count
+        ),
+    };
+    let mut stored = units::load(&dir, plan);
+    if let Some((file, why)) = stored.damaged.first() {
+        return Err(refuse(format!("{} is damaged ({why})", file.display())));
+    }
+    if let Some(file) = stored.foreign.first() {
+        return Err(refuse(format!("{} is a unit of another configuration", file.display())));
+    }
+    let want = units::shard_units(plan, s.index, s.count);
+    let missing: Vec<&UnitId> =
+        want.iter().filter(|id| !stored.units.iter().any(|u| u.id == **id)).collect();
+    if let Some(first) = missing.first() {
+        let more = if missing.len() > 1 {
+            format!(" (and {} more of its {})", missing.len() - 1, want.len())
+        } else {
+            String::new()
+        };
+        return Err(refuse(format!(
+            "{} is missing{more}",
+            dir.join(units::file_name(**first)).display()
+        )));
+    }
+    stored.units.retain(|u| want.contains(&u.id));
+    Ok(stored.units)
 }
 
 /// `--shard I/N`: shard `I` (from 0) of `N`; `auto/N` takes `I` from Slurm's
@@ -869,9 +1058,6 @@ fn write_shard(
     let product = target.product();
     let io =
         |e: std::io::Error| SimError::Io(format!("could not write {}: {e}", product.display()));
-    std::fs::rename(target.units(), product.join("units"))
-        .or_else(|_| std::fs::create_dir_all(product.join("units")))
-        .map_err(io)?;
     // Without its output directory, which differs from shard to shard.
     let config = serde_json::to_value(MapConfig { out: String::new(), ..cfg.clone() })
         .expect("JSON of plain data");
@@ -884,6 +1070,10 @@ fn write_shard(
         "provenance": provenance.json(),
     });
     std::fs::write(product.join("manifest.json"), json_text(&manifest)).map_err(io)?;
+    // The units last (should the commit fail, the target puts them back for --resume).
+    std::fs::rename(target.units(), product.join(ridemap::target::UNITS))
+        .or_else(|_| std::fs::create_dir_all(product.join(ridemap::target::UNITS)))
+        .map_err(io)?;
     let out = target.path().to_path_buf();
     target.commit()?;
     Ok(format!(
@@ -1061,7 +1251,10 @@ fn simulate(
     let info =
         ridemap_engine::simulate(args.car.vehicle(), &[(args.car.ks, args.car.cs)], &params)?;
     if let Some(t) = info.transient {
-        eprintln!("warning: {}", transient_text(&t, args.duration));
+        ridemap::say!("warning: {}", transient_text(&t, args.duration));
+    }
+    if let Some(b) = info.scheme_bias {
+        ridemap::say!("warning: {b}");
     }
     let p = &info.points[0];
     let search = PeakSearch::default();
@@ -1113,75 +1306,6 @@ fn simulate(
     }
     text.push_str(&output::table(&["quantity", "estimate", "± se", "exact", "unit"], &rows));
     Ok(text)
-}
-
-/// How much memory a command may use.
-#[derive(Debug, Clone, Copy)]
-struct Memory {
-    /// Bytes, and whether the user set them.
-    limit: Option<(f64, bool)>,
-}
-
-impl Memory {
-    /// `--max-memory`, else the system's available memory (Linux's `MemAvailable`), else
-    /// no limit.
-    fn from_flag(flag: Option<&str>) -> Result<Self, SimError> {
-        if let Some(text) = flag {
-            let t = text.trim().trim_end_matches(['B', 'b']);
-            let (num, scale) = match t.char_indices().last() {
-                Some((i, c)) if c.is_ascii_alphabetic() => {
-                    let scale = match c.to_ascii_uppercase() {
-                        'K' => 1024f64,
-                        'M' => 1024f64.powi(2),
-                        'G' => 1024f64.powi(3),
-                        'T' => 1024f64.powi(4),
-                        _ => 0.0,
-                    };
-                    (&t[..i], scale)
-                }
-                _ => (t, 1.0),
-            };
-            return match num.trim().parse::<f64>() {
-                Ok(v) if v > 0.0 && v.is_finite() && scale > 0.0 => {
-                    Ok(Self { limit: Some((v * scale, true)) })
-                }
-                _ => Err(invalid(
-                    "max-memory",
-                    text,
-                    "a size such as 4G, 512M or 100000000 (bytes), > 0",
-                )),
-            };
-        }
-        let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
-            m.lines()
-                .find(|l| l.starts_with("MemAvailable:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<f64>().ok())
-                .map(|kb| kb * 1024.0)
-        });
-        Ok(Self { limit: available.map(|b| (b, false)) })
-    }
-
-    /// Refuses a run estimated to need more than the limit.
-    fn check(self, need: f64) -> Result<(), SimError> {
-        match self.limit {
-            Some((limit, set)) if need > limit => Err(invalid(
-                "memory",
-                format!("{:.3} GB", need / 1e9),
-                format!(
-                    "the run is estimated to need that, and at most {:.3} GB may be used ({}); \
-                     fewer runs or cells, or shorter runs, need less",
-                    limit / 1e9,
-                    if set {
-                        "--max-memory"
-                    } else {
-                        "what the system has available; --max-memory sets another limit"
-                    }
-                ),
-            )),
-            _ => Ok(()),
-        }
-    }
 }
 
 /// What a start-up transient does to the estimates, for a warning.

@@ -3,8 +3,12 @@
 //!
 //! A unit is one JSON file, `r<run>-b<batch>.json`, written to a temporary name and renamed,
 //! so a file that exists is complete. Every number is stored as the bits of its `f64`
-//! (`u64`), so a unit read back is the unit computed, bit for bit; the plan's fingerprint
-//! in each file keeps units of another configuration out.
+//! (`u64`), so a unit read back is the unit computed, bit for bit. Each file carries the
+//! plan's fingerprint, which tells units of another configuration, and a checksum (FNV-1a
+//! 64 of the compact JSON text of everything else in it, keys sorted, fingerprint
+//! included), which tells a file changed or cut short: [`load`] sorts a directory's files
+//! into the sound units, the damaged files and those of another configuration, and the
+//! callers decide (`--resume` recomputes a damaged one, `merge` refuses it).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -15,6 +19,8 @@ use ridemap_engine::objectives::{ObjectiveSet, PerObjective, for_road};
 use ridemap_engine::{ObjectiveEstimate, SimError, invalid};
 use serde_json::{Value, json};
 
+use crate::target::{FNV_START, fnv1a};
+
 fn bits(v: f64) -> Value {
     json!(v.to_bits())
 }
@@ -23,8 +29,36 @@ fn float(v: &Value) -> Option<f64> {
     v.as_u64().map(f64::from_bits)
 }
 
-fn file_name(id: UnitId) -> String {
+/// The file name of work unit `id` in a units directory.
+pub fn file_name(id: UnitId) -> String {
     format!("r{}-b{}.json", id.run, id.batch)
+}
+
+/// The checksum of a unit's JSON (without its `checksum`): FNV-1a 64 of its compact text
+/// (serde_json's maps keep their keys sorted, so the text of a value read back is the text
+/// written).
+fn checksum(body: &Value) -> String {
+    let text = serde_json::to_string(body).expect("JSON of plain data");
+    format!("{:016x}", fnv1a(FNV_START, text.as_bytes()))
+}
+
+/// `body` with its checksum.
+fn seal(mut body: Value) -> Value {
+    let sum = checksum(&body);
+    body["checksum"] = json!(sum);
+    body
+}
+
+/// The body of a sealed unit, if its checksum matches; or why not.
+fn open(mut v: Value) -> Result<Value, String> {
+    let Some(map) = v.as_object_mut() else { return Err("not a JSON object".into()) };
+    let Some(Value::String(sum)) = map.remove("checksum") else {
+        return Err("it has no checksum".into());
+    };
+    if checksum(&v) != sum {
+        return Err("its checksum does not match its contents: it was changed".into());
+    }
+    Ok(v)
 }
 
 /// The unit as JSON, with the plan's fingerprint.
@@ -115,31 +149,75 @@ pub fn save(dir: &Path, fingerprint: u64, unit: &UnitResult) -> Result<(), SimEr
         .map_err(|e| SimError::Io(format!("could not create {}: {e}", dir.display())))?;
     let name = file_name(unit.id);
     let tmp = dir.join(format!(".{name}.tmp"));
-    let text = serde_json::to_string(&to_json(fingerprint, unit)).expect("JSON of plain data");
-    fs::write(&tmp, text)
-        .and_then(|()| fs::rename(&tmp, dir.join(&name)))
-        .map_err(|e| SimError::Io(format!("could not write {}: {e}", dir.join(&name).display())))
+    let text =
+        serde_json::to_string(&seal(to_json(fingerprint, unit))).expect("JSON of plain data");
+    fs::write(&tmp, text).and_then(|()| fs::rename(&tmp, dir.join(&name))).map_err(|e| {
+        // A file cut short (a full disk) is not left to fill it further.
+        let _ = fs::remove_file(&tmp);
+        SimError::Io(format!("could not write {}: {e}", dir.join(&name).display()))
+    })
 }
 
-/// Every unit of `plan` stored in `dir` (files of another configuration are ignored).
-pub fn load(dir: &Path, plan: &MapPlan) -> Vec<UnitResult> {
+/// What a directory of units holds for a plan.
+#[derive(Debug, Default)]
+pub struct Stored {
+    /// The sound units of the plan, by id, each once.
+    pub units: Vec<UnitResult>,
+    /// Files that are not a sound unit of the plan (changed, cut short, not a unit, or
+    /// named for another unit), each with why, sorted.
+    pub damaged: Vec<(PathBuf, String)>,
+    /// Sound units of another configuration (another fingerprint), sorted.
+    pub foreign: Vec<PathBuf>,
+}
+
+/// Every `.json` file in `dir` (none if it does not exist), sorted into the units of
+/// `plan`, damaged files and units of another configuration.
+pub fn load(dir: &Path, plan: &MapPlan) -> Stored {
     let fingerprint = plan.fingerprint();
     let set = for_road(&*plan.spec().road);
     let wanted = plan.units();
-    let Ok(entries) = fs::read_dir(dir) else { return Vec::new() };
-    let mut out: Vec<UnitResult> = entries
-        .filter_map(|e| {
-            let path = e.ok()?.path();
-            if path.extension()? != "json" {
-                return None;
-            }
-            let v: Value = serde_json::from_str(&fs::read_to_string(path).ok()?).ok()?;
-            from_json(fingerprint, set, &v).filter(|u| wanted.contains(&u.id))
-        })
+    let mut stored = Stored::default();
+    let Ok(entries) = fs::read_dir(dir) else { return stored };
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| Some(e.ok()?.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
-    out.sort_by_key(|u| u.id);
-    out.dedup_by_key(|u| u.id);
-    out
+    paths.sort();
+    for path in paths {
+        let read = fs::read_to_string(&path)
+            .map_err(|e| format!("it cannot be read: {e}"))
+            .and_then(|text| {
+                serde_json::from_str::<Value>(&text)
+                    .map_err(|e| format!("it is not whole JSON ({e}): it was cut short or changed"))
+            })
+            .and_then(open);
+        let body = match read {
+            Ok(body) => body,
+            Err(why) => {
+                stored.damaged.push((path, why));
+                continue;
+            }
+        };
+        if body["fingerprint"].as_str() != Some(format!("{fingerprint:016x}").as_str()) {
+            stored.foreign.push(path);
+            continue;
+        }
+        let unit = from_json(fingerprint, set, &body).filter(|u| wanted.contains(&u.id));
+        let Some(unit) = unit else {
+            stored.damaged.push((path, "it is not a work unit of this map".into()));
+            continue;
+        };
+        let named = path.file_name().is_some_and(|n| n.to_string_lossy() == file_name(unit.id));
+        if !named {
+            let why = format!("it holds work unit {}, not its name's", file_name(unit.id));
+            stored.damaged.push((path, why));
+            continue;
+        }
+        stored.units.push(unit);
+    }
+    stored.units.sort_by_key(|u| u.id);
+    stored.units.dedup_by_key(|u| u.id);
+    stored
 }
 
 /// What a shard's directory holds besides its units: the configuration it ran, its place in
@@ -257,10 +335,50 @@ mod tests {
                 cells,
                 timing: Timing { simulate_s: 1.5, decimate_s: 0.25, spectral_s: 0.125 },
             };
-            let v = to_json(42, &unit);
+            let v = seal(to_json(42, &unit));
             let back: Value = serde_json::from_str(&serde_json::to_string(&v).unwrap()).unwrap();
-            assert_eq!(from_json(42, set, &back), Some(unit));
-            assert_eq!(from_json(43, set, &back), None);
+            let body = open(back).unwrap();
+            assert_eq!(from_json(42, set, &body), Some(unit));
+            assert_eq!(from_json(43, set, &body), None);
         }
+    }
+
+    /// A file with any one digit changed, or its checksum removed, does not open; the text
+    /// as written does, pretty-printed or compact.
+    #[test]
+    fn a_changed_unit_fails_its_checksum() {
+        let unit = UnitResult {
+            id: UnitId { run: 0, batch: 1 },
+            cells: vec![CellEstimate {
+                ks: 1e4,
+                cs: 1e3,
+                objectives: PerObjective::from_fn(&STUDY, |o| ObjectiveEstimate {
+                    value: o.name.len() as f64,
+                    se: 0.5,
+                    per_run: vec![1.0, 2.0],
+                }),
+                coherence: None,
+            }],
+            timing: Timing::default(),
+        };
+        let text = serde_json::to_string(&seal(to_json(7, &unit))).unwrap();
+        let parse = |t: &str| open(serde_json::from_str(t).unwrap());
+        assert!(parse(&text).is_ok());
+        let pretty = serde_json::to_string_pretty(&serde_json::from_str::<Value>(&text).unwrap());
+        assert!(parse(&pretty.unwrap()).is_ok());
+        let mut changed = 0;
+        for (i, c) in text.char_indices().filter(|(_, c)| c.is_ascii_digit()) {
+            let other = char::from(b'0' + (c as u8 - b'0' + 1) % 10);
+            let t = format!("{}{other}{}", &text[..i], &text[i + 1..]);
+            // A change that breaks the JSON (a leading zero) is caught by the parser.
+            if let Ok(v) = serde_json::from_str::<Value>(&t) {
+                assert!(open(v).is_err(), "digit {i} changed unnoticed");
+                changed += 1;
+            }
+        }
+        assert!(changed > 100, "{changed} changes tried");
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        v.as_object_mut().unwrap().remove("checksum");
+        assert!(open(v).is_err());
     }
 }

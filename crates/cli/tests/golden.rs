@@ -4,6 +4,13 @@
 //! last column, `constrained`, appended to the golden files as `false`); and its results
 //! do not depend on the thread count.
 //!
+//! Except the passive car's exact peaks (`roadhold_exact`, `roadhold_hz_exact`,
+//! `peak_hz_exact`): issue 24's peak search refines every local maximum from samples that
+//! follow the car's modes, so it lands on the same maxima by other last steps. Their
+//! values agree to rounding (1e-13 relative: at a maximum the value is second-order in the
+//! location) and their frequencies to 1e-6 relative (a broad peak's location is fixed only
+//! to about the square root of rounding over its curvature).
+//!
 //! The numbers are the fused-multiply-add path's (AVX2 + FMA or AVX-512, which agree bit
 //! for bit); on a CPU without FMA the kernel rounds differently (by a tested bound), so
 //! there the comparison is skipped.
@@ -31,8 +38,50 @@ fn scratch(name: &str) -> PathBuf {
 
 mod common;
 
+/// The exact peak columns and their relative tolerances (see the module docs).
+const PEAKS: [(&str, f64); 3] =
+    [("roadhold_exact", 1e-13), ("roadhold_hz_exact", 1e-6), ("peak_hz_exact", 1e-6)];
+
+fn close(name: &str, tol: f64, want: f64, got: f64) {
+    assert!((got - want).abs() <= tol * want.abs(), "{name}: {got} vs {want}");
+}
+
+/// As `common::same_values`, but the exact peaks within [`PEAKS`]' tolerances.
 fn assert_same_values(want: &Path, got: &Path) {
-    common::same_values(want, got);
+    let peak_npy = |f: &str| PEAKS.iter().find(|(n, _)| f == format!("npy/passive_{n}.npy"));
+    let mut files: Vec<String> = std::fs::read_dir(want.join("npy"))
+        .unwrap()
+        .map(|e| format!("npy/{}", e.unwrap().file_name().to_string_lossy()))
+        .collect();
+    files.sort();
+    for f in files.iter().chain(&["optimum.csv".to_string()]) {
+        let (x, y) = (std::fs::read(want.join(f)).unwrap(), std::fs::read(got.join(f)).unwrap());
+        if let Some(&(name, tol)) = peak_npy(f) {
+            let read =
+                |b: &[u8]| -> Vec<f64> { npyz::NpyFile::new(b).unwrap().into_vec().unwrap() };
+            let (a, b) = (read(&x), read(&y));
+            assert_eq!(a.len(), b.len(), "{f}");
+            a.iter().zip(&b).for_each(|(&a, &b)| close(name, tol, a, b));
+        } else {
+            assert!(x == y, "{f} of {} differs from {}", got.display(), want.display());
+        }
+    }
+    let (a, b) = (
+        std::fs::read_to_string(want.join("map.csv")).unwrap(),
+        std::fs::read_to_string(got.join("map.csv")).unwrap(),
+    );
+    let header: Vec<&str> = a.lines().next().unwrap().split(',').collect();
+    assert_eq!(a.lines().count(), b.lines().count(), "map.csv's rows");
+    for (x, y) in a.lines().zip(b.lines()) {
+        for ((name, u), v) in header.iter().zip(x.split(',')).zip(y.split(',')) {
+            match PEAKS.iter().find(|(n, _)| n == name) {
+                Some(&(_, tol)) if u != v => {
+                    close(name, tol, u.parse().unwrap(), v.parse().unwrap())
+                }
+                _ => assert_eq!(u, v, "map.csv's {name}"),
+            }
+        }
+    }
 }
 
 fn map_into(dir: &Path, args: &[&str]) {
@@ -102,7 +151,7 @@ fn threads_do_not_change_the_bits() {
     let (one, two) = (scratch("t1"), scratch("t2"));
     map_into(&one, &[&["--threads", "1"][..], &args].concat());
     map_into(&two, &[&["--threads", "2"][..], &args].concat());
-    assert_same_values(&one, &two);
+    common::same_values(&one, &two);
     let manifest = |d: &Path| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap()
     };

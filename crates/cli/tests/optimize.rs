@@ -202,6 +202,28 @@ fn a_map_writes_refined_optima_and_pareto_fronts() {
     }
     let exact: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == "true").collect();
     assert!(exact.len() > 3);
+    // Exact points say so with standard errors 0; simulated ones carry theirs.
+    for r in &rows {
+        let se = [r[6], r[8]].map(|s| s.parse::<f64>().unwrap());
+        assert!(
+            if r[1] == "true" { se == [0.0, 0.0] } else { se[0] > 0.0 && se[1] > 0.0 },
+            "{r:?}"
+        );
+    }
+    // The front's ends are refined.csv's exact optima (rms_h1 first, roadhold last).
+    let optimum = |o: &str| {
+        let row: Vec<&str> = refined
+            .lines()
+            .find(|l| l.starts_with(&format!("passive,{o},false,true,")))
+            .unwrap()
+            .split(',')
+            .collect();
+        [row[4], row[5], row[6]].map(|s| s.parse::<f64>().unwrap())
+    };
+    let v = |r: &[&str], i: usize| r[i].parse::<f64>().unwrap();
+    let (first, last) = (exact[0], exact[exact.len() - 1]);
+    assert_eq!([v(first, 3), v(first, 4), v(first, 5)], optimum("rms_h1"));
+    assert_eq!([v(last, 3), v(last, 4), v(last, 7)], optimum("roadhold"));
     for r in exact.iter().step_by(exact.len() / 3) {
         let a = json(&d, &["analytic", "--ks", r[3], "--cs", r[4], "--json"]);
         let v = |s: &str| s.parse::<f64>().unwrap();

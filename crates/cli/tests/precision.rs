@@ -7,8 +7,8 @@ use common::{assert_refused, ridemap_in, scratch};
 
 /// A 3 × 3 precision map: map.csv carries `runs`, `duration` and every objective's `_hw`,
 /// each targeted half-width within 20 % of its value (or the cell took the most runs),
-/// the half-width Stein's (`t₀.₉₇₅,₄ · se` where a cell stopped at five runs); the
-/// simulated-time figure and
+/// the half-width Stein's (`t₀.₉₇₅,₄ · se` where a cell stopped at five runs; the passive
+/// car's `rms_h1` and `roadhold` add their computed bias); the simulated-time figure and
 /// the summary line exist; bad settings exit 2 naming the field and leave nothing.
 #[test]
 fn a_precision_map_reports_its_runs_and_half_widths() {
@@ -36,9 +36,14 @@ fn a_precision_map_reports_its_runs_and_half_widths() {
         assert!(v("duration") <= if r[0] == "groundhook" { 1200.0 } else { 600.0 });
         // Stein's half-width t₀.₉₇₅,₄ s₀ / √n from the first five runs: where a cell stopped
         // at five, t₄ · se.
+        // The passive car's spectral half-widths add the computed bias of its Welch
+        // estimates (issue 24), so they are at least Stein's.
         for o in ["rms_h1", "roadhold", "ms_disp", "ms_acc"] {
             let (hw, se) = (v(&format!("{o}_hw")), v(&format!("{o}_se")));
-            if n == 5 {
+            let biased = r[0] == "passive" && o.starts_with('r');
+            if n == 5 && biased {
+                assert!(hw / (t(n) * se) > 1.0 - 1e-3, "{o}: {hw} vs {}", t(n) * se);
+            } else if n == 5 {
                 assert!((hw / (t(n) * se) - 1.0).abs() < 1e-3, "{o}: {hw} vs {}", t(n) * se);
             }
         }

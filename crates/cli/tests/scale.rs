@@ -4,7 +4,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
 mod common;
 use common::{ridemap_in, same_values};
@@ -23,24 +22,8 @@ fn killed_and_resumed_equals_one_run() {
     let d = scratch("resume");
     let args = ["--points", "12", "--runs", "3", "--duration", "120", "--seed", "5"];
     run(&d, &[&["map", "--out", "one"][..], &args].concat());
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ridemap"))
-        .current_dir(&d)
-        .args([&["map", "--out", "res"][..], &args].concat())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
     // Kill it once some work units are checkpointed and before it is done.
-    let units = d.join(".res.ridemap/units");
-    let t0 = Instant::now();
-    while std::fs::read_dir(&units).map_or(0, |d| d.count()) < 2
-        && t0.elapsed() < Duration::from_secs(60)
-    {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    assert!(!d.join("res").exists(), "killed before its output was in place");
+    let units = common::killed_map(&d, "res", &args, 2);
     let done = std::fs::read_dir(&units).unwrap().count();
     assert!(done >= 2, "{done} units checkpointed");
     let r = ridemap_in(&d, &[&["map", "--out", "res", "--resume"][..], &args].concat());

@@ -186,10 +186,7 @@ pub fn decimation_correction(
     segment_len: usize,
 ) -> Vec<Complex64> {
     let d = design.factor() as f64;
-    // x output m is centred on step (m+1)D − ½ of the recording, states taken before
-    // their step's road sample acts; z output m is the road at step mD delayed by the
-    // decimator, and a held sample acts half a step late: τ = (D − 1 + delay) dt.
-    let tau = (d - 1.0 + design.delay_input_samples()) * dt;
+    let tau = record_offset(design, dt);
     let boxcar =
         |f: f64, n: f64| if f == 0.0 { 1.0 } else { (PI * f * n).sin() / (n * (PI * f).sin()) };
     let dw = 2.0 * PI / (segment_len as f64 * d * dt);
@@ -201,6 +198,16 @@ pub fn decimation_correction(
             design.response(f) / tri * Complex64::from_polar(1.0, -w * tau)
         })
         .collect()
+}
+
+/// The time `τ`, s, by which the decimated road lags the kernel's records, which
+/// [`decimation_correction`] divides out as `e^{−jwτ}`: x output m is centred on step
+/// (m+1)D − ½ of the recording, states taken before their step's road sample acts; z output
+/// m is the road at step mD delayed by the decimator, and a held sample acts half a step
+/// late: τ = (D − 1 + delay) dt. (A Welch segment's window then weighs the response at lag
+/// `t` by its lag product at `t − τ`: see [`crate::precision::expected_transfers`].)
+pub fn record_offset(design: &DecimatorDesign, dt: f64) -> f64 {
+    (design.factor() as f64 - 1.0 + design.delay_input_samples()) * dt
 }
 
 /// A run's road decimated by `design`, the `samples` outputs aligned with the kernel's
@@ -459,9 +466,12 @@ impl LawJob {
 
     /// [`LawJob::run`] to `precision` (see [`Precision`]): each cell's runs until every
     /// targeted objective's 95 % half-width is within the target, or the most runs.
+    /// `bias` holds each cell's computed bias of its estimates ([`crate::precision::Plan`]),
+    /// which the half-width must leave room for.
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
+        bias: &[&PerObjective<f64>],
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
@@ -477,7 +487,7 @@ impl LawJob {
             |(work, states), r, cells| work.run(self, r, cells, states, progress),
             |(work, states), i| {
                 let t = Instant::now();
-                let worst = self.worst_ratio(&states[i], pts[i], precision);
+                let worst = self.worst_ratio(&states[i], pts[i], bias[i], precision);
                 work.spectral.add(t);
                 worst
             },
@@ -486,12 +496,14 @@ impl LawJob {
         work.finish(self, states)
     }
 
-    /// The largest `hw / (target |value|)` over the targeted objectives of a cell's runs
-    /// so far (≤ 1: within the target).
+    /// The largest ratio of Stein's half-width to what the target leaves it after the
+    /// cell's computed `bias` ([`crate::precision::room`]) over the targeted objectives of
+    /// a cell's runs so far (≤ 1: within the target).
     fn worst_ratio(
         &self,
         state: &CellState,
         (ks, cs): (f64, f64),
+        bias: &PerObjective<f64>,
         precision: &Precision,
     ) -> Result<f64, SimError> {
         let w_max = self.plan.w_max();
@@ -503,9 +515,12 @@ impl LawJob {
             } else {
                 mean_se(per_run.iter().copied()).0
             };
-            values.push((o, value, &per_run[..]));
+            let b = bias.get(o).copied().unwrap_or(0.0);
+            values.push(
+                precision.half_width_of(per_run) / crate::precision::room(precision, value, b),
+            );
         }
-        Ok(precision.worst_ratio(values))
+        Ok(values.into_iter().fold(0.0, f64::max))
     }
 }
 

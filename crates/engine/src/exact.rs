@@ -284,12 +284,19 @@ impl<'a> PassiveSolution<'a> {
     }
 
     /// The peak of `|R|`.
-    pub fn peak(&self, r: Response) -> Peak {
+    ///
+    /// # Errors
+    /// A resonance too sharp to place in double precision (refused, naming the car).
+    pub fn peak(&self, r: Response) -> Result<Peak, ModelError> {
         let i = match r {
             Response::H1 => 0,
             Response::H2MinusOne => 1,
         };
-        *self.peaks[i].get_or_init(|| r.exact_peak(&self.car, self.search))
+        if let Some(&p) = self.peaks[i].get() {
+            return Ok(p);
+        }
+        let p = r.exact_peak(&self.car, self.search)?;
+        Ok(*self.peaks[i].get_or_init(|| p))
     }
 
     /// The exact value of `o`.
@@ -302,8 +309,8 @@ impl<'a> PassiveSolution<'a> {
             Estimand::BandIntegralSq { response, .. } => {
                 self.band_integral_sq(response)?.ok_or_else(infinite)?
             }
-            Estimand::PeakValue { response, .. } => self.peak(response).value,
-            Estimand::PeakHz { response, .. } => self.peak(response).hz,
+            Estimand::PeakValue { response, .. } => self.peak(response)?.value,
+            Estimand::PeakHz { response, .. } => self.peak(response)?.hz,
             Estimand::MeanSquare(out) => self.mean_square(&out)?.ok_or_else(infinite)?,
             Estimand::Rms { output, scale } => {
                 scale.factor(&self.car) * self.mean_square(&output)?.ok_or_else(infinite)?.sqrt()

@@ -49,7 +49,9 @@ pub mod variance;
 pub use error::{SimError, invalid};
 pub use map::{ControllerMap, MapResult, evaluate};
 pub use parallel::Parallelism;
-pub use simulate::{Estimate, ObjectiveEstimate, PointEstimate, SimInfo, mean_se, simulate};
+pub use simulate::{
+    Estimate, ObjectiveEstimate, PointEstimate, SchemeBias, SimInfo, mean_se, simulate,
+};
 pub use spec::{
     BurnIn, LawRun, MapSpec, Precision, SimParams, SpectralSpec, Targets, VarianceReduction,
     Vehicle,

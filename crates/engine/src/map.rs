@@ -46,6 +46,9 @@ pub struct ControllerMap {
     /// The worst start-up bias of the time-domain estimates where it exceeds
     /// `simulate::WARN_BIAS` (runs short against the slowest cell's settling).
     pub transient: Option<Transient>,
+    /// A precision-targeted map's plan for the law (each cell's run length, burn-in and
+    /// computed bias), computed once for the writers.
+    pub plan: Option<precision::Plan>,
 }
 
 /// A whole response map.
@@ -136,6 +139,8 @@ enum Job {
     Precise {
         classes: Vec<Option<Job>>,
         class_of: Vec<usize>,
+        /// Each map cell's computed bias ([`precision::Plan::bias`]).
+        bias: Vec<crate::objectives::PerObjective<f64>>,
         precision: Precision,
     },
 }
@@ -151,7 +156,7 @@ impl Job {
         match self {
             Job::Spectral(j) => j.run(pts, progress),
             Job::Physical(j) => j.run(pts, progress),
-            Job::Precise { classes, class_of, precision } => {
+            Job::Precise { classes, class_of, bias, precision } => {
                 let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
                 let mut timing = Timing::default();
                 for (k, job) in classes.iter().enumerate() {
@@ -160,7 +165,10 @@ impl Job {
                     let Some(job) = job.as_ref().filter(|_| !mine.is_empty()) else { continue };
                     let cells: Vec<(f64, f64)> = mine.iter().map(|&i| pts[i]).collect();
                     let (est, t) = match job {
-                        Job::Spectral(j) => j.run_precise(&cells, precision, progress)?,
+                        Job::Spectral(j) => {
+                            let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
+                            j.run_precise(&cells, &bias, precision, progress)?
+                        }
                         Job::Physical(j) => j.run_precise(&cells, precision, progress)?,
                         Job::Precise { .. } => unreachable!("a class is one law's job"),
                     };
@@ -368,7 +376,7 @@ impl MapPlan {
                 .transpose()
             })
             .collect::<Result<Vec<_>, SimError>>()?;
-        Ok(Job::Precise { classes, class_of: plan.class_of, precision })
+        Ok(Job::Precise { classes, class_of: plan.class_of, bias: plan.bias, precision })
     }
 
     /// Computes the units `ids` on the current threads, calling `done(result)` as each
@@ -464,7 +472,13 @@ impl MapPlan {
                 timing.spectral_s += r.timing.spectral_s;
                 cells.extend(r.cells);
             }
+            let plan = self
+                .spec
+                .precision
+                .map(|p| precision::plan(&self.spec, run, &self.cells, &p))
+                .transpose()?;
             maps.push(ControllerMap {
+                plan,
                 control: run.law,
                 duration: run.duration,
                 burn_in: burn_steps as f64 * self.spec.dt,

@@ -23,7 +23,7 @@ use num_complex::Complex64;
 use ridemap_integrators::outputs::{
     BODY_ACCELERATION, BODY_DISPLACEMENT, OutputSet, QuadraticOutput, TRAVEL, TYRE_DEFLECTION,
 };
-use ridemap_model::{Peak, PeakSearch, QuarterCar};
+use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar};
 use ridemap_roads::RoadModel;
 
 use crate::simulate::{ObjectiveEstimate, mean_se};
@@ -57,10 +57,14 @@ impl Response {
     }
 
     /// The exact peak of `|R|` of the continuous passive car (closed forms of §2).
-    pub fn exact_peak(self, car: &QuarterCar, search: &PeakSearch) -> Peak {
+    ///
+    /// # Errors
+    /// [`ModelError::InaccuratePeak`] where the peak is a resonance too sharp to place in
+    /// double precision (see [`QuarterCar::try_roadhold`]).
+    pub fn exact_peak(self, car: &QuarterCar, search: &PeakSearch) -> Result<Peak, ModelError> {
         match self {
-            Response::H1 => car.peak_h1(search),
-            Response::H2MinusOne => car.roadhold(search),
+            Response::H1 => car.try_peak_h1(search),
+            Response::H2MinusOne => car.try_roadhold(search),
         }
     }
 

@@ -2,7 +2,10 @@
 //! `(ln k_s, ln c_s)` inside a map's grid box, started from the map's best cell.
 //!
 //! - **Exact** (`exact`, the passive car): the objective is the exact value
-//!   ([`PassiveSolution`]); the start map is the exact map of the grid.
+//!   ([`PassiveSolution`]); the start map is the exact map of the grid. Nelder–Mead's
+//!   point is then polished by nested golden sections (inner over ln c_s, outer over
+//!   ln k_s), which converge on a minimax's ridge (the roadhold optimum, where two peaks
+//!   tie) where the simplex stalls about 1e-6 above the optimum.
 //! - **Simulated** (any law): the objective is the estimate over the map's roads — common
 //!   random numbers: every point sees the same `runs` roads, with the burn-in the start
 //!   map used, so the objective is a deterministic function of the point and the search
@@ -63,23 +66,14 @@ pub struct OctaveLimit {
 }
 
 impl OctaveLimit {
-    /// The largest `|H1|` of `car` in the band: 64 log-spaced frequencies across it, then
-    /// a golden-section search around the largest (a resonance inside the band is found
-    /// to 1e-10 in frequency).
+    /// The largest `|H1|` of `car` in the band `[f_c/√2, f_c·√2]`: the car's peak search
+    /// over the band ([`ridemap_model::QuarterCar::peak_h1`]: every local maximum refined, each lightly
+    /// damped mode inside the band sampled across its resonance, the band's edges
+    /// candidates too).
     pub fn band_max(&self, car: &ridemap_model::QuarterCar) -> f64 {
         let (lo, hi) =
             (self.centre_hz / std::f64::consts::SQRT_2, self.centre_hz * std::f64::consts::SQRT_2);
-        let g = |hz: f64| car.h1(2.0 * std::f64::consts::PI * hz).norm();
-        let n = 64;
-        let at = |i: usize| lo * (hi / lo).powf(i as f64 / n as f64);
-        let best = (0..=n).max_by(|&a, &b| g(at(a)).total_cmp(&g(at(b)))).expect("points");
-        let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(n)));
-        let phi = 0.5 * (5f64.sqrt() - 1.0);
-        for _ in 0..80 {
-            let (x1, x2) = (b - phi * (b - a), a + phi * (b - a));
-            if g(x1) >= g(x2) { b = x2 } else { a = x1 }
-        }
-        g(at(best)).max(g(0.5 * (a + b)))
+        car.peak_h1(&PeakSearch { min_hz: lo, max_hz: hi, ..PeakSearch::default() }).value
     }
 
     /// Checks the limit, naming the field.
@@ -375,7 +369,18 @@ fn search(
         vec![(start.cs.ln(), start.cs), (lo[1], cs.at(0)), (hi[1], cs.at(cs.len() - 1))],
     ];
     let mut problem = Search { eval, runs: map.runs, known };
-    let info = solver.minimize(&mut problem, [start.ks.ln(), start.cs.ln()], lo, hi)?;
+    let mut info = solver.minimize(&mut problem, [start.ks.ln(), start.cs.ln()], lo, hi)?;
+    if spec.exact {
+        // Nelder–Mead stalls on a kink (the roadhold minimax lies where two peaks tie, a
+        // ridge across which the objective is V-shaped): 1e-6 above the optimum there.
+        let (x, value, evaluations) =
+            polish(&mut problem, info.x, info.value, lo, hi, 0.025 * spacing)?;
+        if value < info.value {
+            (info.x, info.value) = (x, value);
+        }
+        info.evaluations += evaluations;
+        info.batches += evaluations;
+    }
     let point = problem.point(info.x);
     let optimum = if spec.exact {
         PointValue { ks: point.0, cs: point.1, value: info.value, se: 0.0 }
@@ -412,6 +417,94 @@ fn search(
             if spec.exact { 0.0 } else { eval.cost(1, final_runs) },
         ],
     })
+}
+
+/// Golden-section search for the minimum of `f` over `[a, b]`: the best point evaluated,
+/// its value and the evaluations made; to 1e-11 of the bracket's width. A V-shaped
+/// (kinked) unimodal function is minimised as well as a smooth one.
+fn golden<E>(
+    mut f: impl FnMut(f64) -> Result<f64, E>,
+    mut a: f64,
+    mut b: f64,
+) -> Result<(f64, f64, usize), E> {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let stop = 1e-11 * (b - a);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (f(c)?, f(d)?);
+    let mut n = 2;
+    let mut best = if fc <= fd { (c, fc) } else { (d, fd) };
+    while b - a > stop && a < c && c < d && d < b && n < 200 {
+        if fc <= fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - r * (b - a);
+            fc = f(c)?;
+            if fc < best.1 {
+                best = (c, fc);
+            }
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + r * (b - a);
+            fd = f(d)?;
+            if fd < best.1 {
+                best = (d, fd);
+            }
+        }
+        n += 1;
+    }
+    Ok((best.0, best.1, n))
+}
+
+/// The exact search's polish of Nelder–Mead's point `x` (value `fx`): nested golden
+/// sections in the box of half-width `half` around it (clipped to `[lo, hi]`), the inner
+/// over ln c_s for each ln k_s, the outer over ln k_s of the inner minimum, recentred while
+/// the outer minimum lies at its bracket's edge (up to 8 times). The inner minimum of a
+/// minimax over a ridge that crosses the c_s direction is the ridge itself, smooth along
+/// ln k_s, so the nested search converges where the simplex stalls. The best point, its
+/// value, and the evaluations made.
+fn polish<P: BatchProblem<2, Error = SimError>>(
+    problem: &mut P,
+    x: [f64; 2],
+    fx: f64,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    half: f64,
+) -> Result<([f64; 2], f64, usize), SimError> {
+    let mut best = (x, fx);
+    let mut evaluations = 0;
+    for _ in 0..8 {
+        let centre = best.0;
+        let (a0, b0) = ((centre[0] - half).max(lo[0]), (centre[0] + half).min(hi[0]));
+        let (a1, b1) = ((centre[1] - half).max(lo[1]), (centre[1] + half).min(hi[1]));
+        if !(a0 < b0 && a1 < b1) {
+            break;
+        }
+        let mut inner_best = best;
+        let (u, _, n) = golden(
+            |u| {
+                let (v, value, n) =
+                    golden(|v| Ok::<f64, SimError>(problem.evaluate(&[[u, v]])?[0]), a1, b1)?;
+                evaluations += n;
+                if value < inner_best.1 {
+                    inner_best = ([u, v], value);
+                }
+                Ok::<f64, SimError>(value)
+            },
+            a0,
+            b0,
+        )?;
+        let _ = n;
+        best = inner_best;
+        // Recentre while the outer minimum is at an edge that is not the box's.
+        let at_edge = |x: f64, a: f64, b: f64, l: f64, h: f64| {
+            ((x - a).abs() < 0.01 * half && a > l) || ((b - x).abs() < 0.01 * half && b < h)
+        };
+        if !at_edge(u, a0, b0, lo[0], hi[0]) && !at_edge(best.0[1], a1, b1, lo[1], hi[1]) {
+            break;
+        }
+    }
+    Ok((best.0, best.1, evaluations))
 }
 
 /// A map's optimum refined: which law, objective and constraint, from which cell.

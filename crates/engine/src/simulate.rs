@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 use ridemap_control::{Bounds, Control};
-use ridemap_integrators::{IntegratorError, LANES, Mode, N_OUTPUTS, Scheme, stability};
+use ridemap_integrators::{IntegratorError, LANES, Mode, N_OUTPUTS, Scheme, stability, stationary};
 use ridemap_model::QuarterCar;
 use ridemap_roads::RoadModel;
 
@@ -83,6 +83,10 @@ pub struct SimInfo {
     /// Where the start from rest biases the estimates by more than [`WARN_BIAS`] (at most
     /// [`MAX_BIAS`]: beyond, the run is refused).
     pub transient: Option<Transient>,
+    /// Where the scheme's own bias (the passive car on the white road, whose long-run
+    /// mean squares under the scheme are exact) is more than [`WARN_SCHEME_BIAS`]: the
+    /// worst point's.
+    pub scheme_bias: Option<SchemeBias>,
 }
 
 /// A start-up bias above this is reported with the results.
@@ -91,6 +95,142 @@ pub const WARN_BIAS: f64 = 0.01;
 /// A start-up bias above this refuses the run: the estimate would measure the start from
 /// rest, not the car (below it the run goes on, and the bias is reported).
 pub const MAX_BIAS: f64 = 0.9;
+
+/// A scheme's own bias above this, relative, is reported with the results.
+pub const WARN_SCHEME_BIAS: f64 = 0.05;
+
+/// A scheme's own bias at one point: the long-run mean square the discretised passive car
+/// converges to ([`stationary::mean_squares`], the discrete Lyapunov equation) against the
+/// car's continuous exact value. Time-domain estimates converge to the former; a step
+/// well inside the stability limit can still be far too coarse for it (Euler's `ms_acc`
+/// at k_s = 1e5, c_s = 1e4, dt = 4.75e-3 s: 3.3e11 against 1.03e8).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SchemeBias {
+    /// The point, N/m.
+    pub ks: f64,
+    /// The point, N·s/m.
+    pub cs: f64,
+    /// The objective, `ms_disp` or `ms_acc`.
+    pub objective: &'static str,
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Its step, s.
+    pub dt: f64,
+    /// The scheme's exact long-run value.
+    pub scheme_value: f64,
+    /// The car's exact (continuous) value.
+    pub exact: f64,
+    /// `scheme_value / exact − 1`.
+    pub bias: f64,
+    /// A step (two significant digits) at which this point's bias of both objectives is
+    /// within [`WARN_SCHEME_BIAS`]; `None` if none down to 1e-9 s is.
+    pub dt_within: Option<f64>,
+}
+
+impl std::fmt::Display for SchemeBias {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let off = if self.bias.abs() <= 10.0 {
+            format!("{:+.1} %", 100.0 * self.bias)
+        } else {
+            format!("{:.2e} times it", self.scheme_value / self.exact)
+        };
+        write!(
+            f,
+            "at (k_s, c_s) = ({}, {}) {} at dt = {} s has a bias of its own: its exact long-run \
+             {} is {:.4e} against the car's exact {:.4e} ({off}), and the estimates measure \
+             the scheme, not the car; ",
+            self.ks, self.cs, self.scheme, self.dt, self.objective, self.scheme_value, self.exact,
+        )?;
+        let within = 100.0 * WARN_SCHEME_BIAS;
+        match self.dt_within {
+            Some(dt) => write!(f, "dt ≤ {dt:e} s keeps it within {within} %"),
+            None => write!(f, "no step down to 1e-9 s keeps it within {within} %"),
+        }
+    }
+}
+
+/// One objective's value under a scheme against the exact one.
+#[derive(Debug, Clone, Copy)]
+struct Biased {
+    objective: &'static str,
+    scheme_value: f64,
+    exact: f64,
+    bias: f64,
+}
+
+/// Of `ms_disp` and `ms_acc`, the one with the larger relative bias of `scheme` at `dt`
+/// for `car`; `None` where either cannot be solved (an unstable step, a car outside the
+/// exact solution's range).
+fn bias_at(car: &QuarterCar, scheme: Scheme, dt: f64) -> Option<Biased> {
+    let exact = car.mean_squares().ok()?;
+    let at = stationary::mean_squares(car, scheme, dt).ok()?;
+    let of = |objective, scheme_value: f64, exact: f64| Biased {
+        objective,
+        scheme_value,
+        exact,
+        bias: scheme_value / exact - 1.0,
+    };
+    let (disp, acc) = (of("ms_disp", at.0, exact.0), of("ms_acc", at.1, exact.1));
+    let worst = if acc.bias.abs() >= disp.bias.abs() { acc } else { disp };
+    worst.bias.is_finite().then_some(worst)
+}
+
+/// The scheme's own bias at the point of `points` where it is largest, if above
+/// [`WARN_SCHEME_BIAS`]: for the passive car on the white road (the scheme's exact
+/// long-run values are the discrete Lyapunov equation's); `None` for other laws and roads.
+///
+/// # Errors
+/// A point's parameters that do not make a car.
+pub fn worst_scheme_bias(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+) -> Result<Option<SchemeBias>, SimError> {
+    if params.control != Control::Passive || params.road.physical() {
+        return Ok(None);
+    }
+    let (scheme, dt) = (params.scheme, params.dt);
+    let mut worst: Option<(QuarterCar, (f64, f64), Biased)> = None;
+    for &(ks, cs) in points {
+        let car = vehicle.at(ks, cs).build()?;
+        if let Some(b) = bias_at(&car, scheme, dt)
+            && worst.as_ref().is_none_or(|w| b.bias.abs() > w.2.bias.abs())
+        {
+            worst = Some((car, (ks, cs), b));
+        }
+    }
+    let Some((car, (ks, cs), worst)) = worst else {
+        return Ok(None);
+    };
+    if worst.bias.abs() <= WARN_SCHEME_BIAS {
+        return Ok(None);
+    }
+    let good =
+        |dt: f64| bias_at(&car, scheme, dt).is_some_and(|b| b.bias.abs() <= WARN_SCHEME_BIAS);
+    // Halve to a step that does, bisect (in ln dt) to the edge, then the edge's two
+    // significant digits, rounded down until they do.
+    let mut lo = dt;
+    while !good(lo) && lo > 1e-9 {
+        lo /= 2.0;
+    }
+    let dt_within = if good(lo) {
+        let mut hi = (2.0 * lo).min(dt);
+        for _ in 0..30 {
+            let mid = (lo * hi).sqrt();
+            if good(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let two_digits = |x: f64| format!("{x:.1e}").parse::<f64>().expect("a number");
+        (0..100).map(|k| two_digits(lo * 0.97f64.powi(k))).find(|&x| good(x))
+    } else {
+        None
+    };
+    let Biased { objective, scheme_value, exact, bias } = worst;
+    Ok(Some(SchemeBias { ks, cs, objective, scheme, dt, scheme_value, exact, bias, dt_within }))
+}
 
 /// The worst start-up transient of runs of `steps` after `burn_steps` (see
 /// [`crate::exact::worst_transient`]): `Some` above [`WARN_BIAS`].
@@ -225,6 +365,7 @@ pub fn simulate(
     let burn_steps = (burn_in / params.dt).round() as u64;
     let steps = (params.duration / params.dt).round() as u64;
     let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+    let scheme_bias = worst_scheme_bias(vehicle, points, params)?;
     let batches: Vec<&[(f64, f64)]> = points.chunks(BATCH_LANES).collect();
     let tasks: Vec<(usize, usize)> =
         (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
@@ -273,6 +414,7 @@ pub fn simulate(
         burn_steps,
         steps,
         transient,
+        scheme_bias,
     })
 }
 
@@ -314,6 +456,7 @@ fn simulate_physical(
         burn_steps,
         steps,
         transient,
+        scheme_bias: None,
     })
 }
 

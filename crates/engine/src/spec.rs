@@ -433,7 +433,10 @@ impl Targets {
 /// `n = (t₀.₉₇₅,ₙ₀₋₁ s₀ / (target |value|))²` for its worst targeted objective, then that
 /// many (one road at a time over every cell still short, lanes regrouped so that chunks
 /// stay full), checked again with the value then (`s₀` stays), up to `max_runs`. The
-/// reported half-width is [`Precision::half_width_of`]. The decision reads the cell's own
+/// reported half-width is [`Precision::half_width_of`], plus, for the passive car's
+/// spectral estimates on the white road, their computed bias, which the target then leaves
+/// Stein's less room for ([`crate::precision::Plan::half_width`],
+/// [`crate::precision::room`]). The decision reads the cell's own
 /// runs only, so its result is the same bits whatever its batch, the threads or the
 /// shards.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -496,8 +499,8 @@ impl Precision {
         Ok(())
     }
 
-    /// The 95 % half-width a precision map reports for a mean of the values `per_run`
-    /// (Stein's two-stage interval): `t₀.₉₇₅,ₙ₀₋₁ · s₀ / √n`, `s₀` the standard deviation
+    /// The 95 % half-width of a mean of the values `per_run` (Stein's two-stage interval;
+    /// a precision map reports it plus any computed bias, `precision::Plan::half_width`): `t₀.₉₇₅,ₙ₀₋₁ · s₀ / √n`, `s₀` the standard deviation
     /// of the first `n₀ = min_runs` runs, on which alone the run count depends. For normal
     /// runs its coverage is exactly 95 % whatever the stopping (the count reads `s₀`, which
     /// is independent of the mean); an interval from all `n` runs' spread would undercover,

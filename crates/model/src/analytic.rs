@@ -42,7 +42,7 @@ pub struct Mode {
 }
 
 impl QuarterCar {
-    fn scaled(&self) -> (f64, f64, f64, f64) {
+    pub(crate) fn scaled(&self) -> (f64, f64, f64, f64) {
         let ms = self.ms();
         (self.ks() / ms, self.kt() / ms, self.cs() / ms, self.mu() / ms)
     }

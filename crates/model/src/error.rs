@@ -50,4 +50,31 @@ pub enum ModelError {
         /// The condition number.
         kappa: f64,
     },
+    /// A peak would not be accurate: it lies on a resonance so sharp (damping ratio ζ)
+    /// that double precision cannot place it finely enough (relative error about
+    /// `(ε / ζ)²` with ε the resolution of ln w).
+    #[error(
+        "the exact `{output}` at k_s = {ks} N/m, c_s = {cs} N·s/m (M_s = {ms} kg, M_u = {mu} kg, \
+         k_u = {kt} N/m) could be off by {bound:.1e} relative: it lies on a resonance of \
+         damping ratio {damping_ratio:.1e}, too sharp to resolve in double precision to 1e-9 \
+         (a damping ratio above about 2e-11 is)"
+    )]
+    InaccuratePeak {
+        /// The peak, `roadhold` or `peak_h1`.
+        output: &'static str,
+        /// Suspension stiffness, N/m.
+        ks: f64,
+        /// Damping, N·s/m.
+        cs: f64,
+        /// Sprung mass, kg.
+        ms: f64,
+        /// Unsprung mass, kg.
+        mu: f64,
+        /// Tyre stiffness, N/m.
+        kt: f64,
+        /// The resonance's damping ratio.
+        damping_ratio: f64,
+        /// The estimated relative error.
+        bound: f64,
+    },
 }

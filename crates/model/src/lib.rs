@@ -27,4 +27,4 @@ pub use analytic::{Mode, StateSpace};
 pub use error::ModelError;
 pub use num_complex::Complex64;
 pub use params::{QuarterCar, QuarterCarParams};
-pub use peak::{Peak, PeakSearch};
+pub use peak::{PEAK_ACCURACY, Peak, PeakSearch};

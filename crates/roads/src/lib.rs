@@ -75,6 +75,18 @@ pub enum RoadError {
         /// Which model needs it, its unit, and the alternatives.
         needed: &'static str,
     },
+    /// A parameter that the chosen model does not take (it would be ignored).
+    #[error("`{field}` = {value} does not apply to road `{road}`: {why}")]
+    NotApplicable {
+        /// The parameter's name.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The road model's name.
+        road: String,
+        /// Why, and what to choose instead.
+        why: String,
+    },
     /// No road model has this name.
     #[error("`road` = {0} is out of range: {allowed}", allowed = allowed())]
     Unknown(String),
@@ -86,7 +98,8 @@ fn allowed() -> String {
 
 /// The settings a road model may read, with the study's defaults. Each model reads only
 /// its own: `sigma` the white road; `speed`, `cutoff` and `waviness` the ISO 8608 roads;
-/// `gd0` only `iso8608` (a class `iso8608:A` … `iso8608:H` has its own `Gd(n0)`).
+/// `gd0` only `iso8608` (a class `iso8608:A` … `iso8608:H` has its own `Gd(n0)` and refuses
+/// a `gd0`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoadSettings {
     /// Standard deviation of the white road's samples, m. By default, 0.01 m.
@@ -116,7 +129,18 @@ type Build = fn(&RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError>;
 
 /// The ISO 8608 class `Iso8608Road::CLASSES[I]` from the settings.
 fn iso_class<const I: usize>(s: &RoadSettings) -> Result<Arc<dyn RoadModel>, RoadError> {
-    let letter = Iso8608Road::CLASSES[I].0;
+    let (letter, gd0) = Iso8608Road::CLASSES[I];
+    if let Some(value) = s.gd0 {
+        return Err(RoadError::NotApplicable {
+            field: "gd0",
+            value,
+            road: format!("iso8608:{letter}"),
+            why: format!(
+                "the class fixes Gd(n0) = {gd0:e} m³; for a measured road, give road `iso8608` \
+                 with gd0, or leave gd0 out"
+            ),
+        });
+    }
     Ok(Arc::new(Iso8608Road::build(Some(letter), None, s.waviness, s.speed, s.cutoff)?))
 }
 
@@ -287,6 +311,17 @@ mod tests {
         let bad = RoadSettings { sigma: 0.0, ..RoadSettings::default() };
         assert!(by_name("white", &bad).is_err());
         assert!(!w.physical());
+    }
+
+    /// Issue 24 item 9: `gd0` with a class was ignored (the manifest recorded it, the
+    /// summary described the class); it is refused, naming the class's own Gd(n0).
+    #[test]
+    fn a_class_refuses_a_gd0() {
+        let s = RoadSettings { gd0: Some(1e-2), ..RoadSettings::default() };
+        let e = by_name("iso8608:c", &s).unwrap_err().to_string();
+        assert!(e.starts_with("`gd0` = 0.01 does not apply to road `iso8608:C`"), "{e}");
+        assert!(e.contains("Gd(n0) = 2.56e-4 m³") && e.contains("road `iso8608`"), "{e}");
+        assert_eq!(by_name("iso8608", &s).unwrap().name(), "iso8608");
     }
 
     /// Every class by its name (either case) is the class of the settings' speed and

@@ -220,7 +220,8 @@ impl SpeedText {
                 "speed",
                 text,
                 format!(
-                    "must be a speed in (0, {MAX_SPEED}] m/s, written as 80km/h, 22.2m/s or a                      number of m/s"
+                    "must be a speed in (0, {MAX_SPEED}] m/s, written as 80km/h, 22.2m/s or a \
+                     number of m/s"
                 ),
             ));
         }
@@ -311,9 +312,20 @@ impl MapConfig {
                 SimError::Road(RoadError::OutOfRange { field, value, allowed }) => {
                     (field.to_string(), value.to_string(), allowed)
                 }
+                SimError::Road(RoadError::Unknown(name)) => {
+                    let e = RoadError::Unknown(name.clone()).to_string();
+                    let allowed =
+                        e.split_once(" is out of range: ").map_or(e.clone(), |p| p.1.into());
+                    ("road".to_string(), name, allowed)
+                }
                 other => return other,
             };
-            let key = field.rsplit('.').next().unwrap_or(&field).replace('-', "_");
+            // The key that sets the field: its last part (`durations.skyhook`: `skyhook`);
+            // the road's model is `model` in `[road]`.
+            let key = match field.rsplit('.').next().unwrap_or(&field) {
+                "road" => "model".to_string(),
+                k => k.replace('-', "_"),
+            };
             let line = text
                 .lines()
                 .position(|l| l.split('=').next().is_some_and(|k| k.trim() == key))
@@ -414,13 +426,17 @@ impl MapConfig {
                 format!("must name at least one of {}", Control::names()),
             ));
         }
-        for c in &self.controllers {
-            if c.parse::<Control>().is_err() {
+        for (i, c) in self.controllers.iter().enumerate() {
+            let Ok(law) = c.parse::<Control>() else {
                 return Err(invalid(
                     "controllers",
                     c,
                     format!("each must be {}", Control::names()),
                 ));
+            };
+            // As the engine's spec checks it, here so that a file's error gets its line.
+            if self.controllers[..i].iter().any(|d| d.parse::<Control>().ok() == Some(law)) {
+                return Err(invalid("controllers", c, "must name each law at most once"));
             }
         }
         if !VARIANCE_REDUCTIONS.iter().any(|(n, _)| *n == self.variance_reduction) {

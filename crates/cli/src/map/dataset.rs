@@ -91,9 +91,27 @@ pub fn dataset(result: &MapResult) -> Result<MapDataset, SimError> {
             lengths.extend(super::write::cell_durations(result, m)?);
         }
         variables.push(cube("duration".into(), "s", "length of each run, s".into(), lengths));
+        let plans = result
+            .maps
+            .iter()
+            .map(|m| super::write::precision_plan(result, m))
+            .collect::<Result<Vec<_>, SimError>>()?;
         for o in set {
-            let what = format!("95 % half-width of {} (t quantile over the runs' spread)", o.name);
-            let hw = over(&|x| p.half_width_of(&x.get(o).per_run));
+            let what = format!(
+                "95 % half-width of {} (t quantile over the runs' spread, plus the passive car's computed Welch bias)",
+                o.name
+            );
+            let hw = result
+                .maps
+                .iter()
+                .zip(&plans)
+                .flat_map(|(m, plan)| {
+                    m.cells
+                        .iter()
+                        .enumerate()
+                        .map(move |(i, x)| plan.half_width(p, i, o, &x.get(o).per_run))
+                })
+                .collect();
             variables.push(cube(format!("{}_hw", o.name), o.unit, what, hw));
         }
     }

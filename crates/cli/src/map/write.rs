@@ -15,7 +15,9 @@ use ridemap_engine::objectives::{
 };
 use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
 use ridemap_engine::optimize::Termination;
-use ridemap_engine::pareto::{Front, exact_front, map_fronts, pair, simulated_front};
+use ridemap_engine::pareto::{
+    Front, exact_front, exact_front_from, map_fronts, pair, simulated_front,
+};
 use ridemap_engine::refine::{RefinedRow, refine_map};
 use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
@@ -96,7 +98,10 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     w.write_record(&header).map_err(|e| io_err(&path, e))?;
     for m in &result.maps {
         let durations = cell_durations(result, m)?;
-        for ((cell, ex), duration) in m.cells.iter().zip(&result.exact).zip(durations) {
+        let plan = if precise { Some(precision_plan(result, m)?) } else { None };
+        for (i, ((cell, ex), duration)) in
+            m.cells.iter().zip(&result.exact).zip(durations).enumerate()
+        {
             let mut row = vec![
                 m.control.name().to_string(),
                 format!("{:e}", cell.ks),
@@ -123,8 +128,9 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
                 row.push(cell_runs(cell).to_string());
                 row.push(format!("{duration:e}"));
                 let p = result.spec.precision.as_ref().expect("a precision map");
-                for (_, e) in cell.objectives.iter() {
-                    row.push(format!("{:e}", p.half_width_of(&e.per_run)));
+                let plan = plan.as_ref().expect("a precision map's plan");
+                for (o, e) in cell.objectives.iter() {
+                    row.push(format!("{:e}", plan.half_width(p, i, o, &e.per_run)));
                 }
             }
             w.write_record(&row).map_err(|e| io_err(&path, e))?;
@@ -192,14 +198,15 @@ fn precision_line(
     );
 }
 
-/// A precision-targeted law's plan over the map's cells.
-fn precision_plan(
+/// A precision-targeted law's plan over the map's cells (the engine's, made once).
+pub(super) fn precision_plan(
     result: &MapResult,
     m: &ControllerMap,
 ) -> Result<ridemap_engine::precision::Plan, SimError> {
-    let p = result.spec.precision.as_ref().expect("a precision-targeted map");
-    let run = ridemap_engine::LawRun { law: m.control, duration: m.duration };
-    ridemap_engine::precision::plan(&result.spec, run, &result.spec.grid.cells(), p)
+    debug_assert!(result.spec.precision.is_some(), "a precision-targeted map");
+    m.plan.clone().ok_or_else(|| {
+        ridemap_engine::invalid("precision", m.control, "must be set for a precision map's plan")
+    })
 }
 
 /// Each cell's run length, s: its precision class's, or the law's.
@@ -352,7 +359,7 @@ fn write_optimum(
 ) -> Result<Vec<String>, SimError> {
     let rows = optima(result);
     if refine {
-        eprintln!("ridemap map: refining every law's optima by simulation (--refine)");
+        crate::say!("ridemap map: refining every law's optima by simulation (--refine)");
     }
     let refined = result.spec.parallelism.install(|| refine_map(result, refine))??;
     let path = dir.join("optimum.csv");
@@ -393,13 +400,33 @@ fn write_optimum(
     let mut fronts = map_fronts(result);
     fronts.pop();
     if refine {
-        eprintln!("ridemap map: refining every law's Pareto front by simulation (--refine)");
+        crate::say!("ridemap map: refining every law's Pareto front by simulation (--refine)");
         let spec = &result.spec;
         for (front, law) in fronts.iter_mut().zip(&spec.laws) {
             *front = spec.parallelism.install(|| simulated_front(result, *law, 4))??;
         }
     }
-    fronts.push(result.spec.parallelism.install(|| exact_front(result, 8))??);
+    // The passive car's exact front, between the exact optima refined above (under the
+    // map's constraints, as the front's).
+    let (c, r) = pair(&result.spec);
+    let constrained = !result.spec.constraints.is_empty();
+    let end = |o: &Objective| {
+        refined
+            .iter()
+            .find(|row| {
+                row.constrained == constrained
+                    && row.refined.exact
+                    && row.refined.objective.name == o.name
+            })
+            .map(|row| row.refined.optimum)
+    };
+    let exact = match (end(c), end(r)) {
+        (Some(a), Some(b)) => {
+            result.spec.parallelism.install(|| exact_front_from(result, EXACT_LEVELS, [a, b]))
+        }
+        _ => result.spec.parallelism.install(|| exact_front(result, EXACT_LEVELS)),
+    };
+    fronts.push(exact??);
     write_fronts(result, &fronts, dpi, dir)?;
     let path = dir.join("summary.md");
     let mut md = summary(result, &rows);
@@ -414,6 +441,9 @@ fn write_optimum(
         "summary.md".into(),
     ])
 }
+
+/// ε-levels of the passive car's exact front (between its two refined optima).
+const EXACT_LEVELS: usize = 32;
 
 /// pareto.csv and figures/pareto.{png,svg}: every law's front of comfort against road
 /// holding from its cells, and the passive car's exact front refined between them.
@@ -803,29 +833,49 @@ fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
     );
     let _ = writeln!(
         md,
-        "| controller | k_s (N/m) | J of the law ((m/s²)²) | J of active-lqr | active-lqr a_w (m/s²) | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | RMS force (N) |"
+        "J of the law is simulated (its mean over the map's runs ± one standard error); for the \
+         passive car its exact value is beside it. Every active-lqr column is exact.\n"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| controller | k_s (N/m) | J of the law, simulated ((m/s²)²) | J of the law, exact | J of active-lqr, exact | active-lqr a_w (m/s²) | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | RMS force (N) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let constrained = !result.spec.constraints.is_empty();
     let v = result.spec.vehicle;
+    let cells = result.spec.grid.cells();
     for m in &result.maps {
         let Some(r) = comfort_row(rows, m.control, constrained) else { continue };
         let Some(cell) = cell_at(m, r) else { continue };
         let Ok(car) = v.at(r.k_s, r.c_s).build() else { continue };
         let Ok(lqr) = active_lqr(&car, &*result.spec.road) else { continue };
         let scale = car.kt() / ((car.ms() + car.mu()) * 9.81);
-        let j = active_cost(
-            &car,
-            cell.get(&ACC_RMS).value.powi(2),
-            (cell.get(&TYRE_LOAD_RMS).value / scale).powi(2),
-            cell.get(&TRAVEL_RMS).value.powi(2),
-        );
+        let j_of = |acc: f64, tyre: f64, travel: f64| {
+            active_cost(&car, acc.powi(2), (tyre / scale).powi(2), travel.powi(2))
+        };
+        let (acc, tyre, travel) =
+            (cell.get(&ACC_RMS), cell.get(&TYRE_LOAD_RMS), cell.get(&TRAVEL_RMS));
+        // The objectives' values are the square roots of the runs' mean mean squares, so J of
+        // the values is the mean of the runs' J; its standard error is their spread's.
+        let j = j_of(acc.value, tyre.value, travel.value);
+        let per_run = (0..acc.per_run.len().min(tyre.per_run.len()).min(travel.per_run.len()))
+            .map(|k| j_of(acc.per_run[k], tyre.per_run[k], travel.per_run[k]));
+        let (_, j_se) = ridemap_engine::mean_se(per_run);
+        let exact = (m.control == Control::Passive)
+            .then(|| cells.iter().position(|&(ks, cs)| ks == r.k_s && cs == r.c_s))
+            .flatten()
+            .map_or("—".to_string(), |i| {
+                let e = &result.exact[i];
+                sig(j_of(e[&ACC_RMS], e[&TYRE_LOAD_RMS], e[&TRAVEL_RMS]), 4)
+            });
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} ± {} | {} | {} | {} | {} | {} | {} |",
             m.control,
             sig(r.k_s, 4),
             sig(j, 4),
+            sig(j_se, 2),
+            exact,
             sig(lqr.cost, 4),
             sig(lqr.acc_w_rms, 4),
             sig(TRAVEL_SIGMAS * lqr.travel_rms, 4),
@@ -849,9 +899,15 @@ fn white_active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) 
     );
     let _ = writeln!(
         md,
-        "| controller | k_s (N/m) | rms_h1 (rad/s) | active-lqr rms_h1 | ms_acc (rad/s⁵) | active-lqr ms_acc | active-lqr roadhold (-) |"
+        "The law's columns are simulated (the mean over the map's runs ± one standard error); \
+         the active-lqr ones exact.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| controller | k_s (N/m) | rms_h1 of the law, simulated (rad/s) | active-lqr rms_h1, exact | ms_acc of the law, simulated (rad/s⁵) | active-lqr ms_acc, exact | active-lqr roadhold, exact (-) |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let pm = |value: f64, se: f64| format!("{} ± {}", sig(value, 4), sig(se, 2));
     let search = ridemap_engine::model::PeakSearch::default();
     for m in &result.maps {
         let Some(r) = rows
@@ -868,9 +924,9 @@ fn white_active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) 
             "| {} | {} | {} | {} | {} | {} | {} |",
             m.control,
             sig(r.k_s, 4),
-            sig(r.value.value, 4),
+            pm(r.value.value, r.value.se),
             sig(lqr.rms_h1, 4),
-            sig(cell.get(&MS_ACC).value, 4),
+            pm(cell.get(&MS_ACC).value, cell.get(&MS_ACC).se),
             sig(lqr.ms_acc, 4),
             sig(lqr.roadhold, 4),
         );
@@ -1077,7 +1133,10 @@ fn write_manifest(
     units.insert("*_se".into(), json!("standard error over runs"));
     units.insert("*_exact".into(), json!("analytic, passive"));
     if result.spec.precision.is_some() {
-        units.insert("*_hw".into(), json!("95 % half-width (t quantile over the runs' spread)"));
+        units.insert(
+            "*_hw".into(),
+            json!("95 % half-width: t quantile over the runs' spread, plus the passive car's computed Welch bias"),
+        );
         units.insert("runs".into(), json!("1: runs (roads) the cell took"));
         units.insert("duration".into(), json!("s: length of each of the cell's runs"));
     }

@@ -13,6 +13,39 @@ pub fn ridemap_in(dir: &Path, args: &[&str]) -> std::process::Output {
         .expect("run ridemap")
 }
 
+/// The JSON files (complete work units) of a units directory, sorted.
+pub fn unit_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> =
+        std::fs::read_dir(dir).map(|d| d.map(|e| e.unwrap().path()).collect()).unwrap_or_default();
+    v.retain(|p| p.extension().is_some_and(|x| x == "json"));
+    v.sort();
+    v
+}
+
+/// `ridemap map --out OUT ARGS` in `dir`, killed with -9 once at least `units` work units
+/// are checkpointed (within a minute) and before its output is in place; the units
+/// directory of its staging directory.
+pub fn killed_map(dir: &Path, out: &str, args: &[&str], units: usize) -> PathBuf {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ridemap"))
+        .current_dir(dir)
+        .args([&["map", "--out", out][..], args].concat())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let checkpoints = dir.join(format!(".{out}.ridemap/units"));
+    let t0 = Instant::now();
+    while unit_files(&checkpoints).len() < units && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!dir.join(out).exists(), "killed before its output was in place");
+    checkpoints
+}
+
 /// A fresh, empty scratch directory for one test.
 pub fn scratch(kind: &str, name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ridemap-{kind}-{name}-{}", std::process::id()));
