@@ -1,18 +1,18 @@
 //! `ridemap._ridemap`: the engine behind the Python package (`python/ridemap/__init__.py`
 //! shapes its results into numpy arrays and xarray Datasets). Settings arrive as JSON
 //! objects of the CLI's TOML keys, so that defaults, validation and error messages are the
-//! command line's own (`ridemap::map::MapConfig`); bad settings raise `ValueError` with
+//! command line's own (`ridemap_app::map::MapConfig`); bad settings raise `ValueError` with
 //! that message (a non-finite number arrives as `{"__float__": "nan"}`, which JSON cannot
 //! hold, and is checked as the command line checks it). `map` and `simulate` share the
-//! command line's memory guard (`ridemap::memory`, the settings' `max_memory`). The GIL is
+//! command line's memory guard (`ridemap_app::memory`, the settings' `max_memory`). The GIL is
 //! released while the engine computes.
 
 use std::collections::HashMap;
 
 use pyo3::exceptions::{PyRuntimeWarning, PyValueError};
 use pyo3::prelude::*;
-use ridemap::map::MapConfig;
-use ridemap::memory::Memory;
+use ridemap_app::map::MapConfig;
+use ridemap_app::memory::Memory;
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::Scheme;
@@ -21,7 +21,7 @@ use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate
 use serde_json::{Value, json};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(ridemap::say::readable(&e.to_string()))
+    PyValueError::new_err(ridemap_app::say::readable(&e.to_string()))
 }
 
 /// The key of a non-finite number, which JSON cannot hold: the package sends `nan`, `inf`
@@ -224,7 +224,7 @@ fn simulate(
             let mut out: HashMap<String, Vec<f64>> = HashMap::new();
             for p in &info.points {
                 let car = vehicle.at(p.ks, p.cs).build()?;
-                let known = ridemap::exact::Exact::new(control, car, &*params.road, &search)?;
+                let known = ridemap_app::exact::Exact::new(control, car, &*params.road, &search)?;
                 for (o, e) in p.estimates.iter() {
                     let Some(e) = e else { continue };
                     out.entry(o.name.to_string()).or_default().push(e.value);
@@ -251,10 +251,10 @@ fn simulate(
 /// A response map with `settings` (a JSON object of the CLI's TOML keys): a JSON text of
 /// its description (`controllers`, `axes` and `variables` with their dims, units and
 /// meanings, `attrs`) and the grids, name → values in their dims' order: the same list as
-/// the CLI's `map.nc` (`ridemap::map::dataset`).
+/// the CLI's `map.nc` (`ridemap_app::map::dataset`).
 #[pyfunction]
 fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<f64>>)> {
-    use ridemap::map::dataset::{Attr, dataset};
+    use ridemap_app::map::dataset::{Attr, dataset};
     let (settings, memory) = self::settings(settings)?;
     let cfg = config(settings)?;
     py.detach(|| -> Result<_, SimError> {
@@ -326,7 +326,7 @@ fn optimize(
     final_runs: Option<i64>,
     settings: &str,
 ) -> PyResult<String> {
-    use ridemap::optimum::{START_POINTS, describe, search};
+    use ridemap_app::optimum::{START_POINTS, describe, search};
     let law: Control = control.parse().map_err(value_error)?;
     let settings = self::settings(settings)?.0;
     let has_points = settings.contains_key("points");

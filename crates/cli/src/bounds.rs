@@ -3,9 +3,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use ridemap::format::sig;
-use ridemap::map::figures::{self, Figure};
-use ridemap::target::Target;
+use ridemap_app::format::sig;
+use ridemap_app::map::figures::{self, Figure};
+use ridemap_app::target::Target;
 use ridemap_engine::bounds::{BoundsResult, BoundsSpec, bounds_study};
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::{ACC_W_RMS, RMS_H1, for_road};
@@ -14,7 +14,7 @@ use ridemap_engine::refine::{RefineSpec, refine};
 use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
 
 use crate::{MapArgs, map_config};
-use ridemap::optimum::START_POINTS;
+use ridemap_app::optimum::START_POINTS;
 
 /// `ridemap bounds`'s own flags.
 #[derive(Debug, clap::Args)]
@@ -105,7 +105,7 @@ pub fn run(args: &BoundsArgs, parallelism: Parallelism) -> Result<String, SimErr
     let (point, how) = match (args.ks, args.cs) {
         (Some(k), Some(c)) => ((k, c), "the given design point".to_string()),
         (None, None) => {
-            ridemap::say!(
+            ridemap_app::say!(
                 "ridemap bounds: finding {}'s {} optimum first (optimize)",
                 args.control,
                 comfort.name

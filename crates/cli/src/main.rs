@@ -4,11 +4,11 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use ridemap::format::sig;
-use ridemap::map::{self, MapConfig, Provenance};
-use ridemap::memory::Memory;
-use ridemap::target::Target;
-use ridemap::units;
+use ridemap_app::format::sig;
+use ridemap_app::map::{self, MapConfig, Provenance};
+use ridemap_app::memory::Memory;
+use ridemap_app::target::Target;
+use ridemap_app::units;
 use ridemap_engine::control::{Bounds, Control};
 use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::{OutputSet, Scheme};
@@ -274,7 +274,7 @@ fn count(
 
 /// A parser of `--dpi`: a whole number in the figures' range, as a TOML file's `dpi`.
 fn dpi(s: &str) -> Result<u32, String> {
-    let range = ridemap::map::figures::DPI_RANGE;
+    let range = ridemap_app::map::figures::DPI_RANGE;
     match s.trim().parse::<u32>() {
         Ok(v) if range.contains(&v) => Ok(v),
         _ => Err(format!(
@@ -498,7 +498,7 @@ fn main() -> ExitCode {
     match result {
         Ok(text) => emit(&text),
         Err(e) => {
-            ridemap::say!("error: {}", ridemap::say::readable(&e.to_string()));
+            ridemap_app::say!("error: {}", ridemap_app::say::readable(&e.to_string()));
             ExitCode::from(if e.is_input_error() { 2 } else { 1 })
         }
     }
@@ -513,7 +513,7 @@ fn emit(text: &str) -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
         Err(e) => {
-            ridemap::say!("error: could not write the output to stdout: {e}");
+            ridemap_app::say!("error: could not write the output to stdout: {e}");
             ExitCode::FAILURE
         }
     }
@@ -630,10 +630,10 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     memory.check(spec.memory_bytes()?)?;
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
     let out = std::path::PathBuf::from(&cfg.out);
-    let target = ridemap::target::Target::prepare(&out, args.force, args.resume)?;
+    let target = ridemap_app::target::Target::prepare(&out, args.force, args.resume)?;
     let laws: Vec<String> =
         spec.laws.iter().map(|r| format!("{} ({} s per run)", r.law, r.duration)).collect();
-    ridemap::say!(
+    ridemap_app::say!(
         "ridemap map: {} × {} cells, {} runs, {}, {} at dt = {} s",
         cfg.points,
         cfg.points,
@@ -663,7 +663,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
         let todo: Vec<UnitId> =
             wanted.iter().filter(|id| !done.iter().any(|d| d.id == **id)).copied().collect();
         if args.resume {
-            ridemap::say!(
+            ridemap_app::say!(
                 "ridemap map: resuming, {} of {} work units already done{}",
                 done.len(),
                 wanted.len(),
@@ -700,7 +700,7 @@ fn run_map(args: &MapArgs, parallelism: Parallelism, memory: Memory) -> Result<S
     let result = spec.parallelism.install(|| plan.assemble(done, t0.elapsed().as_secs_f64()))??;
     for m in &result.maps {
         if let Some(t) = &m.transient {
-            ridemap::say!("warning: {}: {}", m.control, transient_text(t, m.duration));
+            ridemap_app::say!("warning: {}: {}", m.control, transient_text(t, m.duration));
         }
     }
     let files = map::write(&result, &cfg, &provenance, target).map_err(|e| kept(e, &units_dir))?;
@@ -743,7 +743,7 @@ fn run_sweep(
     let mut maps = Vec::with_capacity(specs.len());
     let mut files = Vec::new();
     for (spec, (mps, label)) in specs.iter().zip(&speeds) {
-        ridemap::say!(
+        ridemap_app::say!(
             "ridemap map: {} at {label} ({} m/s): {} × {} cells, {} runs, {}",
             spec.road.name(),
             sig(*mps, 4),
@@ -771,7 +771,7 @@ fn run_sweep(
         let (result, provenance) = result?;
         for m in &result.maps {
             if let Some(tr) = &m.transient {
-                ridemap::say!(
+                ridemap_app::say!(
                     "warning: {label}: {}: {}",
                     m.control,
                     transient_text(tr, m.duration)
@@ -905,7 +905,7 @@ fn resumed(dir: &std::path::Path, plan: &MapPlan) -> Result<Vec<UnitResult>, Sim
         });
     }
     for (file, why) in &stored.damaged {
-        ridemap::say!(
+        ridemap_app::say!(
             "warning: checkpoint {} is damaged ({why}): it is discarded and its work unit \
              computed again",
             file.display()
@@ -1071,8 +1071,8 @@ fn write_shard(
     });
     std::fs::write(product.join("manifest.json"), json_text(&manifest)).map_err(io)?;
     // The units last (should the commit fail, the target puts them back for --resume).
-    std::fs::rename(target.units(), product.join(ridemap::target::UNITS))
-        .or_else(|_| std::fs::create_dir_all(product.join(ridemap::target::UNITS)))
+    std::fs::rename(target.units(), product.join(ridemap_app::target::UNITS))
+        .or_else(|_| std::fs::create_dir_all(product.join(ridemap_app::target::UNITS)))
         .map_err(io)?;
     let out = target.path().to_path_buf();
     target.commit()?;
@@ -1251,14 +1251,14 @@ fn simulate(
     let info =
         ridemap_engine::simulate(args.car.vehicle(), &[(args.car.ks, args.car.cs)], &params)?;
     if let Some(t) = info.transient {
-        ridemap::say!("warning: {}", transient_text(&t, args.duration));
+        ridemap_app::say!("warning: {}", transient_text(&t, args.duration));
     }
     if let Some(b) = info.scheme_bias {
-        ridemap::say!("warning: {b}");
+        ridemap_app::say!("warning: {b}");
     }
     let p = &info.points[0];
     let search = PeakSearch::default();
-    let known = ridemap::exact::Exact::new(args.control, car, &*params.road, &search)?;
+    let known = ridemap_app::exact::Exact::new(args.control, car, &*params.road, &search)?;
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
     if args.json {

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use ridemap::optimum::{START_POINTS, describe, map_cost, search};
+use ridemap_app::optimum::{START_POINTS, describe, map_cost, search};
 use ridemap_engine::control::Control;
 use ridemap_engine::optimize::Termination;
 use ridemap_engine::refine::{Refined, refine};

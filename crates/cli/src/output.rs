@@ -2,7 +2,12 @@
 
 /// A row of a quantity table.
 pub fn row(name: &str, value: f64, unit: &str, meaning: &str) -> Vec<String> {
-    vec![name.to_string(), ridemap::format::sig(value, 6), unit.to_string(), meaning.to_string()]
+    vec![
+        name.to_string(),
+        ridemap_app::format::sig(value, 6),
+        unit.to_string(),
+        meaning.to_string(),
+    ]
 }
 
 /// `rows` under `header` as text, columns left-aligned to their widest cell.
