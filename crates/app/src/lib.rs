@@ -1,17 +1,26 @@
-//! The `ridemap` command line's library: settings from TOML files and flags turned into the
-//! engine's typed [`ridemap_engine::MapSpec`] ([`map::MapConfig`]), the writers of a map's
-//! files (CSV, NPY, Markdown, JSON), its figures, and number formatting.
+//! The ridemap application layer, between the engine and its front ends (the `ridemap`
+//! command line, the Python package): settings from TOML files ([`map::MapConfig`], turned
+//! into the engine's typed [`ridemap_engine::MapSpec`]), the runs of a map orchestrated once
+//! ([`run`]: install, plan, run, assemble, write — for a map, a speed sweep, a resumed run,
+//! a shard and a merge), work units on disk ([`units`]), output directories ([`target`]),
+//! the memory guard ([`memory`]), the continuous optimum ([`optimum`]), exact values
+//! ([`exact`]), the products and their writers (CSV, NPY, NetCDF, Markdown, JSON, HTML and,
+//! with the `figures` feature, PNG/SVG figures), number formatting ([`format`]) and readable
+//! messages ([`say`]).
 //!
-//! Of the crates a user calls, this is the only one that knows clap, TOML, CSV/NPY,
-//! plotters and indicatif (the validation harness writes its own CSV reports); the
-//! computing is `ridemap-engine`'s. Its messages go to stderr through [`say!`], which a
-//! stderr that cannot be written does not make fail.
+//! *Invariant: the app never prints and knows no terminal or argument crate* (no clap, no
+//! indicatif): what a run has to tell the user goes through a [`run::Observer`] that the
+//! front end implements, and errors are the engine's [`ridemap_engine::SimError`] naming the
+//! setting, its value and the allowed range. plotters is compiled only with the `figures`
+//! feature (on by default; the Python extension builds without it). The computing is the
+//! engine's: the same settings and seed give the same bits whichever front end runs them.
 
 pub mod exact;
 pub mod format;
 pub mod map;
 pub mod memory;
 pub mod optimum;
+pub mod run;
 pub mod say;
 pub mod target;
 pub mod units;

@@ -1,22 +1,6 @@
-//! Messages to the user on stderr: progress lines, warnings and errors. A stderr that
-//! cannot be written (closed, `2>/dev/full`) is not a reason to fail: [`say!`] drops the
-//! line where `eprintln!` would panic (exit code 101), so that the exit code stays the
-//! command's own. And the numbers of a message are written readably ([`readable`]).
-
-use std::io::Write as _;
-
-/// Writes one line to stderr, ignoring a failure to write it.
-pub fn line(args: std::fmt::Arguments<'_>) {
-    let _ = writeln!(std::io::stderr().lock(), "{args}");
-}
-
-/// `eprintln!` that never panics: the line is dropped when stderr cannot take it.
-#[macro_export]
-macro_rules! say {
-    ($($arg:tt)*) => {
-        $crate::say::line(::std::format_args!($($arg)*))
-    };
-}
+//! Messages to the user, written readably: the numbers of a message ([`readable`]) and
+//! what a start-up transient does to a run's estimates ([`transient_text`]). Writing them
+//! is the front end's (the command line's `say!`, Python's exceptions).
 
 /// The longest number a message keeps as written; longer ones are rewritten.
 const LONGEST: usize = 24;
@@ -53,6 +37,21 @@ pub fn readable(text: &str) -> String {
     }
     out.push_str(rest);
     out
+}
+
+/// What a start-up transient does to the estimates, for a warning.
+pub fn transient_text(t: &ridemap_engine::exact::Transient, duration: f64) -> String {
+    format!(
+        "at (k_s, c_s) = ({}, {}) the car settles from rest in {:.3e} s: runs of {duration} s \
+         estimate {} {:+.1} % off its long-run value (exact for the passive car); runs of at \
+         least {:.3e} s let it settle within their burn-in",
+        t.ks,
+        t.cs,
+        t.settling_s,
+        t.output,
+        100.0 * t.bias,
+        10.0 * t.settling_s
+    )
 }
 
 #[cfg(test)]

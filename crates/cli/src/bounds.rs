@@ -13,7 +13,8 @@ use ridemap_engine::optimize::LogAxis;
 use ridemap_engine::refine::{RefineSpec, refine};
 use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
 
-use crate::{MapArgs, map_config};
+use crate::args::MapArgs;
+use crate::commands::map_config;
 use ridemap_app::optimum::START_POINTS;
 
 /// `ridemap bounds`'s own flags.
@@ -24,10 +25,10 @@ pub struct BoundsArgs {
     pub control: Control,
     /// The design point's stiffness, N/m (with --cs; without both, the law's refined
     /// comfort optimum: rms_h1 on the white road, acc_w_rms on a physical one).
-    #[arg(long, value_parser = crate::real("ks", "finite and > 0 (N/m)"), allow_negative_numbers = true)]
+    #[arg(long, value_parser = crate::args::real("ks", "finite and > 0 (N/m)"), allow_negative_numbers = true)]
     pub ks: Option<f64>,
     /// The design point's damping, N·s/m.
-    #[arg(long, value_parser = crate::real("cs", "finite and > 0 (N·s/m)"), allow_negative_numbers = true)]
+    #[arg(long, value_parser = crate::args::real("cs", "finite and > 0 (N·s/m)"), allow_negative_numbers = true)]
     pub cs: Option<f64>,
     /// Floor factors as LO,HI,N (log-spaced; default 0.0625,1,5: × 2 apart, 0.5 among them).
     #[arg(long)]
@@ -105,7 +106,7 @@ pub fn run(args: &BoundsArgs, parallelism: Parallelism) -> Result<String, SimErr
     let (point, how) = match (args.ks, args.cs) {
         (Some(k), Some(c)) => ((k, c), "the given design point".to_string()),
         (None, None) => {
-            ridemap_app::say!(
+            crate::say!(
                 "ridemap bounds: finding {}'s {} optimum first (optimize)",
                 args.control,
                 comfort.name

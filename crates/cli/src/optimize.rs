@@ -9,7 +9,8 @@ use ridemap_engine::refine::{Refined, refine};
 use ridemap_engine::{MapSpec, Parallelism, SimError, invalid};
 use serde_json::json;
 
-use crate::{MapArgs, map_config};
+use crate::args::MapArgs;
+use crate::commands::map_config;
 
 /// `ridemap optimize`'s own flags.
 #[derive(Debug, clap::Args)]

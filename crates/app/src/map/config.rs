@@ -17,6 +17,13 @@ use ridemap_engine::{
 };
 use serde::{Deserialize, Serialize};
 
+/// The PNGs' resolution by default, dots per inch (a top view 900 × 700 pixels).
+pub const DEFAULT_DPI: u32 = 100;
+
+/// The resolutions a PNG may be drawn at, dots per inch: from a screen's to a journal's
+/// line art (a top view at 600 dpi is 5400 × 4200 pixels).
+pub const DPI_RANGE: std::ops::RangeInclusive<u32> = 50..=600;
+
 /// Every setting of a response map. A TOML file may set any of them (unknown keys are
 /// errors); command-line flags override the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -273,7 +280,7 @@ impl Default for MapConfig {
             max_runs: Precision::default().max_runs,
             precision_objectives: "study".into(),
             out: "ridemap-out".into(),
-            dpi: crate::map::figures::DEFAULT_DPI,
+            dpi: DEFAULT_DPI,
         }
     }
 }
@@ -492,7 +499,7 @@ impl MapConfig {
         }
         // Last, as the field is: with several bad settings, the first in the file's order
         // is named.
-        let dpi = crate::map::figures::DPI_RANGE;
+        let dpi = DPI_RANGE;
         if !dpi.contains(&self.dpi) {
             let allowed = format!("must be in [{}, {}] dots per inch", dpi.start(), dpi.end());
             return Err(invalid("dpi", self.dpi, allowed));

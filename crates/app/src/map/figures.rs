@@ -8,7 +8,6 @@
 //! at 300 dpi is the same figure as at 100 dpi with three times the pixels, and it records
 //! its resolution (the PNG `pHYs` chunk) so that a word processor or LaTeX places it at 9 in.
 
-use std::ops::RangeInclusive;
 use std::path::Path;
 use std::sync::Once;
 
@@ -70,12 +69,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> FigureError {
     FigureError { path: path.display().to_string(), message: e.to_string() }
 }
 
-/// The PNGs' resolution by default, dots per inch (a top view 900 × 700 pixels).
-pub const DEFAULT_DPI: u32 = 100;
-
-/// The resolutions a PNG may be drawn at, dots per inch: from a screen's to a journal's
-/// line art (a top view at 600 dpi is 5400 × 4200 pixels).
-pub const DPI_RANGE: RangeInclusive<u32> = 50..=600;
+pub use crate::map::config::{DEFAULT_DPI, DPI_RANGE};
 
 /// Pixels per layout unit (1/100 in): `dpi / 100` for a PNG, 1 for an SVG.
 #[derive(Debug, Clone, Copy)]

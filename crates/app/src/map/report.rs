@@ -1,13 +1,15 @@
 //! `report.html`: a map's results as one self-contained page (no network): summary.md's
-//! tables rendered, every PNG figure inline (base64 data URIs), an interactive heat map per
-//! law and drawn objective that reads out the cell under the pointer (k_s, c_s, value ±
-//! standard error, unit), and the manifest. The page's script marks the `<body>` with
+//! tables rendered, every PNG figure inline (base64 data URIs; with the `figures` feature),
+//! an interactive heat map per law and drawn objective that reads out the cell under the
+//! pointer (k_s, c_s, value ± standard error, unit), and the manifest. The page's script marks the `<body>` with
 //! `data-heatmaps="N"` once it has drawn its N heat maps (for headless checks).
 
+#[cfg(feature = "figures")]
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
 
+#[cfg(feature = "figures")]
 use base64::Engine as _;
 use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
@@ -52,6 +54,35 @@ fn heatmap_data(result: &MapResult) -> serde_json::Value {
     json!({ "ks": grid.ks.values(), "cs": grid.cs.values(), "maps": maps })
 }
 
+/// Every PNG figure among `files` inline, as base64 data URIs.
+#[cfg(feature = "figures")]
+fn figures_html(
+    read: &dyn Fn(&str) -> Result<Vec<u8>, SimError>,
+    files: &[String],
+) -> Result<String, SimError> {
+    let mut figures = String::new();
+    for f in files.iter().filter(|f| f.starts_with("figures/") && f.ends_with(".png")) {
+        let png = base64::engine::general_purpose::STANDARD.encode(read(f)?);
+        let stem = f.trim_start_matches("figures/").trim_end_matches(".png");
+        let _ = writeln!(
+            figures,
+            "<figure><img alt=\"{s}\" src=\"data:image/png;base64,{png}\">\
+             <figcaption>{s}</figcaption></figure>",
+            s = escape(stem)
+        );
+    }
+    Ok(figures)
+}
+
+/// Without the `figures` feature a map has no figures to show.
+#[cfg(not(feature = "figures"))]
+fn figures_html(
+    _: &dyn Fn(&str) -> Result<Vec<u8>, SimError>,
+    _: &[String],
+) -> Result<String, SimError> {
+    Ok(String::new())
+}
+
 /// Writes `report.html` into `dir` from the files already there (`summary.md`,
 /// `manifest.json`, the PNG figures among `files`) and `result`'s grids.
 ///
@@ -71,17 +102,7 @@ pub fn write_report(result: &MapResult, dir: &Path, files: &[String]) -> Result<
         &mut summary_html,
         pulldown_cmark::Parser::new_ext(&summary, options),
     );
-    let mut figures = String::new();
-    for f in files.iter().filter(|f| f.starts_with("figures/") && f.ends_with(".png")) {
-        let png = base64::engine::general_purpose::STANDARD.encode(read(f)?);
-        let stem = f.trim_start_matches("figures/").trim_end_matches(".png");
-        let _ = writeln!(
-            figures,
-            "<figure><img alt=\"{s}\" src=\"data:image/png;base64,{png}\">\
-             <figcaption>{s}</figcaption></figure>",
-            s = escape(stem)
-        );
-    }
+    let figures = figures_html(&read, files)?;
     // `</` cannot end the script early: JSON has no other way to contain it.
     let data = heatmap_data(result).to_string().replace("</", "<\\/");
     let title = format!(

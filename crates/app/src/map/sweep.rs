@@ -1,7 +1,8 @@
 //! A speed sweep's own products: one map per speed in its own directory (written by
 //! [`crate::map::write_all`]), and beside them each law's optimum against speed —
-//! `sweep.csv`, `summary.md`, `figures/optimum_vs_speed_<objective>.{png,svg}` and
-//! `manifest.json`. The optima are the constrained ones where the map has constraints.
+//! `sweep.csv`, `summary.md`, `figures/optimum_vs_speed_<objective>.{png,svg}` (with the
+//! `figures` feature) and `manifest.json`. The optima are the constrained ones where the
+//! map has constraints.
 
 use std::fmt::Write as _;
 use std::fs;
@@ -13,6 +14,7 @@ use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
 
 use crate::format::sig;
+#[cfg(feature = "figures")]
 use crate::map::figures::{self, Panel};
 use crate::map::write::io_err;
 use crate::map::{MapConfig, Provenance, comfort};
@@ -93,45 +95,48 @@ pub fn write_sweep(
     w.flush().map_err(|e| io_err(&path, e))?;
     files.push("sweep.csv".to_string());
 
-    let sub = dir.join("figures");
-    fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let laws: Vec<_> = first.maps.iter().map(|m| m.control).collect();
     let which = if constrained { "constrained optimum" } else { "optimum" };
-    for o in minimised(first.objectives()) {
-        let line = |f: &dyn Fn(&OptimumRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
-            laws.iter()
-                .map(|&law| {
-                    let pts = maps
-                        .iter()
-                        .filter_map(|m| {
-                            rows(m)
-                                .iter()
-                                .find(|r| r.control == law && r.objective.name == o.name)
-                                .map(|r| (m.mps * 3.6, f(r)))
-                        })
-                        .collect();
-                    (law.name().to_string(), pts)
-                })
-                .collect()
-        };
-        let panels = [
-            Panel {
-                label: format!("{} ({})", o.name, o.unit),
-                log: false,
-                lines: line(&|r| r.value.value),
-            },
-            Panel { label: "k_s (N/m)".into(), log: true, lines: line(&|r| r.k_s) },
-            Panel { label: "c_s (N·s/m)".into(), log: true, lines: line(&|r| r.c_s) },
-        ];
-        let title = format!(
-            "{} at each law's {which} against speed{}",
-            o.name,
-            if constrained { format!(" ({})", constraints.describe()) } else { String::new() }
-        );
-        let stem = format!("optimum_vs_speed_{}", o.name);
-        figures::lines(&title, "speed (km/h)", &panels, &sub, &stem, config.dpi)
-            .map_err(|e| io_err(&sub, e))?;
-        files.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
+    #[cfg(feature = "figures")]
+    {
+        let sub = dir.join("figures");
+        fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
+        for o in minimised(first.objectives()) {
+            let line = |f: &dyn Fn(&OptimumRow) -> f64| -> Vec<(String, Vec<(f64, f64)>)> {
+                laws.iter()
+                    .map(|&law| {
+                        let pts = maps
+                            .iter()
+                            .filter_map(|m| {
+                                rows(m)
+                                    .iter()
+                                    .find(|r| r.control == law && r.objective.name == o.name)
+                                    .map(|r| (m.mps * 3.6, f(r)))
+                            })
+                            .collect();
+                        (law.name().to_string(), pts)
+                    })
+                    .collect()
+            };
+            let panels = [
+                Panel {
+                    label: format!("{} ({})", o.name, o.unit),
+                    log: false,
+                    lines: line(&|r| r.value.value),
+                },
+                Panel { label: "k_s (N/m)".into(), log: true, lines: line(&|r| r.k_s) },
+                Panel { label: "c_s (N·s/m)".into(), log: true, lines: line(&|r| r.c_s) },
+            ];
+            let title = format!(
+                "{} at each law's {which} against speed{}",
+                o.name,
+                if constrained { format!(" ({})", constraints.describe()) } else { String::new() }
+            );
+            let stem = format!("optimum_vs_speed_{}", o.name);
+            figures::lines(&title, "speed (km/h)", &panels, &sub, &stem, config.dpi)
+                .map_err(|e| io_err(&sub, e))?;
+            files.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
+        }
     }
 
     let mut md = String::new();

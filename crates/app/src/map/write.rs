@@ -23,8 +23,10 @@ use ridemap_engine::{ControllerMap, MapResult, SimError};
 use serde_json::json;
 
 use crate::format::sig;
+#[cfg(feature = "figures")]
 use crate::map::figures::{self, Figure};
 use crate::map::{MapConfig, Provenance};
+use crate::run::{Message, Observer};
 use crate::target::Target;
 
 pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
@@ -42,8 +44,9 @@ pub fn write(
     config: &MapConfig,
     provenance: &Provenance,
     target: Target,
+    observer: &dyn Observer,
 ) -> Result<Vec<PathBuf>, SimError> {
-    let written = write_all(result, config, provenance, &target.product())?;
+    let written = write_all(result, config, provenance, &target.product(), observer)?;
     let out = target.path().to_path_buf();
     target.commit()?;
     Ok(written.iter().map(|f| out.join(f)).collect())
@@ -59,11 +62,13 @@ pub fn write_all(
     config: &MapConfig,
     provenance: &Provenance,
     dir: &Path,
+    observer: &dyn Observer,
 ) -> Result<Vec<String>, SimError> {
     let mut files = vec![write_csv(result, dir)?];
     files.extend(write_npy(result, dir)?);
     files.push(write_netcdf(result, dir)?);
-    files.extend(write_optimum(result, config.refine, config.dpi, dir)?);
+    files.extend(write_optimum(result, config.refine, config.dpi, dir, observer)?);
+    #[cfg(feature = "figures")]
     files.extend(write_figures(result, config.dpi, dir)?);
     files.push(write_manifest(result, config, provenance, dir)?);
     files.push(crate::map::report::write_report(result, dir, &files)?);
@@ -356,10 +361,12 @@ fn write_optimum(
     refine: bool,
     dpi: u32,
     dir: &Path,
+    observer: &dyn Observer,
 ) -> Result<Vec<String>, SimError> {
     let rows = optima(result);
     if refine {
-        crate::say!("ridemap map: refining every law's optima by simulation (--refine)");
+        observer
+            .message(Message::Note("refining every law's optima by simulation (--refine)".into()));
     }
     let refined = result.spec.parallelism.install(|| refine_map(result, refine))??;
     let path = dir.join("optimum.csv");
@@ -400,7 +407,9 @@ fn write_optimum(
     let mut fronts = map_fronts(result);
     fronts.pop();
     if refine {
-        crate::say!("ridemap map: refining every law's Pareto front by simulation (--refine)");
+        observer.message(Message::Note(
+            "refining every law's Pareto front by simulation (--refine)".into(),
+        ));
         let spec = &result.spec;
         for (front, law) in fronts.iter_mut().zip(&spec.laws) {
             *front = spec.parallelism.install(|| simulated_front(result, *law, 4))??;
@@ -432,21 +441,22 @@ fn write_optimum(
     let mut md = summary(result, &rows);
     refined_table(&mut md, result, &refined);
     fs::write(&path, md).map_err(|e| io_err(&path, e))?;
-    Ok(vec![
-        "optimum.csv".into(),
-        "refined.csv".into(),
-        "pareto.csv".into(),
-        "figures/pareto.png".into(),
-        "figures/pareto.svg".into(),
-        "summary.md".into(),
-    ])
+    let mut files: Vec<String> =
+        vec!["optimum.csv".into(), "refined.csv".into(), "pareto.csv".into()];
+    if cfg!(feature = "figures") {
+        files.extend(["figures/pareto.png".into(), "figures/pareto.svg".into()]);
+    }
+    files.push("summary.md".into());
+    Ok(files)
 }
 
 /// ε-levels of the passive car's exact front (between its two refined optima).
 const EXACT_LEVELS: usize = 32;
 
-/// pareto.csv and figures/pareto.{png,svg}: every law's front of comfort against road
-/// holding from its cells, and the passive car's exact front refined between them.
+/// pareto.csv and figures/pareto.{png,svg} (with the `figures` feature): every law's front
+/// of comfort against road holding from its cells, and the passive car's exact front
+/// refined between them.
+#[cfg_attr(not(feature = "figures"), allow(unused_variables))]
 fn write_fronts(
     result: &MapResult,
     fronts: &[Front],
@@ -484,6 +494,20 @@ fn write_fronts(
         }
     }
     fs::write(&path, text).map_err(|e| io_err(&path, e))?;
+    #[cfg(feature = "figures")]
+    pareto_figure(result, fronts, dpi, dir)?;
+    Ok(())
+}
+
+/// figures/pareto.{png,svg}: the fronts of pareto.csv.
+#[cfg(feature = "figures")]
+fn pareto_figure(
+    result: &MapResult,
+    fronts: &[Front],
+    dpi: u32,
+    dir: &Path,
+) -> Result<(), SimError> {
+    let (c, r) = pair(&result.spec);
     let sub = dir.join("figures");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let lines = fronts
@@ -982,6 +1006,8 @@ fn cell_at<'m>(
     m.cells.iter().find(|c| c.ks == r.k_s && c.cs == r.c_s)
 }
 
+/// The heat maps and surfaces of every objective (with the `figures` feature).
+#[cfg(feature = "figures")]
 fn write_figures(result: &MapResult, dpi: u32, dir: &Path) -> Result<Vec<String>, SimError> {
     let sub = dir.join("figures");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
