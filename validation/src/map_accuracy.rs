@@ -18,12 +18,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use ridemap_engine::cells::estimate_cells;
 use ridemap_engine::exact::scheme_expectation;
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::{MS_DISP, RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::simulate::estimate_cells;
 use ridemap_engine::{Parallelism, SimParams, SpectralSpec, Vehicle};
 
 use crate::reference::SchemeReference;

@@ -11,6 +11,7 @@ use ridemap_roads::{RoadModel, WhiteRoad};
 use crate::drive::{BLOCK, Replay, advance, for_each_block, lane_batch};
 use crate::error::{SimError, invalid};
 use crate::parallel::Parallelism;
+use crate::prepare::gains_at;
 use crate::spec::Vehicle;
 
 /// What one benchmark run measured.
@@ -88,20 +89,22 @@ pub fn run(
     let white = WhiteRoad::new(0.01)?;
     white.stream(1, 0, dt).fill(&mut road);
     parallelism.install(|| {
+        let gains = gains_at(Vehicle::default(), &pts, control, &white)?;
         let threads = rayon::current_num_threads().max(1);
         let per = points.div_ceil(threads).div_ceil(LANES) * LANES;
         let mut batches: Vec<LaneBatch> = pts
             .chunks(per)
-            .map(|c| {
-                let mut b =
-                    lane_batch(Vehicle::default(), c, control, Bounds::default(), dt, &white)?;
+            .enumerate()
+            .map(|(k, c)| {
+                let gains = gains.as_deref().map(|g| &g[k * per..][..c.len()]);
+                let mut b = lane_batch(Vehicle::default(), c, Bounds::default(), dt, gains);
                 b.set_outputs(outputs);
                 if let Some(d) = record {
                     b.record_every(d);
                 }
-                Ok(b)
+                b
             })
-            .collect::<Result<_, SimError>>()?;
+            .collect();
         let mode = if record.is_some() { Mode::RECORD } else { Mode::ACCUMULATE };
         let pass = |batches: &mut [LaneBatch], steps: u64| {
             batches.par_iter_mut().for_each(|b| {

@@ -12,8 +12,9 @@ use ridemap_optimize::{Grid, LogAxis};
 
 use crate::error::{SimError, invalid};
 use crate::objectives::{PerObjective, for_road};
-use crate::simulate::{Estimate, ObjectiveEstimate, mean_se, prepare};
+use crate::prepare::prepare;
 use crate::spec::{BurnIn, LawRun, MapSpec};
+use crate::stats::{Estimate, ObjectiveEstimate, mean_se};
 
 /// What to sweep.
 #[derive(Debug, Clone)]

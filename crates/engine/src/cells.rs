@@ -21,37 +21,19 @@ use std::time::Instant;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, Mode};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode};
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::drive::{SharedRoad, drive, for_each_block, lane_batch, law_gains};
+use crate::drive::{SharedRoad, drive_one, for_each_block, lane_batch};
 use crate::error::SimError;
+pub use crate::estimator::{CellEstimate, Timing};
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
-use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
+use crate::prepare::Prepared;
+use crate::sampling::{room, sample};
 use crate::spec::{Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
+use crate::stats::{ObjectiveEstimate, mean_se};
 
-/// Every objective of one cell.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellEstimate {
-    /// Suspension stiffness, N/m.
-    pub ks: f64,
-    /// Nominal damping, N·s/m.
-    pub cs: f64,
-    /// Every objective of the road's family.
-    pub objectives: PerObjective<ObjectiveEstimate>,
-    /// Mean coherence z → x_s over the band (1 for a linear system), where transfer
-    /// functions were estimated (the study's objectives).
-    pub coherence: Option<f64>,
-}
-
-impl CellEstimate {
-    /// The estimate of `o`.
-    pub fn get(&self, o: &Objective) -> &ObjectiveEstimate {
-        &self.objectives[o]
-    }
-}
-
-/// The result of [`estimate_cells`].
+/// The result of [`crate::simulate::estimate_cells`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellsInfo {
     /// One estimate per point, in order.
@@ -68,24 +50,6 @@ pub struct CellsInfo {
     pub steps: u64,
     /// Where the threads' time went.
     pub timing: Timing,
-}
-
-/// Thread-seconds (summed over worker threads) of the parts of [`estimate_cells`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Timing {
-    /// The kernel, with the road samples it is fed, s.
-    pub simulate_s: f64,
-    /// Each run's road through the anti-alias decimator (with its own road draw), s.
-    pub decimate_s: f64,
-    /// Records taken, Welch spectra, transfer estimates and objectives, s.
-    pub spectral_s: f64,
-}
-
-impl Timing {
-    /// Spectral estimation and decimation as a fraction of all three.
-    pub fn spectral_fraction(&self) -> f64 {
-        (self.decimate_s + self.spectral_s) / (self.simulate_s + self.decimate_s + self.spectral_s)
-    }
 }
 
 /// Nanoseconds accumulated from worker threads.
@@ -113,55 +77,31 @@ impl Clock {
     }
 }
 
-/// Every objective at every point, `params.runs` roads each, on `params.parallelism`'s
-/// threads.
+/// Every objective at `points` (the white road's study set), on the current thread pool,
+/// the law prepared over them (`prepared`, as [`crate::prepare::prepare_law`] gives it):
+/// what [`crate::simulate::estimate_cells`] runs.
 ///
 /// # Errors
-/// Invalid settings, an unstable point (checked before any work), a record too short for
-/// one Welch segment, or a blow-up (naming the point).
-pub fn estimate_cells(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-    spec: &SpectralSpec,
-) -> Result<CellsInfo, SimError> {
-    estimate_cells_with_progress(vehicle, points, params, spec, &|_| {})
-}
-
-/// As [`estimate_cells`], calling `progress(lane_steps)` from the worker threads as each
-/// batch finishes a run (burn-in included).
-///
-/// # Errors
-/// As [`estimate_cells`].
-pub fn estimate_cells_with_progress(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-    spec: &SpectralSpec,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<CellsInfo, SimError> {
-    params.validate()?;
-    params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress, None))?
-}
-
-/// [`estimate_cells_with_progress`] on the current thread pool; `burn_in` as [`prepare`]
-/// found it, where the caller has.
+/// A record too short for one Welch segment, or a blow-up (naming the point).
 pub(crate) fn cells_here(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
     spec: &SpectralSpec,
     progress: &(dyn Fn(u64) + Sync),
-    burn_in: Option<f64>,
+    prepared: &Prepared,
 ) -> Result<CellsInfo, SimError> {
-    let burn_in = match burn_in {
-        Some(b) => b,
-        None => prepare(vehicle, points, params)?,
-    };
-    let job = LawJob::new(vehicle, params, spec, burn_in)?;
-    let batches: Vec<&[(f64, f64)]> = points.chunks(batch_lanes(points.len())).collect();
-    let results: Vec<Result<(Vec<CellEstimate>, Timing), SimError>> =
-        batches.par_iter().map(|b| job.run(b, progress)).collect();
+    let job = LawJob::new(vehicle, params, spec, prepared.burn_in)?;
+    let lanes = batch_lanes(points.len());
+    let batches: Vec<&[(f64, f64)]> = points.chunks(lanes).collect();
+    let results: Vec<Result<(Vec<CellEstimate>, Timing), SimError>> = batches
+        .par_iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let gains = prepared.gains.as_deref().map(|g| &g[k * lanes..][..b.len()]);
+            job.run(b, gains, progress)
+        })
+        .collect();
     let mut cells = Vec::with_capacity(points.len());
     for r in results {
         cells.extend(r?.0);
@@ -384,7 +324,7 @@ pub(crate) struct LawJob {
 }
 
 impl LawJob {
-    /// The shared part of one law's cells, `burn_in` as [`prepare`] found it.
+    /// The shared part of one law's cells, `burn_in` as [`crate::prepare::prepare`] found it.
     pub(crate) fn new(
         vehicle: Vehicle,
         params: &SimParams,
@@ -453,9 +393,10 @@ impl LawJob {
     pub(crate) fn run(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut work = Work::new(self, pts)?;
+        let mut work = Work::new(self, pts, gains);
         let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
         let all: Vec<usize> = (0..pts.len()).collect();
         for r in 0..self.params.runs {
@@ -471,15 +412,16 @@ impl LawJob {
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         bias: &[&PerObjective<f64>],
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let work = Work::new(self, pts)?;
+        let work = Work::new(self, pts, gains);
         let states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
         let max = precision.max_runs.min(self.params.runs);
         let mut ctx = (work, states);
-        crate::precision::sample(
+        sample(
             &mut ctx,
             pts.len(),
             precision,
@@ -497,7 +439,7 @@ impl LawJob {
     }
 
     /// The largest ratio of Stein's half-width to what the target leaves it after the
-    /// cell's computed `bias` ([`crate::precision::room`]) over the targeted objectives of
+    /// cell's computed `bias` ([`room`]) over the targeted objectives of
     /// a cell's runs so far (≤ 1: within the target).
     fn worst_ratio(
         &self,
@@ -516,9 +458,7 @@ impl LawJob {
                 mean_se(per_run.iter().copied()).0
             };
             let b = bias.get(o).copied().unwrap_or(0.0);
-            values.push(
-                precision.half_width_of(per_run) / crate::precision::room(precision, value, b),
-            );
+            values.push(precision.half_width_of(per_run) / room(precision, value, b));
         }
         Ok(values.into_iter().fold(0.0, f64::max))
     }
@@ -543,11 +483,11 @@ impl CellState {
 /// that chunks stay full), record buffers, and the thread time it took.
 struct Work<'p> {
     pts: &'p [(f64, f64)],
-    batch: [ridemap_integrators::LaneBatch; 1],
+    batch: LaneBatch,
     /// The cells the lanes hold now.
     lanes: Vec<usize>,
     /// Every point's feedback gains, for the laws that read them.
-    gains: Option<Vec<[f64; 5]>>,
+    gains: Option<&'p [[f64; 5]]>,
     records: Vec<(Vec<f64>, Vec<f64>)>,
     welch: Welch,
     simulate: Clock,
@@ -555,23 +495,24 @@ struct Work<'p> {
 }
 
 impl<'p> Work<'p> {
-    fn new(job: &LawJob, pts: &'p [(f64, f64)]) -> Result<Self, SimError> {
+    /// The working memory of the cells `pts`, `gains[i]` the feedback gains at `pts[i]`.
+    fn new(job: &LawJob, pts: &'p [(f64, f64)], gains: Option<&'p [[f64; 5]]>) -> Self {
         let p = &job.params;
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
-        let mut batch = [lane_batch(job.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
-        batch[0].record_every(job.plan.decimation);
-        batch[0].reserve_records((job.steps / job.plan.decimation as u64) as usize + 1);
-        Ok(Self {
+        let mut batch = lane_batch(job.vehicle, pts, p.bounds, p.dt, gains);
+        batch.record_every(job.plan.decimation);
+        batch.reserve_records((job.steps / job.plan.decimation as u64) as usize + 1);
+        Self {
             pts,
             batch,
             lanes: (0..pts.len()).collect(),
-            gains: law_gains(job.vehicle, pts, p.control, &*p.road)?,
+            gains,
             records: Vec::new(),
             welch: Welch { segment_len: job.segment_len, ..Welch::default() },
             simulate: Clock::default(),
             spectral: Clock::default(),
-        })
+        }
     }
 
     /// Run `r` of the cells `cells` (indices into the batch's points), added to their
@@ -587,26 +528,25 @@ impl<'p> Work<'p> {
         let p = &job.params;
         if self.lanes != cells {
             let pts: Vec<(f64, f64)> = cells.iter().map(|&i| self.pts[i]).collect();
-            self.batch[0].repoint(&pts);
-            if let Some(g) = &self.gains {
-                self.batch[0].set_gains(&cells.iter().map(|&i| g[i]).collect::<Vec<_>>());
+            self.batch.repoint(&pts);
+            if let Some(g) = self.gains {
+                self.batch.set_gains(&cells.iter().map(|&i| g[i]).collect::<Vec<_>>());
             }
             self.lanes = cells.to_vec();
         }
         let dt_d = job.plan.dt_d;
         let w_max = job.plan.w_max();
         let norm = 1.0 / (job.steps as f64 * p.road.reference_psd(p.dt));
-        let laws = [p.control];
-        self.batch[0].reset();
+        self.batch.reset();
         let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
         let t_simulate = Instant::now();
-        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.burn_steps, Mode::STEP);
-        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.steps, Mode::RECORD);
+        drive_one(&mut feed, &mut self.batch, p.control, p.scheme, job.burn_steps, Mode::STEP);
+        drive_one(&mut feed, &mut self.batch, p.control, p.scheme, job.steps, Mode::RECORD);
         self.simulate.add(t_simulate);
         progress((job.burn_steps + job.steps) * cells.len() as u64);
         let z = job.road(r);
         let t_spectral = Instant::now();
-        let batch = &mut self.batch[0];
+        let batch = &mut self.batch;
         batch.take_records_into(&mut self.records);
         if let Some(l) = batch.first_non_finite() {
             let (ks, cs) = self.pts[cells[l]];

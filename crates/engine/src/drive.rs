@@ -12,49 +12,23 @@ use ridemap_control::{Bounds, Control, DamperLaw, WithLaw};
 use ridemap_integrators::{LaneBatch, Mode, RoadRow, Scheme};
 use ridemap_roads::{RoadModel, SampleStream};
 
-use crate::error::SimError;
-use crate::exact::lqr_feedback;
 use crate::spec::Vehicle;
 
-/// A batch at rest for the points `(k_s, c_nom)` of `law`, with the feedback gains the law
-/// reads designed at every point for `road` (see [`lqr_feedback`]): every simulation's
-/// batch is made here.
-///
-/// # Errors
-/// A point whose car is invalid, or a design that fails.
+/// A batch at rest for the points `(k_s, c_nom)`, with the feedback gains its law reads at
+/// every point (`gains[i]` at `pts[i]`, designed once per law and point where the law is
+/// prepared: [`crate::prepare::prepare_law`]): every simulation's batch is made here.
 pub(crate) fn lane_batch(
     vehicle: Vehicle,
     pts: &[(f64, f64)],
-    law: Control,
     bounds: Bounds,
     dt: f64,
-    road: &dyn RoadModel,
-) -> Result<LaneBatch, SimError> {
+    gains: Option<&[[f64; 5]]>,
+) -> LaneBatch {
     let mut batch = LaneBatch::new(vehicle.plant(), pts, bounds, dt);
-    if let Some(gains) = law_gains(vehicle, pts, law, road)? {
-        batch.set_gains(&gains);
+    if let Some(gains) = gains {
+        batch.set_gains(gains);
     }
-    Ok(batch)
-}
-
-/// The feedback gains `law` reads at every point, designed for `road` (see
-/// [`lqr_feedback`]); `None` for a law without them.
-///
-/// # Errors
-/// A point whose car is invalid, or a design that fails.
-pub(crate) fn law_gains(
-    vehicle: Vehicle,
-    pts: &[(f64, f64)],
-    law: Control,
-    road: &dyn RoadModel,
-) -> Result<Option<Vec<[f64; 5]>>, SimError> {
-    if !law.needs_gains() {
-        return Ok(None);
-    }
-    pts.iter()
-        .map(|&(ks, cs)| lqr_feedback(&vehicle.at(ks, cs).build()?, road))
-        .collect::<Result<Vec<_>, SimError>>()
-        .map(Some)
+    batch
 }
 
 /// Steps per block of road: a block (16 KB of shared samples, 256 KB of per-lane rows)
@@ -118,6 +92,19 @@ pub fn for_each_block<F: Feed>(feed: &mut F, steps: u64, mut f: impl FnMut(&[F::
         f(feed.next(n));
         left -= n as u64;
     }
+}
+
+/// Advances `batch` with `law` over the next `steps` steps of `feed`, in `mode`: [`drive`]
+/// of one batch.
+pub fn drive_one<F: Feed>(
+    feed: &mut F,
+    batch: &mut LaneBatch,
+    law: Control,
+    scheme: Scheme,
+    steps: u64,
+    mode: Mode,
+) {
+    for_each_block(feed, steps, |rows| advance(batch, law, scheme, rows, mode));
 }
 
 /// Advances each batch with its law over the next `steps` steps of `feed` (every batch

@@ -30,8 +30,10 @@
 pub mod bench;
 pub mod bounds;
 pub mod cells;
+mod constraints;
 pub mod drive;
 mod error;
+pub mod estimator;
 pub mod exact;
 pub mod map;
 pub mod objectives;
@@ -40,22 +42,24 @@ mod parallel;
 pub mod pareto;
 pub mod physical;
 pub mod precision;
+pub mod prepare;
 pub mod refine;
+mod sampling;
 pub mod simulate;
 pub mod spec;
+pub mod stats;
 pub mod study;
 pub mod variance;
 
 pub use error::{SimError, invalid};
 pub use map::{ControllerMap, MapResult, evaluate};
 pub use parallel::Parallelism;
-pub use simulate::{
-    Estimate, ObjectiveEstimate, PointEstimate, SchemeBias, SimInfo, mean_se, simulate,
-};
+pub use simulate::{PointEstimate, SchemeBias, SimInfo, simulate};
 pub use spec::{
     BurnIn, LawRun, MapSpec, Precision, SimParams, SpectralSpec, Targets, VarianceReduction,
     Vehicle,
 };
+pub use stats::{Estimate, ObjectiveEstimate, mean_se};
 
 pub use ridemap_control as control;
 pub use ridemap_integrators as integrators;

@@ -15,9 +15,10 @@ use crate::error::{SimError, invalid};
 use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::{ObjectiveSet, PerObjective, for_road};
+use crate::parallel::Parallelism;
 use crate::physical::{self, PhysicalJob};
 use crate::precision;
-use crate::simulate::{check_law, check_transient, prepare};
+use crate::prepare::{Gains, check_law, check_transient, design_gains, prepare_with};
 use crate::spec::{LawRun, MapSpec, Precision, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
@@ -44,7 +45,7 @@ pub struct ControllerMap {
     /// exact answers it used, per cell.
     pub reference: Option<Vec<PassiveReference>>,
     /// The worst start-up bias of the time-domain estimates where it exceeds
-    /// `simulate::WARN_BIAS` (runs short against the slowest cell's settling).
+    /// `prepare::WARN_BIAS` (runs short against the slowest cell's settling).
     pub transient: Option<Transient>,
     /// A precision-targeted map's plan for the law (each cell's run length, burn-in and
     /// computed bias), computed once for the writers.
@@ -84,6 +85,128 @@ impl MapResult {
     /// control variate's companions.
     pub fn passive_maps(&self) -> impl Iterator<Item = &ControllerMap> {
         self.maps.iter().filter(|m| m.control == Control::Passive).chain(&self.companions)
+    }
+}
+
+/// A map's checks and memory, here rather than in [`crate::spec`] since they ask the
+/// estimators' records (the physical road's record factor and run lengths, the spectral
+/// plan).
+impl MapSpec {
+    /// Checks every setting, naming the first bad one with its value and allowed range.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] or a component's own error.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if self.laws.is_empty() {
+            return Err(invalid(
+                "controllers",
+                "[]",
+                format!("must name at least one of {}", Control::names()),
+            ));
+        }
+        if self.variance_reduction == VarianceReduction::ControlVariate && self.runs < 3 {
+            return Err(invalid(
+                "runs",
+                self.runs,
+                "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
+            ));
+        }
+        let physical = self.road.physical();
+        if let Some(p) = &self.precision {
+            p.validate()?;
+            if self.variance_reduction == VarianceReduction::ControlVariate {
+                return Err(invalid(
+                    "precision",
+                    p.target,
+                    "cannot be combined with the control variate (it pairs every law's runs)",
+                ));
+            }
+        }
+        self.constraints.validate()?;
+        if !physical && !self.constraints.is_empty() {
+            return Err(invalid(
+                "constraints",
+                self.constraints.describe(),
+                format!(
+                    "apply to a physical road (such as iso8608:C), whose objectives are in \
+                     physical units; the {} road's are per unit road PSD",
+                    self.road.name()
+                ),
+            ));
+        }
+        let plan = if physical {
+            physical::record_factor(self.dt)?;
+            None
+        } else {
+            Some(self.spectral.plan(self.dt)?)
+        };
+        for (i, run) in self.laws.iter().enumerate() {
+            if self.laws[..i].iter().any(|r| r.law == run.law) {
+                return Err(invalid("controllers", run.law, "must name each law at most once"));
+            }
+            let field = format!("duration of {}", run.law);
+            if !(run.duration.is_finite() && run.duration > 0.0) {
+                return Err(invalid(field, run.duration, "must be finite and > 0 s"));
+            }
+            // The time-domain checks, and the spectral records' length, named for the law.
+            self.sim_params(*run).validate().map_err(|e| match e {
+                SimError::InvalidSetting { field: f, value, allowed } if f == "duration" => {
+                    SimError::InvalidSetting { field: field.clone(), value, allowed }
+                }
+                other => other,
+            })?;
+            match &plan {
+                Some(plan) => {
+                    plan.records(run.duration, self.dt, &field)?;
+                }
+                None => {
+                    // The weighted acceleration needs a few seconds of records after its
+                    // filter's start-up: at least 10 s per run.
+                    if run.duration < physical::MIN_DURATION {
+                        return Err(invalid(
+                            field,
+                            run.duration,
+                            format!("must be ≥ {} s on a physical road", physical::MIN_DURATION),
+                        ));
+                    }
+                }
+            }
+        }
+        self.vehicle.validate()?;
+        Ok(())
+    }
+
+    /// The memory a run of this map needs at its peak, bytes (an estimate within a small
+    /// factor): per thread, one batch's records (taken into per-lane vectors) and pooled
+    /// spectra; every run's decimated road; every cell's per-run values.
+    ///
+    /// # Errors
+    /// As [`SpectralSpec::plan`] and [`SpectralPlan::records`].
+    pub fn memory_bytes(&self) -> Result<f64, SimError> {
+        let cells = (self.grid.ks.len() * self.grid.cs.len()) as f64;
+        let threads = match self.parallelism {
+            Parallelism::Threads(n) => n,
+            Parallelism::Global => rayon::current_num_threads(),
+        } as f64;
+        let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
+        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
+        if self.road.physical() {
+            // Per thread, one chunk's records of a batch, taken into per-lane vectors.
+            let f = physical::record_factor(self.dt)? as f64;
+            let records = 2.0 * lanes * 2.0 * (physical::CHUNK as f64 / f + 1.0) * 8.0;
+            return Ok(threads * records + values);
+        }
+        let plan = self.spectral.plan(self.dt)?;
+        let mut peak: f64 = 0.0;
+        for run in &self.laws {
+            let (_, samples, segment) = plan.records(run.duration, self.dt, "duration")?;
+            let (samples, segment) = (samples as f64, segment as f64);
+            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
+            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
+            let roads = self.runs as f64 * samples * 8.0;
+            peak = peak.max(threads * (records + spectra) + roads);
+        }
+        Ok(peak + values)
     }
 }
 
@@ -140,22 +263,25 @@ enum Job {
         classes: Vec<Option<Job>>,
         class_of: Vec<usize>,
         /// Each map cell's computed bias ([`precision::Plan::bias`]).
-        bias: Vec<crate::objectives::PerObjective<f64>>,
+        bias: Vec<PerObjective<f64>>,
         precision: Precision,
     },
 }
 
 impl Job {
-    /// The cells `pts`, the map's cells from index `first`.
+    /// The cells `pts`, the map's cells from index `first`; `gains` the law's feedback
+    /// gains at every map cell.
     fn run(
         &self,
         pts: &[(f64, f64)],
         first: usize,
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let of_batch = gains.map(|g| &g[first..][..pts.len()]);
         match self {
-            Job::Spectral(j) => j.run(pts, progress),
-            Job::Physical(j) => j.run(pts, progress),
+            Job::Spectral(j) => j.run(pts, of_batch, progress),
+            Job::Physical(j) => j.run(pts, of_batch, progress),
             Job::Precise { classes, class_of, bias, precision } => {
                 let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
                 let mut timing = Timing::default();
@@ -164,12 +290,15 @@ impl Job {
                         (0..pts.len()).filter(|&i| class_of[first + i] == k).collect();
                     let Some(job) = job.as_ref().filter(|_| !mine.is_empty()) else { continue };
                     let cells: Vec<(f64, f64)> = mine.iter().map(|&i| pts[i]).collect();
+                    let gains =
+                        gains.map(|g| mine.iter().map(|&i| g[first + i]).collect::<Vec<_>>());
+                    let gains = gains.as_deref();
                     let (est, t) = match job {
                         Job::Spectral(j) => {
                             let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
-                            j.run_precise(&cells, &bias, precision, progress)?
+                            j.run_precise(&cells, gains, &bias, precision, progress)?
                         }
-                        Job::Physical(j) => j.run_precise(&cells, precision, progress)?,
+                        Job::Physical(j) => j.run_precise(&cells, gains, precision, progress)?,
                         Job::Precise { .. } => unreachable!("a class is one law's job"),
                     };
                     timing.simulate_s += t.simulate_s;
@@ -224,6 +353,8 @@ pub struct MapPlan {
     runs: Vec<LawRun>,
     /// Per run: the burn-in (s) and the start-up transient.
     prepared: Vec<(f64, Option<Transient>)>,
+    /// Per run: the feedback gains its law reads at every cell, designed once.
+    gains: Vec<Gains>,
     lanes: usize,
     exact: Vec<PerObjective<f64>>,
 }
@@ -239,10 +370,20 @@ impl MapPlan {
         let cells = spec.grid.cells();
         let search = PeakSearch::default();
         let mut exact = Vec::with_capacity(cells.len());
+        // Each law's gains at every cell, designed once here for its checks and its runs.
+        let mut law_gains: Vec<Gains> = spec
+            .laws
+            .iter()
+            .map(|r| r.law.needs_gains().then(|| Vec::with_capacity(cells.len())))
+            .collect();
         for &(ks, cs) in &cells {
             let c = spec.vehicle.at(ks, cs).build()?;
-            for run in &spec.laws {
-                check_law(&c, run.law, spec.bounds, spec.scheme, spec.dt, &*spec.road)?;
+            for (run, all) in spec.laws.iter().zip(&mut law_gains) {
+                let g = design_gains(&c, run.law, &*spec.road)?;
+                check_law(&c, run.law, spec.bounds, spec.scheme, spec.dt, g.as_ref())?;
+                if let (Some(all), Some(g)) = (all, g) {
+                    all.push(g);
+                }
             }
             exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
         }
@@ -261,10 +402,13 @@ impl MapPlan {
                 }
             }
         }
+        // The companions are passive: no gains.
+        let mut gains = law_gains;
+        gains.resize(runs.len(), None);
         let mut prepared = Vec::with_capacity(runs.len());
-        for &run in &runs {
+        for (&run, gains) in runs.iter().zip(&gains) {
             let params = spec.sim_params(run);
-            let burn_in = prepare(spec.vehicle, &cells, &params)?;
+            let burn_in = prepare_with(spec.vehicle, &cells, &params, gains.as_deref())?;
             let (burn_steps, steps) = run_steps(spec, run, burn_in)?;
             let field = format!("duration of {}", run.law);
             // A precision-targeted law's classes each burn in for their cells' settling.
@@ -280,6 +424,7 @@ impl MapPlan {
             cells,
             runs,
             prepared,
+            gains,
             exact,
         })
     }
@@ -410,8 +555,9 @@ impl MapPlan {
             .par_iter()
             .map(|&id| {
                 let job = jobs[id.run].as_ref().expect("a job per run");
+                let gains = self.gains[id.run].as_deref();
                 let (cells, timing) =
-                    job.run(self.cells_of(id), id.batch * self.lanes, progress)?;
+                    job.run(self.cells_of(id), id.batch * self.lanes, gains, progress)?;
                 let r = UnitResult { id, cells, timing };
                 done(&r);
                 Ok(r)

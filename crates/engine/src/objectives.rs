@@ -26,7 +26,7 @@ use ridemap_integrators::outputs::{
 use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar};
 use ridemap_roads::RoadModel;
 
-use crate::simulate::{ObjectiveEstimate, mean_se};
+use crate::stats::{ObjectiveEstimate, mean_se};
 
 /// Standard gravity, m/s² (MISSION §10: 9.81).
 pub const G: f64 = 9.81;

@@ -42,9 +42,10 @@ use crate::objectives::{
     ACC_W_RMS, LIFT_OFF, Objective, PerObjective, RMS_H1, ROADHOLD, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
 };
 use crate::optima::TRAVEL_SIGMAS;
+use crate::prepare::prepare;
 use crate::refine::{PointValue, RefineSpec, estimates_at, refine_from};
-use crate::simulate::{Estimate, ObjectiveEstimate, prepare};
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
+use crate::stats::{Estimate, ObjectiveEstimate};
 
 /// The comfort and road-holding objectives of a road's family.
 pub fn pair(spec: &MapSpec) -> (&'static Objective, &'static Objective) {

@@ -25,14 +25,15 @@ use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
 use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet};
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
-use crate::cells::{CellEstimate, Timing};
-use crate::drive::{BLOCK, SharedRoad, drive, lane_batch};
+use crate::drive::{BLOCK, SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
+use crate::estimator::{CellEstimate, Timing};
 use crate::objectives::{
     Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
 };
-use crate::simulate::ObjectiveEstimate;
+use crate::sampling::sample;
 use crate::spec::{Precision, SimParams, Vehicle};
+use crate::stats::ObjectiveEstimate;
 
 /// The lowest rate of the `x_s` records the weighted acceleration is computed from, Hz.
 pub const RECORD_HZ: f64 = 1000.0;
@@ -150,7 +151,7 @@ pub(crate) struct PhysicalJob {
 }
 
 impl PhysicalJob {
-    /// The shared part of one law's cells, `burn_in` (s) as `simulate::prepare` found it.
+    /// The shared part of one law's cells, `burn_in` (s) as `prepare::prepare` found it.
     pub(crate) fn new(
         vehicle: Vehicle,
         params: &SimParams,
@@ -181,12 +182,13 @@ impl PhysicalJob {
     pub(crate) fn run(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
         let mut timing = Timing::default();
         let mut runs = Vec::with_capacity(self.params.runs);
         for r in 0..self.params.runs {
-            let (ms, t) = self.run_one(pts, r)?;
+            let (ms, t) = self.run_one(pts, gains, r)?;
             timing.simulate_s += t.simulate_s;
             timing.spectral_s += t.spectral_s;
             progress((self.burn_steps + self.steps) * pts.len() as u64);
@@ -201,6 +203,7 @@ impl PhysicalJob {
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
@@ -211,14 +214,15 @@ impl PhysicalJob {
             Ok(self.cells(&[pts[i]], &per)?.remove(0))
         };
         let mut ctx = (runs, Timing::default());
-        crate::precision::sample(
+        sample(
             &mut ctx,
             pts.len(),
             precision,
             max,
             |(runs, timing), r, active| {
                 let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
-                let (ms, t) = self.run_one(&cells, r)?;
+                let gains = gains.map(|g| active.iter().map(|&i| g[i]).collect::<Vec<_>>());
+                let (ms, t) = self.run_one(&cells, gains.as_deref(), r)?;
                 timing.simulate_s += t.simulate_s;
                 timing.spectral_s += t.spectral_s;
                 progress((self.burn_steps + self.steps) * cells.len() as u64);
@@ -246,15 +250,15 @@ impl PhysicalJob {
     pub(crate) fn run_one(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         r: usize,
     ) -> Result<(Vec<[f64; 4]>, Timing), SimError> {
         let p = &self.params;
         let (mut simulate_s, mut weighting_s) = (0.0, 0.0);
-        let mut batch = [lane_batch(self.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
-        batch[0].set_outputs(OutputSet::Physical);
-        batch[0].record_every(self.factor);
-        batch[0].reserve_records((CHUNK / self.factor as u64) as usize + 1);
-        let laws = [p.control];
+        let mut batch = lane_batch(self.vehicle, pts, p.bounds, p.dt, gains);
+        batch.set_outputs(OutputSet::Physical);
+        batch.record_every(self.factor);
+        batch.reserve_records((CHUNK / self.factor as u64) as usize + 1);
         let t = self.factor as f64 * p.dt;
         let inv_t2 = 1.0 / (t * t);
         let first = self.burn_steps / self.factor as u64;
@@ -266,17 +270,16 @@ impl PhysicalJob {
             while left > 0 {
                 let n = left.min(CHUNK);
                 let t0 = Instant::now();
-                drive(&mut feed, &mut batch, &laws, p.scheme, n, mode);
+                drive_one(&mut feed, &mut batch, p.control, p.scheme, n, mode);
                 simulate_s += t0.elapsed().as_secs_f64();
                 let t0 = Instant::now();
-                batch[0].drain_body_records(|c, row| {
+                batch.drain_body_records(|c, row| {
                     chunks[c].push(row, &self.weighting, inv_t2, first);
                 });
                 weighting_s += t0.elapsed().as_secs_f64();
                 left -= n;
             }
         }
-        let batch = &batch[0];
         let mut out = Vec::with_capacity(pts.len());
         for l in 0..pts.len() {
             let sums = batch.sums(l);

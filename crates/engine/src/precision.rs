@@ -87,7 +87,7 @@ pub fn needs(
         // Time-domain objectives only: no resolution to hold, but the road's and the Wk
         // filter's start-up too, and runs at least as long as the burn-in they pay.
         let settle = settle
-            .max(crate::simulate::road_settling(&*spec.road, 1e-3))
+            .max(crate::prepare::road_settling(&*spec.road, 1e-3))
             .max(crate::physical::weighting_settling(1e-3));
         return Ok((settle.max(PHYSICAL_MIN_RUN), settle));
     }
@@ -207,14 +207,7 @@ pub fn plan(
     Ok(Plan { lengths, class_of, burn_in, bias })
 }
 
-/// What the target leaves Stein's half-width of an estimate `value` whose computed bias is
-/// `bias` (≥ 0): `target · |value| − bias`, but at least half the target (where the bias
-/// takes more — a law's duration too short to resolve the car — the reported half-width
-/// exceeds the target by the excess, as a cell that took the most runs may).
-pub fn room(precision: &Precision, value: f64, bias: f64) -> f64 {
-    let full = precision.target * value.abs();
-    (full - bias).max(0.5 * full)
-}
+pub use crate::sampling::room;
 
 /// The share of the target that the Welch estimates' own (resolution) bias may take: a
 /// fifth, so that at a half-width of the target (σ ≈ target / 1.96) the bias shifts an
@@ -468,49 +461,6 @@ impl<'s> ResolutionBias<'s> {
             .map(|((_, b), (_, exact))| (b / exact).abs())
             .fold(0.0, f64::max)
     }
-}
-
-/// Stein's rule over a batch's `cells` (see [`Precision`]): every cell runs
-/// `precision.min_runs` roads, then, while its worst ratio `worst(ctx, i)` — the largest
-/// half-width over `target · |value|` of its targeted objectives — exceeds 1, the runs that
-/// bring it to 1 at that spread (the half-width goes as `1/√n` with `s₀` fixed) and a
-/// check again, up to `max`. `run(ctx, r, active)` adds run `r` to the cells `active`
-/// (indices, in order), all those still short of their count.
-///
-/// # Errors
-/// The first error of `run` or `worst`.
-pub(crate) fn sample<C>(
-    ctx: &mut C,
-    cells: usize,
-    precision: &Precision,
-    max: usize,
-    mut run: impl FnMut(&mut C, usize, &[usize]) -> Result<(), SimError>,
-    mut worst: impl FnMut(&mut C, usize) -> Result<f64, SimError>,
-) -> Result<(), SimError> {
-    let mut check = vec![precision.min_runs; cells];
-    let mut active: Vec<usize> = (0..cells).collect();
-    for r in 0..max {
-        if active.is_empty() {
-            break;
-        }
-        run(ctx, r, &active)?;
-        let n = r + 1;
-        let mut still = Vec::with_capacity(active.len());
-        for i in active {
-            if n < check[i] {
-                still.push(i);
-                continue;
-            }
-            let w = worst(ctx, i)?;
-            if w <= 1.0 || n >= max {
-                continue;
-            }
-            check[i] = ((n as f64 * w * w).ceil() as usize).max(n + 1).min(max);
-            still.push(i);
-        }
-        active = still;
-    }
-    Ok(())
 }
 
 #[cfg(test)]

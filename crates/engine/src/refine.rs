@@ -23,14 +23,15 @@ use ridemap_control::Control;
 use ridemap_model::PeakSearch;
 use ridemap_optimize::{BatchProblem, NelderMead, Termination};
 
-use crate::cells::estimate_cells;
 use crate::error::{SimError, invalid};
 use crate::exact::PassiveSolution;
 use crate::map::MapResult;
 use crate::objectives::{Objective, PerObjective, for_road};
 use crate::optima::{exact_optima, optima};
-use crate::simulate::{ObjectiveEstimate, prepare, simulate};
+use crate::prepare::prepare;
+use crate::simulate::{estimate_cells, simulate};
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
+use crate::stats::ObjectiveEstimate;
 
 /// What to refine.
 #[derive(Debug, Clone)]

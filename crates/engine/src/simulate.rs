@@ -3,53 +3,20 @@
 //! errors over runs.
 
 use rayon::prelude::*;
-use ridemap_control::{Bounds, Control};
-use ridemap_integrators::{IntegratorError, LANES, Mode, N_OUTPUTS, Scheme, stability, stationary};
+use ridemap_control::Control;
+use ridemap_integrators::{IntegratorError, LANES, Mode, N_OUTPUTS, Scheme, stationary};
 use ridemap_model::QuarterCar;
-use ridemap_roads::RoadModel;
 
-use crate::drive::{SharedRoad, drive, lane_batch};
+use crate::cells::{CellsInfo, cells_here};
+use crate::drive::{SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
-use crate::exact::{Transient, feedback_matrix, lqr_feedback};
+use crate::exact::Transient;
 use crate::objectives::{Objective, PerObjective, STUDY};
 use crate::physical::{MIN_DURATION, PhysicalJob};
-use crate::spec::{BurnIn, SimParams, Vehicle};
-
-/// A value and its standard error.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Estimate {
-    /// The value.
-    pub value: f64,
-    /// Its standard error.
-    pub se: f64,
-}
-
-/// An estimate with its standard error over runs, and the runs' own values.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObjectiveEstimate {
-    /// The value (from spectra pooled over all runs for spectral objectives; the mean
-    /// over runs for mean squares).
-    pub value: f64,
-    /// Standard error: sd of the per-run values / √runs (after the control variate, that of
-    /// the corrected values, for the degrees of freedom the fit leaves).
-    pub se: f64,
-    /// Each run's value, in run order: run `r` of every cell and law saw the same road,
-    /// so ratios between them are paired comparisons.
-    pub per_run: Vec<f64>,
-}
-
-impl ObjectiveEstimate {
-    /// The value and its standard error.
-    pub fn estimate(&self) -> Estimate {
-        Estimate { value: self.value, se: self.se }
-    }
-
-    /// The mean of `per_run` with its standard error.
-    pub fn mean_of(per_run: Vec<f64>) -> Self {
-        let (value, se) = mean_se(per_run.iter().copied());
-        Self { value, se, per_run }
-    }
-}
+pub use crate::prepare::{MAX_BIAS, WARN_BIAS, check_transient, prepare, road_settling};
+use crate::prepare::{Prepared, prepare_law};
+use crate::spec::{SimParams, SpectralSpec, Vehicle};
+pub use crate::stats::{Estimate, ObjectiveEstimate, mean_se};
 
 /// Time-domain estimates at one grid point.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,13 +55,6 @@ pub struct SimInfo {
     /// worst point's.
     pub scheme_bias: Option<SchemeBias>,
 }
-
-/// A start-up bias above this is reported with the results.
-pub const WARN_BIAS: f64 = 0.01;
-
-/// A start-up bias above this refuses the run: the estimate would measure the start from
-/// rest, not the car (below it the run goes on, and the bias is reported).
-pub const MAX_BIAS: f64 = 0.9;
 
 /// A scheme's own bias above this, relative, is reported with the results.
 pub const WARN_SCHEME_BIAS: f64 = 0.05;
@@ -232,120 +192,8 @@ pub fn worst_scheme_bias(
     Ok(Some(SchemeBias { ks, cs, objective, scheme, dt, scheme_value, exact, bias, dt_within }))
 }
 
-/// The worst start-up transient of runs of `steps` after `burn_steps` (see
-/// [`crate::exact::worst_transient`]): `Some` above [`WARN_BIAS`].
-///
-/// # Errors
-/// [`SimError::InvalidSetting`] naming `field` (the run length) above [`MAX_BIAS`], with
-/// the duration that would let the slowest point settle; a Stein equation that cannot be
-/// solved.
-pub fn check_transient(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-    burn_steps: u64,
-    steps: u64,
-    field: &str,
-) -> Result<Option<Transient>, SimError> {
-    let worst = crate::exact::worst_transient(
-        vehicle,
-        points,
-        params.scheme,
-        params.dt,
-        &*params.road,
-        burn_steps,
-        steps,
-    )?;
-    match worst {
-        Some(t) if t.bias.abs() > MAX_BIAS => Err(invalid(
-            field,
-            params.duration,
-            format!(
-                "must be ≥ {:.3e} s: at (k_s, c_s) = ({}, {}) the car starts from rest and settles \
-                 in {:.3e} s, so a run this short would estimate {} {:+.0} % off its long-run value",
-                10.0 * t.settling_s,
-                t.ks,
-                t.cs,
-                t.settling_s,
-                t.output,
-                100.0 * t.bias
-            ),
-        )),
-        Some(t) if t.bias.abs() > WARN_BIAS => Ok(Some(t)),
-        _ => Ok(None),
-    }
-}
-
 /// Lanes per task of [`simulate`].
 const BATCH_LANES: usize = 8 * LANES;
-
-/// Checks the settings and every point's stability (before any work) and returns the
-/// burn-in in seconds: the fixed one, or for [`BurnIn::Auto`] the longest settling time
-/// over the points (covariance within 1e-3 of stationary; on a physical road also the
-/// road filter's and the Wk filter's own), at most 10 % of the duration.
-///
-/// Checks that `scheme` at `dt` is stable at the point of `car` for `law`: at every damping
-/// coefficient the law can select, and for an active law (feedback, not semi-active) on its
-/// closed loop with the gains designed for `road`.
-///
-/// # Errors
-/// An unstable scheme, naming the point; a design that fails.
-pub(crate) fn check_law(
-    car: &QuarterCar,
-    law: Control,
-    bounds: Bounds,
-    scheme: Scheme,
-    dt: f64,
-    road: &dyn RoadModel,
-) -> Result<(), SimError> {
-    stability::check(car, law, bounds, scheme, dt)?;
-    if law.needs_gains() && !law.is_semi_active() {
-        let a = feedback_matrix(car, &lqr_feedback(car, road)?);
-        stability::check_closed_loop(&a, (car.ks(), car.cs()), scheme, dt)?;
-    }
-    Ok(())
-}
-
-/// # Errors
-/// Invalid settings or parameters; an unstable scheme at a point.
-pub fn prepare(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-) -> Result<f64, SimError> {
-    params.validate()?;
-    let mut settle: f64 = 0.0;
-    for &(ks, cs) in points {
-        let c = vehicle.at(ks, cs).build()?;
-        check_law(&c, params.control, params.bounds, params.scheme, params.dt, &*params.road)?;
-        if params.burn_in == BurnIn::Auto {
-            settle = settle.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
-        }
-    }
-    if params.burn_in == BurnIn::Auto && params.road.physical() {
-        let road = road_settling(&*params.road, 1e-3);
-        let weighting = crate::physical::weighting_settling(1e-3);
-        settle = settle.max(road).max(weighting).min(0.1 * params.duration);
-    }
-    Ok(match params.burn_in {
-        BurnIn::Seconds(b) => b,
-        BurnIn::Auto => settle,
-    })
-}
-
-/// How long a road's shaping filter takes from rest to a stationary covariance within
-/// `rel_tol`, s: `ln(1/tol) / (2α)` for its slowest pole `α` (the filters' `A` are
-/// triangular: their poles are the diagonal; 0 for a filter without states, and pure
-/// integrators, which in the car's relative coordinates need no settling, are skipped).
-pub fn road_settling(road: &dyn ridemap_roads::RoadModel, rel_tol: f64) -> f64 {
-    let f = road.continuous();
-    let n = f.states();
-    (0..n)
-        .map(|i| f.a[i * n + i])
-        .filter(|&a| a < 0.0)
-        .map(|a| (1.0 / rel_tol).ln() / (2.0 * -a))
-        .fold(0.0, f64::max)
-}
 
 /// Simulates every point `(k_s, c_s)` of `vehicle` over `params.runs` roads and returns
 /// the time-domain estimates, on `params.parallelism`'s threads.
@@ -358,9 +206,9 @@ pub fn simulate(
     points: &[(f64, f64)],
     params: &SimParams,
 ) -> Result<SimInfo, SimError> {
-    let burn_in = prepare(vehicle, points, params)?;
+    let Prepared { burn_in, gains } = prepare_law(vehicle, points, params)?;
     if params.road.physical() {
-        return simulate_physical(vehicle, points, params, burn_in);
+        return simulate_physical(vehicle, points, params, burn_in, gains.as_deref());
     }
     let burn_steps = (burn_in / params.dt).round() as u64;
     let steps = (params.duration / params.dt).round() as u64;
@@ -372,19 +220,12 @@ pub fn simulate(
     // A task keeps what the estimates need of its batch: each lane's sums, and whether its
     // state stayed finite.
     let run_task = |&(b, r): &(usize, usize)| {
-        let mut batch = [lane_batch(
-            vehicle,
-            batches[b],
-            params.control,
-            params.bounds,
-            params.dt,
-            &*params.road,
-        )?];
+        let gains = gains.as_deref().map(|g| &g[b * BATCH_LANES..][..batches[b].len()]);
+        let mut batch = lane_batch(vehicle, batches[b], params.bounds, params.dt, gains);
         let mut feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
-        let laws = [params.control];
-        drive(&mut feed, &mut batch, &laws, params.scheme, burn_steps, Mode::STEP);
-        drive(&mut feed, &mut batch, &laws, params.scheme, steps, Mode::ACCUMULATE);
-        let [batch] = batch;
+        let law = params.control;
+        drive_one(&mut feed, &mut batch, law, params.scheme, burn_steps, Mode::STEP);
+        drive_one(&mut feed, &mut batch, law, params.scheme, steps, Mode::ACCUMULATE);
         Ok((0..batch.len())
             .map(|l| (batch.sums(l), batch.state(l).iter().all(|v| v.is_finite())))
             .collect::<Vec<_>>())
@@ -424,6 +265,7 @@ fn simulate_physical(
     points: &[(f64, f64)],
     params: &SimParams,
     burn_in: f64,
+    gains: Option<&[[f64; 5]]>,
 ) -> Result<SimInfo, SimError> {
     if params.duration < MIN_DURATION {
         return Err(invalid(
@@ -439,7 +281,13 @@ fn simulate_physical(
     let tasks: Vec<(usize, usize)> =
         (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
     let done: Vec<Result<Vec<[f64; 4]>, SimError>> = params.parallelism.install(|| {
-        tasks.par_iter().map(|&(b, r)| job.run_one(batches[b], r).map(|(ms, _)| ms)).collect()
+        tasks
+            .par_iter()
+            .map(|&(b, r)| {
+                let gains = gains.map(|g| &g[b * BATCH_LANES..][..batches[b].len()]);
+                job.run_one(batches[b], gains, r).map(|(ms, _)| ms)
+            })
+            .collect()
     })?;
     let done: Vec<Vec<[f64; 4]>> = done.into_iter().collect::<Result<_, _>>()?;
     let mut out = Vec::with_capacity(points.len());
@@ -460,6 +308,40 @@ fn simulate_physical(
     })
 }
 
+/// Every objective at every point, `params.runs` roads each, on `params.parallelism`'s
+/// threads.
+///
+/// # Errors
+/// Invalid settings, an unstable point (checked before any work), a record too short for
+/// one Welch segment, or a blow-up (naming the point).
+pub fn estimate_cells(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    spec: &SpectralSpec,
+) -> Result<CellsInfo, SimError> {
+    estimate_cells_with_progress(vehicle, points, params, spec, &|_| {})
+}
+
+/// As [`estimate_cells`], calling `progress(lane_steps)` from the worker threads as each
+/// batch finishes a run (burn-in included).
+///
+/// # Errors
+/// As [`estimate_cells`].
+pub fn estimate_cells_with_progress(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+    spec: &SpectralSpec,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<CellsInfo, SimError> {
+    params.validate()?;
+    params.parallelism.install(|| {
+        let prepared = prepare_law(vehicle, points, params)?;
+        cells_here(vehicle, points, params, spec, progress, &prepared)
+    })?
+}
+
 /// The memory [`simulate`] needs for `points` points, bytes (an estimate within a small
 /// factor): a batch and its sums per task, every run's values per point.
 pub fn memory_bytes(points: usize, params: &SimParams) -> f64 {
@@ -478,13 +360,4 @@ pub fn memory_bytes(points: usize, params: &SimParams) -> f64 {
             * 8.0;
     }
     bytes
-}
-
-/// Mean and standard error of the mean (sample standard deviation / √n); NaN standard
-/// error for fewer than two values.
-pub fn mean_se(values: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
-    let n = values.clone().count() as f64;
-    let mean = values.clone().sum::<f64>() / n;
-    let var = values.map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
 }

@@ -11,6 +11,7 @@ use ridemap_optimize::{Grid, LogAxis};
 use ridemap_roads::{RoadModel, WhiteRoad};
 use ridemap_spectral::{DecimatorDesign, MAX_FACTOR};
 
+use crate::constraints::Constraints;
 use crate::error::{SimError, invalid};
 use crate::parallel::Parallelism;
 
@@ -390,7 +391,7 @@ pub struct MapSpec {
     /// Variance reduction of the semi-active maps. By default, none.
     pub variance_reduction: VarianceReduction,
     /// Design constraints of the constrained optima (a physical road's). By default, none.
-    pub constraints: crate::optima::Constraints,
+    pub constraints: Constraints,
     /// Threads. By default, rayon's global pool.
     pub parallelism: Parallelism,
     /// Precision-targeted sampling (`--precision`): runs added per cell until every
@@ -562,7 +563,7 @@ impl Default for MapSpec {
             spectral: SpectralSpec::default(),
             seed: 1,
             variance_reduction: VarianceReduction::None,
-            constraints: crate::optima::Constraints::default(),
+            constraints: Constraints::default(),
             parallelism: Parallelism::Global,
             precision: None,
         }
@@ -570,126 +571,6 @@ impl Default for MapSpec {
 }
 
 impl MapSpec {
-    /// Checks every setting, naming the first bad one with its value and allowed range.
-    ///
-    /// # Errors
-    /// [`SimError::InvalidSetting`] or a component's own error.
-    pub fn validate(&self) -> Result<(), SimError> {
-        if self.laws.is_empty() {
-            return Err(invalid(
-                "controllers",
-                "[]",
-                format!("must name at least one of {}", Control::names()),
-            ));
-        }
-        if self.variance_reduction == VarianceReduction::ControlVariate && self.runs < 3 {
-            return Err(invalid(
-                "runs",
-                self.runs,
-                "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
-            ));
-        }
-        let physical = self.road.physical();
-        if let Some(p) = &self.precision {
-            p.validate()?;
-            if self.variance_reduction == VarianceReduction::ControlVariate {
-                return Err(invalid(
-                    "precision",
-                    p.target,
-                    "cannot be combined with the control variate (it pairs every law's runs)",
-                ));
-            }
-        }
-        self.constraints.validate()?;
-        if !physical && !self.constraints.is_empty() {
-            return Err(invalid(
-                "constraints",
-                self.constraints.describe(),
-                format!(
-                    "apply to a physical road (such as iso8608:C), whose objectives are in \
-                     physical units; the {} road's are per unit road PSD",
-                    self.road.name()
-                ),
-            ));
-        }
-        let plan = if physical {
-            crate::physical::record_factor(self.dt)?;
-            None
-        } else {
-            Some(self.spectral.plan(self.dt)?)
-        };
-        for (i, run) in self.laws.iter().enumerate() {
-            if self.laws[..i].iter().any(|r| r.law == run.law) {
-                return Err(invalid("controllers", run.law, "must name each law at most once"));
-            }
-            let field = format!("duration of {}", run.law);
-            if !(run.duration.is_finite() && run.duration > 0.0) {
-                return Err(invalid(field, run.duration, "must be finite and > 0 s"));
-            }
-            // The time-domain checks, and the spectral records' length, named for the law.
-            self.sim_params(*run).validate().map_err(|e| match e {
-                SimError::InvalidSetting { field: f, value, allowed } if f == "duration" => {
-                    SimError::InvalidSetting { field: field.clone(), value, allowed }
-                }
-                other => other,
-            })?;
-            match &plan {
-                Some(plan) => {
-                    plan.records(run.duration, self.dt, &field)?;
-                }
-                None => {
-                    // The weighted acceleration needs a few seconds of records after its
-                    // filter's start-up: at least 10 s per run.
-                    if run.duration < crate::physical::MIN_DURATION {
-                        return Err(invalid(
-                            field,
-                            run.duration,
-                            format!(
-                                "must be ≥ {} s on a physical road",
-                                crate::physical::MIN_DURATION
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-        self.vehicle.validate()?;
-        Ok(())
-    }
-
-    /// The memory a run of this map needs at its peak, bytes (an estimate within a small
-    /// factor): per thread, one batch's records (taken into per-lane vectors) and pooled
-    /// spectra; every run's decimated road; every cell's per-run values.
-    ///
-    /// # Errors
-    /// As [`SpectralSpec::plan`] and [`SpectralPlan::records`].
-    pub fn memory_bytes(&self) -> Result<f64, SimError> {
-        let cells = (self.grid.ks.len() * self.grid.cs.len()) as f64;
-        let threads = match self.parallelism {
-            Parallelism::Threads(n) => n,
-            Parallelism::Global => rayon::current_num_threads(),
-        } as f64;
-        let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
-        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
-        if self.road.physical() {
-            // Per thread, one chunk's records of a batch, taken into per-lane vectors.
-            let f = crate::physical::record_factor(self.dt)? as f64;
-            let records = 2.0 * lanes * 2.0 * (crate::physical::CHUNK as f64 / f + 1.0) * 8.0;
-            return Ok(threads * records + values);
-        }
-        let plan = self.spectral.plan(self.dt)?;
-        let mut peak: f64 = 0.0;
-        for run in &self.laws {
-            let (_, samples, segment) = plan.records(run.duration, self.dt, "duration")?;
-            let (samples, segment) = (samples as f64, segment as f64);
-            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
-            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
-            let roads = self.runs as f64 * samples * 8.0;
-            peak = peak.max(threads * (records + spectra) + roads);
-        }
-        Ok(peak + values)
-    }
-
     /// The time-domain settings of one law's runs.
     pub fn sim_params(&self, run: LawRun) -> SimParams {
         SimParams {

@@ -25,8 +25,8 @@ use crate::exact::scheme_expectation;
 use crate::objectives::{
     Estimand, LIFT_OFF, PerObjective, TYRE_LOAD_RMS, for_road, lift_off_estimate,
 };
-use crate::simulate::mean_se;
 use crate::spec::Vehicle;
+use crate::stats::mean_se;
 
 /// The passive scheme's exact answers at one cell for the estimators of a map of one
 /// duration, in the objectives' own units (an RMS objective's is the RMS of the exact
@@ -117,7 +117,7 @@ fn slope(x: &[f64], p: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::objectives::{MS_ACC, MS_DISP, STUDY};
-    use crate::simulate::ObjectiveEstimate;
+    use crate::stats::ObjectiveEstimate;
 
     fn cell(per_run: Vec<f64>) -> CellEstimate {
         CellEstimate {

@@ -3,10 +3,10 @@
 //! bit.
 
 use ridemap_engine::bounds::{BoundsSpec, bounds_study};
-use ridemap_engine::cells::estimate_cells;
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::{RMS_H1, ROADHOLD, STUDY};
 use ridemap_engine::optimize::LogAxis;
+use ridemap_engine::simulate::estimate_cells;
 use ridemap_engine::{BurnIn, LawRun, MapSpec};
 
 #[test]

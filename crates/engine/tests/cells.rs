@@ -4,10 +4,11 @@
 //! square), whose difference from the continuous analytic solution is the documented
 //! integrator bias; both are printed.
 
-use ridemap_engine::cells::{CellsInfo, estimate_cells};
+use ridemap_engine::cells::CellsInfo;
 use ridemap_engine::integrators::{Scheme, stationary};
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::{RMS_H1, ROADHOLD, ROADHOLD_HZ};
+use ridemap_engine::simulate::estimate_cells;
 use ridemap_engine::{Parallelism, SimParams, SpectralSpec, Vehicle};
 
 #[test]
