@@ -252,15 +252,30 @@ fn run_steps(spec: &MapSpec, run: LawRun, burn_in: f64) -> Result<(u64, u64), Si
     Ok((plan.burn_steps(burn_in, spec.dt), steps))
 }
 
-/// The work of one law run: spectral estimation with the study's objectives, or the
-/// physical ride study's.
-enum Job {
+/// The estimator of one law run at one run length: spectral estimation with the study's
+/// objectives, or the physical ride study's.
+enum Single {
     Spectral(LawJob),
     Physical(PhysicalJob),
+}
+
+impl Single {
+    fn decimate_s(&self) -> f64 {
+        match self {
+            Single::Spectral(j) => j.timing().decimate_s,
+            Single::Physical(_) => 0.0,
+        }
+    }
+}
+
+/// The work of one law run.
+enum Job {
+    /// Every cell the spec's runs.
+    Fixed(Box<Single>),
     /// A precision-targeted law: one job per class of run length (see
     /// [`crate::precision`]) that the map's cells use, and each map cell's class.
     Precise {
-        classes: Vec<Option<Job>>,
+        classes: Vec<Option<Single>>,
         class_of: Vec<usize>,
         /// Each map cell's computed bias ([`precision::Plan::bias`]).
         bias: Vec<PerObjective<f64>>,
@@ -280,8 +295,10 @@ impl Job {
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
         let of_batch = gains.map(|g| &g[first..][..pts.len()]);
         match self {
-            Job::Spectral(j) => j.run(pts, of_batch, progress),
-            Job::Physical(j) => j.run(pts, of_batch, progress),
+            Job::Fixed(single) => match &**single {
+                Single::Spectral(j) => j.run(pts, of_batch, progress),
+                Single::Physical(j) => j.run(pts, of_batch, progress),
+            },
             Job::Precise { classes, class_of, bias, precision } => {
                 let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
                 let mut timing = Timing::default();
@@ -294,12 +311,11 @@ impl Job {
                         gains.map(|g| mine.iter().map(|&i| g[first + i]).collect::<Vec<_>>());
                     let gains = gains.as_deref();
                     let (est, t) = match job {
-                        Job::Spectral(j) => {
+                        Single::Spectral(j) => {
                             let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
                             j.run_precise(&cells, gains, &bias, precision, progress)?
                         }
-                        Job::Physical(j) => j.run_precise(&cells, gains, precision, progress)?,
-                        Job::Precise { .. } => unreachable!("a class is one law's job"),
+                        Single::Physical(j) => j.run_precise(&cells, gains, precision, progress)?,
                     };
                     timing.simulate_s += t.simulate_s;
                     timing.spectral_s += t.spectral_s;
@@ -314,9 +330,8 @@ impl Job {
 
     fn decimate_s(&self) -> f64 {
         match self {
-            Job::Spectral(j) => j.timing().decimate_s,
-            Job::Physical(_) => 0.0,
-            Job::Precise { classes, .. } => classes.iter().flatten().map(Job::decimate_s).sum(),
+            Job::Fixed(j) => j.decimate_s(),
+            Job::Precise { classes, .. } => classes.iter().flatten().map(Single::decimate_s).sum(),
         }
     }
 }
@@ -513,9 +528,9 @@ impl MapPlan {
                 b.map(|b| {
                     let params = spec.sim_params(LawRun { duration, ..run });
                     Ok::<_, SimError>(if spec.road.physical() {
-                        Job::Physical(PhysicalJob::new(spec.vehicle, &params, b)?)
+                        Single::Physical(PhysicalJob::new(spec.vehicle, &params, b)?)
                     } else {
-                        Job::Spectral(LawJob::new(spec.vehicle, &params, &spec.spectral, b)?)
+                        Single::Spectral(LawJob::new(spec.vehicle, &params, &spec.spectral, b)?)
                     })
                 })
                 .transpose()
@@ -544,10 +559,15 @@ impl MapPlan {
                 let v = self.spec.vehicle;
                 jobs[id.run] = Some(match self.spec.precision {
                     Some(p) => self.precise_job(self.runs[id.run], p)?,
-                    None if self.spec.road.physical() => {
-                        Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
-                    }
-                    None => Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?),
+                    None if self.spec.road.physical() => Job::Fixed(Box::new(Single::Physical(
+                        PhysicalJob::new(v, &params, burn_in)?,
+                    ))),
+                    None => Job::Fixed(Box::new(Single::Spectral(LawJob::new(
+                        v,
+                        &params,
+                        &self.spec.spectral,
+                        burn_in,
+                    )?))),
                 });
             }
         }

@@ -422,7 +422,12 @@ impl Objective {
     pub fn output(&self) -> Option<QuadraticOutput> {
         match self.estimand {
             Estimand::MeanSquare(o) | Estimand::Rms { output: o, .. } => Some(o),
-            _ => None,
+            Estimand::BandIntegralSq { .. }
+            | Estimand::PeakValue { .. }
+            | Estimand::PeakHz { .. }
+            | Estimand::WeightedRms
+            | Estimand::LiftOff
+            | Estimand::Sag => None,
         }
     }
 
@@ -444,7 +449,11 @@ impl Objective {
             Estimand::PeakHz { response, skip_dc } => {
                 est.peak(response, lowest(response, skip_dc), w_max).1 / (2.0 * PI)
             }
-            _ => return None,
+            Estimand::MeanSquare(_)
+            | Estimand::Rms { .. }
+            | Estimand::WeightedRms
+            | Estimand::LiftOff
+            | Estimand::Sag => return None,
         })
     }
 

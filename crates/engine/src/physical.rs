@@ -22,14 +22,14 @@
 use std::time::Instant;
 
 use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
-use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet};
+use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet, QuadraticOutput};
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
 use crate::drive::{BLOCK, SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
 use crate::estimator::{CellEstimate, Timing};
 use crate::objectives::{
-    Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
+    Estimand, Objective, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
 };
 use crate::sampling::sample;
 use crate::spec::{Precision, SimParams, Vehicle};
@@ -139,6 +139,39 @@ impl ChunkWeighting {
     }
 }
 
+/// One run's mean squares at one cell: what [`PhysicalJob::run_one`] gives per lane and
+/// [`PhysicalJob::cells`] turns into the physical objectives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalRun {
+    /// `E[a_s²]`, the body acceleration's (the kernel's sums), (m/s²)².
+    pub body_acceleration: f64,
+    /// `E[(x_s − x_u)²]`, the suspension travel's, m².
+    pub travel: f64,
+    /// `E[(x_u − z)²]`, the tyre deflection's, m².
+    pub tyre_deflection: f64,
+    /// `E[a_w²]`, the Wk-weighted body acceleration's (from the records), (m/s²)².
+    pub weighted_acceleration: f64,
+}
+
+impl PhysicalRun {
+    /// The mean square of a kernel output this run accumulated, if it did.
+    pub fn mean_square(&self, output: QuadraticOutput) -> Option<f64> {
+        [
+            (BODY_ACCELERATION, self.body_acceleration),
+            (TRAVEL, self.travel),
+            (TYRE_DEFLECTION, self.tyre_deflection),
+        ]
+        .into_iter()
+        .find_map(|(o, ms)| (o == output).then_some(ms))
+    }
+
+    fn is_finite(&self) -> bool {
+        [self.body_acceleration, self.travel, self.tyre_deflection, self.weighted_acceleration]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
 /// What every batch of one law's cells on a physical road shares.
 #[derive(Debug)]
 pub(crate) struct PhysicalJob {
@@ -207,10 +240,10 @@ impl PhysicalJob {
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let runs: Vec<Vec<[f64; 4]>> = pts.iter().map(|_| Vec::new()).collect();
+        let runs: Vec<Vec<PhysicalRun>> = pts.iter().map(|_| Vec::new()).collect();
         let max = precision.max_runs.min(self.params.runs);
-        let one = |i: usize, runs: &[[f64; 4]]| -> Result<CellEstimate, SimError> {
-            let per: Vec<Vec<[f64; 4]>> = runs.iter().map(|m| vec![*m]).collect();
+        let one = |i: usize, runs: &[PhysicalRun]| -> Result<CellEstimate, SimError> {
+            let per: Vec<Vec<PhysicalRun>> = runs.iter().map(|m| vec![*m]).collect();
             Ok(self.cells(&[pts[i]], &per)?.remove(0))
         };
         let mut ctx = (runs, Timing::default());
@@ -242,8 +275,9 @@ impl PhysicalJob {
         Ok((out, timing))
     }
 
-    /// Run `r` of the cells `pts`: per lane the mean squares of `a_s`, travel, tyre
-    /// deflection (the kernel's sums) and `a_w` (the weighted records), with the thread time.
+    /// Run `r` of the cells `pts` (`gains[i]` the feedback gains at `pts[i]`): per lane the
+    /// mean squares of `a_s`, travel, tyre deflection (the kernel's sums) and `a_w` (the
+    /// weighted records), with the thread time.
     ///
     /// # Errors
     /// A blow-up, naming the first point whose state or mean squares are not finite.
@@ -252,7 +286,7 @@ impl PhysicalJob {
         pts: &[(f64, f64)],
         gains: Option<&[[f64; 5]]>,
         r: usize,
-    ) -> Result<(Vec<[f64; 4]>, Timing), SimError> {
+    ) -> Result<(Vec<PhysicalRun>, Timing), SimError> {
         let p = &self.params;
         let (mut simulate_s, mut weighting_s) = (0.0, 0.0);
         let mut batch = lane_batch(self.vehicle, pts, p.bounds, p.dt, gains);
@@ -281,13 +315,20 @@ impl PhysicalJob {
             }
         }
         let mut out = Vec::with_capacity(pts.len());
+        let accumulated = |q: QuadraticOutput| q.index().expect("an accumulated output");
+        let (acc, travel, tyre) =
+            (accumulated(BODY_ACCELERATION), accumulated(TRAVEL), accumulated(TYRE_DEFLECTION));
         for l in 0..pts.len() {
             let sums = batch.sums(l);
-            let ms =
-                OUTPUT_ORDER.map(|o| sums[o.index().expect("accumulated")] / self.steps as f64);
+            let per_step = self.steps as f64;
             let chunk = &chunks[l / LANES];
-            let ms = [ms[0], ms[1], ms[2], chunk.sums[l % LANES] / chunk.count.max(1) as f64];
-            if ms.iter().any(|v| !v.is_finite()) || !batch.state(l).iter().all(|v| v.is_finite()) {
+            let ms = PhysicalRun {
+                body_acceleration: sums[acc] / per_step,
+                travel: sums[travel] / per_step,
+                tyre_deflection: sums[tyre] / per_step,
+                weighted_acceleration: chunk.sums[l % LANES] / chunk.count.max(1) as f64,
+            };
+            if !ms.is_finite() || !batch.state(l).iter().all(|v| v.is_finite()) {
                 let (ks, cs) = pts[l];
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
@@ -304,36 +345,52 @@ impl PhysicalJob {
     pub(crate) fn cells(
         &self,
         pts: &[(f64, f64)],
-        runs: &[Vec<[f64; 4]>],
+        runs: &[Vec<PhysicalRun>],
     ) -> Result<Vec<CellEstimate>, SimError> {
         let mut out = Vec::with_capacity(pts.len());
         for (l, &(ks, cs)) in pts.iter().enumerate() {
             let car = self.vehicle.at(ks, cs).build()?;
-            let series = |k: usize| -> Vec<f64> { runs.iter().map(|r| r[l][k]).collect() };
-            let tyre = rms_estimate(&series(2), Scale::TyreLoad.factor(&car));
-            let objectives = PerObjective::from_fn(&PHYSICAL, |o| match o.estimand {
+            let series = |ms: fn(&PhysicalRun) -> f64| -> Vec<f64> {
+                runs.iter().map(|r| ms(&r[l])).collect()
+            };
+            let tyre = rms_estimate(&series(|r| r.tyre_deflection), Scale::TyreLoad.factor(&car));
+            let objectives = PerObjective::try_from_fn(&PHYSICAL, |o| match o.estimand {
                 Estimand::Rms { output, scale } => {
-                    let k = OUTPUT_ORDER.iter().position(|x| *x == output).expect("accumulated");
-                    rms_estimate(&series(k), scale.factor(&car))
+                    let per_run = runs
+                        .iter()
+                        .map(|r| r[l].mean_square(output).ok_or_else(|| not_estimated(o)))
+                        .collect::<Result<Vec<f64>, SimError>>()?;
+                    Ok(rms_estimate(&per_run, scale.factor(&car)))
                 }
-                Estimand::WeightedRms => rms_estimate(&series(3), 1.0),
-                Estimand::LiftOff => lift_off_estimate(&tyre),
+                Estimand::WeightedRms => {
+                    Ok(rms_estimate(&series(|r| r.weighted_acceleration), 1.0))
+                }
+                Estimand::LiftOff => Ok(lift_off_estimate(&tyre)),
                 Estimand::Sag => {
                     let v = sag(&car);
-                    ObjectiveEstimate { value: v, se: 0.0, per_run: vec![v; runs.len()] }
+                    Ok(ObjectiveEstimate { value: v, se: 0.0, per_run: vec![v; runs.len()] })
                 }
-                _ => unreachable!("{} is not a physical objective", o.name),
-            });
+                Estimand::MeanSquare(_)
+                | Estimand::BandIntegralSq { .. }
+                | Estimand::PeakValue { .. }
+                | Estimand::PeakHz { .. } => Err(not_estimated(o)),
+            })?;
             out.push(CellEstimate { ks, cs, objectives, coherence: None });
         }
         Ok(out)
     }
 }
 
-/// The kernel outputs the physical objectives read, in the order of the mean squares
-/// [`PhysicalJob::run_one`] returns (the weighted acceleration fourth).
-const OUTPUT_ORDER: [ridemap_integrators::QuadraticOutput; 3] =
-    [BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION];
+/// The error for an objective of the physical set that the time-domain pass does not
+/// estimate (a registry entry without its estimator).
+fn not_estimated(o: &Objective) -> SimError {
+    invalid(
+        "objective",
+        o.name,
+        "must be one the physical road's time-domain pass estimates (the RMS of the body \
+         acceleration, travel or tyre deflection, the Wk-weighted acceleration, lift-off, sag)",
+    )
+}
 
 #[cfg(test)]
 mod tests {

@@ -12,7 +12,7 @@ use crate::drive::{SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
 use crate::exact::Transient;
 use crate::objectives::{Objective, PerObjective, STUDY};
-use crate::physical::{MIN_DURATION, PhysicalJob};
+use crate::physical::{MIN_DURATION, PhysicalJob, PhysicalRun};
 pub use crate::prepare::{MAX_BIAS, WARN_BIAS, check_transient, prepare, road_settling};
 use crate::prepare::{Prepared, prepare_law};
 use crate::spec::{SimParams, SpectralSpec, Vehicle};
@@ -280,7 +280,7 @@ fn simulate_physical(
     let batches: Vec<&[(f64, f64)]> = points.chunks(BATCH_LANES).collect();
     let tasks: Vec<(usize, usize)> =
         (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
-    let done: Vec<Result<Vec<[f64; 4]>, SimError>> = params.parallelism.install(|| {
+    let done: Vec<Result<Vec<PhysicalRun>, SimError>> = params.parallelism.install(|| {
         tasks
             .par_iter()
             .map(|&(b, r)| {
@@ -289,7 +289,7 @@ fn simulate_physical(
             })
             .collect()
     })?;
-    let done: Vec<Vec<[f64; 4]>> = done.into_iter().collect::<Result<_, _>>()?;
+    let done: Vec<Vec<PhysicalRun>> = done.into_iter().collect::<Result<_, _>>()?;
     let mut out = Vec::with_capacity(points.len());
     for (b, pts) in batches.iter().enumerate() {
         let runs = &done[b * params.runs..(b + 1) * params.runs];

@@ -56,10 +56,17 @@ pub fn passive_references(
             Ok(PassiveReference(PerObjective::from_fn(for_road(road), |o| {
                 let q = o.output().filter(|_| o.control_variate())?;
                 let ms = sums[q.index().expect("accumulated")]?;
-                Some(match o.estimand {
-                    Estimand::Rms { scale, .. } => scale.factor(&c) * ms.sqrt(),
-                    _ => ms,
-                })
+                match o.estimand {
+                    Estimand::Rms { scale, .. } => Some(scale.factor(&c) * ms.sqrt()),
+                    Estimand::MeanSquare(_) => Some(ms),
+                    // Not kernel outputs: no control variate (filtered out above).
+                    Estimand::BandIntegralSq { .. }
+                    | Estimand::PeakValue { .. }
+                    | Estimand::PeakHz { .. }
+                    | Estimand::WeightedRms
+                    | Estimand::LiftOff
+                    | Estimand::Sag => None,
+                }
             })))
         })
         .collect()
