@@ -12,7 +12,7 @@ use ridemap_optimize::{Grid, LogAxis};
 
 use crate::error::{SimError, invalid};
 use crate::objectives::{PerObjective, for_road};
-use crate::prepare::prepare;
+use crate::simulate::prepare;
 use crate::spec::{BurnIn, LawRun, MapSpec};
 use crate::stats::{Estimate, ObjectiveEstimate, mean_se};
 

@@ -21,16 +21,26 @@ use std::time::Instant;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode};
+use ridemap_control::Control;
+use ridemap_integrators::{
+    IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, OutputSet, Scheme, stationary,
+};
+use ridemap_model::QuarterCar;
+use ridemap_roads::RoadModel;
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
 use crate::drive::{SharedRoad, drive_one, for_each_block, lane_batch};
 use crate::error::SimError;
 pub use crate::estimator::{CellEstimate, Timing};
-use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
-use crate::prepare::Prepared;
+use crate::estimator::{
+    CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SchemeBias, SimInfo, WARN_SCHEME_BIAS,
+};
+use crate::objectives::{
+    Objective, ObjectiveSet, PerObjective, RMS_H1, ROADHOLD, Response, ResponseEstimate, STUDY,
+};
+use crate::prepare::{Prepared, check_transient};
 use crate::sampling::{room, sample};
-use crate::spec::{Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
+use crate::spec::{MapSpec, Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
 use crate::stats::{ObjectiveEstimate, mean_se};
 
 /// The result of [`crate::simulate::estimate_cells`].
@@ -107,6 +117,310 @@ pub(crate) fn cells_here(
         cells.extend(r?.0);
     }
     Ok(job.info(cells))
+}
+
+/// Welch bins per half-power bandwidth of the narrowest mode for `target`.
+pub fn bins_per_bandwidth(target: f64) -> f64 {
+    (2.0 / target.sqrt()).max(4.0)
+}
+
+/// The white road's cell estimator (the study's objectives): time-domain mean squares and
+/// Welch transfer estimates from one pass (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SpectralEstimator;
+
+impl CellEstimator for SpectralEstimator {
+    fn objectives(&self) -> ObjectiveSet {
+        &STUDY
+    }
+
+    fn outputs(&self) -> OutputSet {
+        OutputSet::Study
+    }
+
+    fn spectral(&self) -> bool {
+        true
+    }
+
+    fn pair(&self) -> (&'static Objective, &'static Objective) {
+        (&RMS_H1, &ROADHOLD)
+    }
+
+    fn settling(&self, _: &dyn RoadModel) -> Option<f64> {
+        None
+    }
+
+    fn check_dt(&self, dt: f64, spectral: &SpectralSpec) -> Result<(), SimError> {
+        spectral.plan(dt).map(|_| ())
+    }
+
+    fn check_duration(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+        field: &str,
+    ) -> Result<(), SimError> {
+        spectral.plan(dt)?.records(duration, dt, field).map(|_| ())
+    }
+
+    fn steps(
+        &self,
+        dt: f64,
+        duration: f64,
+        burn_in: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<(u64, u64), SimError> {
+        let plan = spectral.plan(dt)?;
+        let (steps, _, _) = plan.records(duration, dt, "duration")?;
+        Ok((plan.burn_steps(burn_in, dt), steps))
+    }
+
+    fn band(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<Option<(f64, f64)>, SimError> {
+        let plan = spectral.plan(dt)?;
+        let (_, _, segment) = plan.records(duration, dt, "duration")?;
+        Ok(Some((plan.max_hz(), 1.0 / (segment as f64 * plan.dt_d))))
+    }
+
+    fn precision_needs(
+        &self,
+        _: &dyn RoadModel,
+        settle: f64,
+        bandwidth: f64,
+        precision: &Precision,
+    ) -> (f64, f64) {
+        let segment = bins_per_bandwidth(precision.target) / bandwidth;
+        (1.5 * segment, settle)
+    }
+
+    fn classes(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<Vec<f64>, SimError> {
+        let plan = spectral.plan(dt)?;
+        let mut out = vec![duration];
+        loop {
+            let next = out.last().expect("one class") / 2.0;
+            if plan.records(next, dt, "duration").is_err() {
+                return Ok(out);
+            }
+            out.push(next);
+        }
+    }
+
+    fn map_memory(
+        &self,
+        spec: &MapSpec,
+        lanes: f64,
+        threads: f64,
+        values: f64,
+    ) -> Result<f64, SimError> {
+        let plan = spec.spectral.plan(spec.dt)?;
+        let mut peak: f64 = 0.0;
+        for run in &spec.laws {
+            let (_, samples, segment) = plan.records(run.duration, spec.dt, "duration")?;
+            let (samples, segment) = (samples as f64, segment as f64);
+            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
+            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
+            let roads = spec.runs as f64 * samples * 8.0;
+            peak = peak.max(threads * (records + spectra) + roads);
+        }
+        Ok(peak + values)
+    }
+
+    fn simulate_memory(&self, _: usize) -> f64 {
+        0.0
+    }
+
+    fn job(
+        &self,
+        vehicle: Vehicle,
+        params: &SimParams,
+        spectral: &SpectralSpec,
+        burn_in: f64,
+    ) -> Result<Box<dyn CellJob>, SimError> {
+        Ok(Box::new(LawJob::new(vehicle, params, spectral, burn_in)?))
+    }
+
+    /// The time-domain objectives only (the kernel's sums at every step, no records): the
+    /// spectral ones are `None`.
+    fn simulate(
+        &self,
+        vehicle: Vehicle,
+        points: &[(f64, f64)],
+        params: &SimParams,
+        prepared: &Prepared,
+    ) -> Result<SimInfo, SimError> {
+        let burn_steps = (prepared.burn_in / params.dt).round() as u64;
+        let steps = (params.duration / params.dt).round() as u64;
+        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let scheme_bias = worst_scheme_bias(vehicle, points, params)?;
+        let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
+        let tasks: Vec<(usize, usize)> =
+            (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+        // A task keeps what the estimates need of its batch: each lane's sums, and whether its
+        // state stayed finite.
+        let run_task = |&(b, r): &(usize, usize)| {
+            let gains =
+                prepared.gains.as_deref().map(|g| &g[b * SIMULATE_LANES..][..batches[b].len()]);
+            let mut batch = lane_batch(vehicle, batches[b], params.bounds, params.dt, gains);
+            let mut feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
+            let law = params.control;
+            drive_one(&mut feed, &mut batch, law, params.scheme, burn_steps, Mode::STEP);
+            drive_one(&mut feed, &mut batch, law, params.scheme, steps, Mode::ACCUMULATE);
+            Ok((0..batch.len())
+                .map(|l| (batch.sums(l), batch.state(l).iter().all(|v| v.is_finite())))
+                .collect::<Vec<_>>())
+        };
+        let done: Vec<Vec<([f64; N_OUTPUTS], bool)>> = params
+            .parallelism
+            .install(|| tasks.par_iter().map(run_task).collect::<Result<_, SimError>>())??;
+        let norm = 1.0 / (steps as f64 * params.road.reference_psd(params.dt));
+        let mut out = Vec::with_capacity(points.len());
+        for (b, pts) in batches.iter().enumerate() {
+            for (l, &(ks, cs)) in pts.iter().enumerate() {
+                let runs = &done[b * params.runs..(b + 1) * params.runs];
+                if runs.iter().any(|lanes| !lanes[l].1) {
+                    return Err(IntegratorError::BlowUp { ks, cs }.into());
+                }
+                let estimates = PerObjective::from_fn(&STUDY, |o| {
+                    let k = o.output()?.index().expect("an accumulated output");
+                    let per_run = runs.iter().map(|lanes| lanes[l].0[k] * norm).collect();
+                    Some(ObjectiveEstimate::mean_of(per_run))
+                });
+                out.push(PointEstimate { ks, cs, estimates });
+            }
+        }
+        Ok(SimInfo {
+            points: out,
+            burn_in: burn_steps as f64 * params.dt,
+            burn_steps,
+            steps,
+            transient,
+            scheme_bias,
+        })
+    }
+}
+
+impl CellJob for LawJob {
+    fn steps(&self) -> (u64, u64) {
+        (self.burn_steps, self.steps)
+    }
+
+    fn run(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        LawJob::run(self, pts, gains, progress)
+    }
+
+    fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        bias: &[&PerObjective<f64>],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        LawJob::run_precise(self, pts, gains, bias, precision, progress)
+    }
+
+    fn shared_s(&self) -> f64 {
+        self.timing().decimate_s
+    }
+}
+
+/// One objective's value under a scheme against the exact one.
+#[derive(Debug, Clone, Copy)]
+struct Biased {
+    objective: &'static str,
+    scheme_value: f64,
+    exact: f64,
+    bias: f64,
+}
+
+/// Of `ms_disp` and `ms_acc`, the one with the larger relative bias of `scheme` at `dt`
+/// for `car`; `None` where either cannot be solved (an unstable step, a car outside the
+/// exact solution's range).
+fn bias_at(car: &QuarterCar, scheme: Scheme, dt: f64) -> Option<Biased> {
+    let exact = car.mean_squares().ok()?;
+    let at = stationary::mean_squares(car, scheme, dt).ok()?;
+    let of = |objective, scheme_value: f64, exact: f64| Biased {
+        objective,
+        scheme_value,
+        exact,
+        bias: scheme_value / exact - 1.0,
+    };
+    let (disp, acc) = (of("ms_disp", at.0, exact.0), of("ms_acc", at.1, exact.1));
+    let worst = if acc.bias.abs() >= disp.bias.abs() { acc } else { disp };
+    worst.bias.is_finite().then_some(worst)
+}
+
+/// The scheme's own bias at the point of `points` where it is largest, if above
+/// [`WARN_SCHEME_BIAS`]: for the passive car on the white road, the spectral estimator's
+/// (the scheme's exact long-run values are the discrete Lyapunov equation's); `None` for
+/// other laws.
+///
+/// # Errors
+/// A point's parameters that do not make a car.
+pub(crate) fn worst_scheme_bias(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+) -> Result<Option<SchemeBias>, SimError> {
+    if params.control != Control::Passive {
+        return Ok(None);
+    }
+    let (scheme, dt) = (params.scheme, params.dt);
+    let mut worst: Option<(QuarterCar, (f64, f64), Biased)> = None;
+    for &(ks, cs) in points {
+        let car = vehicle.at(ks, cs).build()?;
+        if let Some(b) = bias_at(&car, scheme, dt)
+            && worst.as_ref().is_none_or(|w| b.bias.abs() > w.2.bias.abs())
+        {
+            worst = Some((car, (ks, cs), b));
+        }
+    }
+    let Some((car, (ks, cs), worst)) = worst else {
+        return Ok(None);
+    };
+    if worst.bias.abs() <= WARN_SCHEME_BIAS {
+        return Ok(None);
+    }
+    let good =
+        |dt: f64| bias_at(&car, scheme, dt).is_some_and(|b| b.bias.abs() <= WARN_SCHEME_BIAS);
+    // Halve to a step that does, bisect (in ln dt) to the edge, then the edge's two
+    // significant digits, rounded down until they do.
+    let mut lo = dt;
+    while !good(lo) && lo > 1e-9 {
+        lo /= 2.0;
+    }
+    let dt_within = if good(lo) {
+        let mut hi = (2.0 * lo).min(dt);
+        for _ in 0..30 {
+            let mid = (lo * hi).sqrt();
+            if good(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let two_digits = |x: f64| format!("{x:.1e}").parse::<f64>().expect("a number");
+        (0..100).map(|k| two_digits(lo * 0.97f64.powi(k))).find(|&x| good(x))
+    } else {
+        None
+    };
+    let Biased { objective, scheme_value, exact, bias } = worst;
+    Ok(Some(SchemeBias { ks, cs, objective, scheme, dt, scheme_value, exact, bias, dt_within }))
 }
 
 /// Lanes per batch of a map's cells: a fixed function of the number of cells (not of the

@@ -1171,7 +1171,7 @@ fn active_with(
     road: &dyn RoadModel,
     gains: Option<Vec<f64>>,
 ) -> Result<ActiveSolution, SimError> {
-    if !road.physical() {
+    if Family::of(road) != Family::Physical {
         return Err(invalid(
             "road",
             road.name(),

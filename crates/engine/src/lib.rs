@@ -5,9 +5,17 @@
 //! [`map::evaluate`], which returns every law's map with standard errors and the exact
 //! passive values; [`optima`] turns that into the study's summary tables. The pieces are
 //! public for the validation studies and benchmarks: [`simulate`] (time-domain estimates
-//! at some points), [`cells`] (every objective of a cell from one pass), [`drive`] (the
-//! one feed-and-advance loop), [`exact`] (exact answers through the road model),
-//! [`variance`] (the control variate) and [`bench`] (the kernel's rate).
+//! at some points, the burn-in rule), [`plan`] (the road's cell estimator, picked once:
+//! [`cells`] on the white road, every objective of a cell from one pass with Welch
+//! spectra; [`physical`] on a physical one), [`drive`] (the one feed-and-advance loop),
+//! [`exact`] (exact answers through the road model), [`variance`] (the control variate)
+//! and [`bench`] (the kernel's rate).
+//!
+//! Module layers (each imports only those below it): [`stats`]; [`objectives`] and the
+//! constraints; [`spec`]; [`drive`], [`exact`], [`prepare`] (checks, gains, burn-in rule)
+//! and the sampling rule; [`estimator`] (the [`estimator::CellEstimator`] trait); its
+//! two implementations [`cells`] and [`physical`]; [`plan`]; then [`simulate`],
+//! [`precision`], [`map`], [`optima`], [`refine`], [`pareto`], [`bounds`].
 //!
 //! # Registries
 //! - Laws: `ridemap_control::Control` (one file per law, one registry entry), dispatched
@@ -41,6 +49,7 @@ pub mod optima;
 mod parallel;
 pub mod pareto;
 pub mod physical;
+pub mod plan;
 pub mod precision;
 pub mod prepare;
 pub mod refine;

@@ -10,15 +10,16 @@ use ridemap_optimize::Grid;
 
 use rayon::prelude::*;
 
-use crate::cells::{CellEstimate, LawJob, Timing, batch_lanes};
+use crate::cells::{CellEstimate, Timing, batch_lanes};
 use crate::error::{SimError, invalid};
+use crate::estimator::{CellEstimator, CellJob};
 use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::{ObjectiveSet, PerObjective, for_road};
 use crate::parallel::Parallelism;
-use crate::physical::{self, PhysicalJob};
+use crate::plan::Planner;
 use crate::precision;
-use crate::prepare::{Gains, check_law, check_transient, design_gains, prepare_with};
+use crate::prepare::{Gains, check_law, check_transient, design_gains, with_gains};
 use crate::spec::{LawRun, MapSpec, Precision, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
@@ -89,8 +90,7 @@ impl MapResult {
 }
 
 /// A map's checks and memory, here rather than in [`crate::spec`] since they ask the
-/// estimators' records (the physical road's record factor and run lengths, the spectral
-/// plan).
+/// road's cell estimator (its records' rules).
 impl MapSpec {
     /// Checks every setting, naming the first bad one with its value and allowed range.
     ///
@@ -111,7 +111,7 @@ impl MapSpec {
                 "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
             ));
         }
-        let physical = self.road.physical();
+        let estimator = Planner::new(&*self.road).estimator();
         if let Some(p) = &self.precision {
             p.validate()?;
             if self.variance_reduction == VarianceReduction::ControlVariate {
@@ -123,7 +123,8 @@ impl MapSpec {
             }
         }
         self.constraints.validate()?;
-        if !physical && !self.constraints.is_empty() {
+        let set = estimator.objectives();
+        if self.constraints.reads().iter().any(|o| !set.iter().any(|x| x.name == o.name)) {
             return Err(invalid(
                 "constraints",
                 self.constraints.describe(),
@@ -134,12 +135,7 @@ impl MapSpec {
                 ),
             ));
         }
-        let plan = if physical {
-            physical::record_factor(self.dt)?;
-            None
-        } else {
-            Some(self.spectral.plan(self.dt)?)
-        };
+        estimator.check_dt(self.dt, &self.spectral)?;
         for (i, run) in self.laws.iter().enumerate() {
             if self.laws[..i].iter().any(|r| r.law == run.law) {
                 return Err(invalid("controllers", run.law, "must name each law at most once"));
@@ -155,22 +151,7 @@ impl MapSpec {
                 }
                 other => other,
             })?;
-            match &plan {
-                Some(plan) => {
-                    plan.records(run.duration, self.dt, &field)?;
-                }
-                None => {
-                    // The weighted acceleration needs a few seconds of records after its
-                    // filter's start-up: at least 10 s per run.
-                    if run.duration < physical::MIN_DURATION {
-                        return Err(invalid(
-                            field,
-                            run.duration,
-                            format!("must be ≥ {} s on a physical road", physical::MIN_DURATION),
-                        ));
-                    }
-                }
-            }
+            estimator.check_duration(self.dt, run.duration, &self.spectral, &field)?;
         }
         self.vehicle.validate()?;
         Ok(())
@@ -190,23 +171,7 @@ impl MapSpec {
         } as f64;
         let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
         let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
-        if self.road.physical() {
-            // Per thread, one chunk's records of a batch, taken into per-lane vectors.
-            let f = physical::record_factor(self.dt)? as f64;
-            let records = 2.0 * lanes * 2.0 * (physical::CHUNK as f64 / f + 1.0) * 8.0;
-            return Ok(threads * records + values);
-        }
-        let plan = self.spectral.plan(self.dt)?;
-        let mut peak: f64 = 0.0;
-        for run in &self.laws {
-            let (_, samples, segment) = plan.records(run.duration, self.dt, "duration")?;
-            let (samples, segment) = (samples as f64, segment as f64);
-            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
-            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
-            let roads = self.runs as f64 * samples * 8.0;
-            peak = peak.max(threads * (records + spectra) + roads);
-        }
-        Ok(peak + values)
+        Planner::new(&*self.road).estimator().map_memory(self, lanes, threads, values)
     }
 }
 
@@ -233,49 +198,14 @@ pub fn evaluate(
     })?
 }
 
-/// Burn-in steps and accumulated steps per run of `run` with a burn-in of `burn_in` s: in
-/// whole decimation blocks of the spectral records (the study's objectives) or of the
-/// weighted acceleration's records (a physical road).
-///
-/// # Errors
-/// When a run is too short for its records.
-fn run_steps(spec: &MapSpec, run: LawRun, burn_in: f64) -> Result<(u64, u64), SimError> {
-    if spec.road.physical() {
-        let f = physical::record_factor(spec.dt)?;
-        return Ok((
-            physical::burn_steps(burn_in, spec.dt, f),
-            physical::run_steps(run.duration, spec.dt, f),
-        ));
-    }
-    let plan = spec.spectral.plan(spec.dt)?;
-    let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
-    Ok((plan.burn_steps(burn_in, spec.dt), steps))
-}
-
-/// The estimator of one law run at one run length: spectral estimation with the study's
-/// objectives, or the physical ride study's.
-enum Single {
-    Spectral(LawJob),
-    Physical(PhysicalJob),
-}
-
-impl Single {
-    fn decimate_s(&self) -> f64 {
-        match self {
-            Single::Spectral(j) => j.timing().decimate_s,
-            Single::Physical(_) => 0.0,
-        }
-    }
-}
-
 /// The work of one law run.
 enum Job {
     /// Every cell the spec's runs.
-    Fixed(Box<Single>),
+    Fixed(Box<dyn CellJob>),
     /// A precision-targeted law: one job per class of run length (see
     /// [`crate::precision`]) that the map's cells use, and each map cell's class.
     Precise {
-        classes: Vec<Option<Single>>,
+        classes: Vec<Option<Box<dyn CellJob>>>,
         class_of: Vec<usize>,
         /// Each map cell's computed bias ([`precision::Plan::bias`]).
         bias: Vec<PerObjective<f64>>,
@@ -295,10 +225,7 @@ impl Job {
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
         let of_batch = gains.map(|g| &g[first..][..pts.len()]);
         match self {
-            Job::Fixed(single) => match &**single {
-                Single::Spectral(j) => j.run(pts, of_batch, progress),
-                Single::Physical(j) => j.run(pts, of_batch, progress),
-            },
+            Job::Fixed(job) => job.run(pts, of_batch, progress),
             Job::Precise { classes, class_of, bias, precision } => {
                 let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
                 let mut timing = Timing::default();
@@ -310,13 +237,8 @@ impl Job {
                     let gains =
                         gains.map(|g| mine.iter().map(|&i| g[first + i]).collect::<Vec<_>>());
                     let gains = gains.as_deref();
-                    let (est, t) = match job {
-                        Single::Spectral(j) => {
-                            let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
-                            j.run_precise(&cells, gains, &bias, precision, progress)?
-                        }
-                        Single::Physical(j) => j.run_precise(&cells, gains, precision, progress)?,
-                    };
+                    let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
+                    let (est, t) = job.run_precise(&cells, gains, &bias, precision, progress)?;
                     timing.simulate_s += t.simulate_s;
                     timing.spectral_s += t.spectral_s;
                     for (i, e) in mine.into_iter().zip(est) {
@@ -330,8 +252,8 @@ impl Job {
 
     fn decimate_s(&self) -> f64 {
         match self {
-            Job::Fixed(j) => j.decimate_s(),
-            Job::Precise { classes, .. } => classes.iter().flatten().map(Single::decimate_s).sum(),
+            Job::Fixed(job) => job.shared_s(),
+            Job::Precise { classes, .. } => classes.iter().flatten().map(|j| j.shared_s()).sum(),
         }
     }
 }
@@ -370,6 +292,8 @@ pub struct MapPlan {
     prepared: Vec<(f64, Option<Transient>)>,
     /// Per run: the feedback gains its law reads at every cell, designed once.
     gains: Vec<Gains>,
+    /// The road's cell estimator, planned once.
+    estimator: &'static dyn CellEstimator,
     lanes: usize,
     exact: Vec<PerObjective<f64>>,
 }
@@ -382,6 +306,7 @@ impl MapPlan {
     /// As [`evaluate`], before any simulation.
     pub fn new(spec: &MapSpec) -> Result<Self, SimError> {
         spec.validate()?;
+        let estimator = Planner::new(&*spec.road).estimator();
         let cells = spec.grid.cells();
         let search = PeakSearch::default();
         let mut exact = Vec::with_capacity(cells.len());
@@ -423,8 +348,10 @@ impl MapPlan {
         let mut prepared = Vec::with_capacity(runs.len());
         for (&run, gains) in runs.iter().zip(&gains) {
             let params = spec.sim_params(run);
-            let burn_in = prepare_with(spec.vehicle, &cells, &params, gains.as_deref())?;
-            let (burn_steps, steps) = run_steps(spec, run, burn_in)?;
+            let extra = estimator.settling(&*spec.road);
+            let burn_in = with_gains(spec.vehicle, &cells, &params, gains.as_deref(), extra)?;
+            let (burn_steps, steps) =
+                estimator.steps(spec.dt, run.duration, burn_in, &spec.spectral)?;
             let field = format!("duration of {}", run.law);
             // A precision-targeted law's classes each burn in for their cells' settling.
             let transient = match spec.precision {
@@ -440,6 +367,7 @@ impl MapPlan {
             runs,
             prepared,
             gains,
+            estimator,
             exact,
         })
     }
@@ -527,11 +455,7 @@ impl MapPlan {
             .map(|(&duration, b)| {
                 b.map(|b| {
                     let params = spec.sim_params(LawRun { duration, ..run });
-                    Ok::<_, SimError>(if spec.road.physical() {
-                        Single::Physical(PhysicalJob::new(spec.vehicle, &params, b)?)
-                    } else {
-                        Single::Spectral(LawJob::new(spec.vehicle, &params, &spec.spectral, b)?)
-                    })
+                    self.estimator.job(spec.vehicle, &params, &spec.spectral, b)
                 })
                 .transpose()
             })
@@ -559,15 +483,9 @@ impl MapPlan {
                 let v = self.spec.vehicle;
                 jobs[id.run] = Some(match self.spec.precision {
                     Some(p) => self.precise_job(self.runs[id.run], p)?,
-                    None if self.spec.road.physical() => Job::Fixed(Box::new(Single::Physical(
-                        PhysicalJob::new(v, &params, burn_in)?,
-                    ))),
-                    None => Job::Fixed(Box::new(Single::Spectral(LawJob::new(
-                        v,
-                        &params,
-                        &self.spec.spectral,
-                        burn_in,
-                    )?))),
+                    None => {
+                        Job::Fixed(self.estimator.job(v, &params, &self.spec.spectral, burn_in)?)
+                    }
                 });
             }
         }
@@ -622,14 +540,10 @@ impl MapPlan {
         for (index, (&run, &(burn_in, transient))) in
             self.runs.iter().zip(&self.prepared).enumerate()
         {
-            let (burn_steps, steps) = run_steps(&self.spec, run, burn_in)?;
-            let (max_hz, resolution_hz) = if self.spec.road.physical() {
-                (None, None)
-            } else {
-                let plan = self.spec.spectral.plan(self.spec.dt)?;
-                let (_, _, segment) = plan.records(run.duration, self.spec.dt, "duration")?;
-                (Some(plan.max_hz()), Some(1.0 / (segment as f64 * plan.dt_d)))
-            };
+            let (dt, spectral) = (self.spec.dt, &self.spec.spectral);
+            let (burn_steps, steps) = self.estimator.steps(dt, run.duration, burn_in, spectral)?;
+            let band = self.estimator.band(dt, run.duration, spectral)?;
+            let (max_hz, resolution_hz) = (band.map(|b| b.0), band.map(|b| b.1));
             let mut cells = Vec::with_capacity(self.cells.len());
             let mut timing = Timing::default();
             while let Some(r) = results.next_if(|r| r.id.run == index) {

@@ -38,18 +38,23 @@ use ridemap_optimize::{BatchProblem, NelderMead};
 use crate::error::SimError;
 use crate::exact::PassiveSolution;
 use crate::map::MapResult;
-use crate::objectives::{
-    ACC_W_RMS, LIFT_OFF, Objective, PerObjective, RMS_H1, ROADHOLD, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
-};
+use crate::objectives::{LIFT_OFF, Objective, PerObjective, SAG, TRAVEL_RMS};
 use crate::optima::TRAVEL_SIGMAS;
-use crate::prepare::prepare;
+use crate::plan::Planner;
 use crate::refine::{PointValue, RefineSpec, estimates_at, refine_from};
+use crate::simulate::prepare;
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
 use crate::stats::{Estimate, ObjectiveEstimate};
 
-/// The comfort and road-holding objectives of a road's family.
+/// The comfort and road-holding objectives of a road's family (its estimator's pair).
 pub fn pair(spec: &MapSpec) -> (&'static Objective, &'static Objective) {
-    if spec.road.physical() { (&ACC_W_RMS, &TYRE_LOAD_RMS) } else { (&RMS_H1, &ROADHOLD) }
+    Planner::new(&*spec.road).estimator().pair()
+}
+
+/// Whether the road's estimator reports `travel_rms` (a physical road's), which fronts
+/// give beside each point.
+fn reports_travel(spec: &MapSpec) -> bool {
+    Planner::new(&*spec.road).estimator().objectives().iter().any(|o| o.name == TRAVEL_RMS.name)
 }
 
 /// One point of a front.
@@ -105,7 +110,7 @@ pub fn non_dominated(values: &[(f64, f64)]) -> Vec<usize> {
 pub fn map_fronts(result: &MapResult) -> Vec<Front> {
     let spec = &result.spec;
     let (c, r) = pair(spec);
-    let physical = spec.road.physical();
+    let physical = reports_travel(spec);
     let mut fronts = Vec::new();
     for m in &result.maps {
         let feasible: Vec<bool> =
@@ -537,7 +542,7 @@ pub fn exact_front_from(
 ) -> Result<Front, SimError> {
     let spec = &result.spec;
     let (c, r) = pair(spec);
-    let physical = spec.road.physical();
+    let physical = reports_travel(spec);
     let cells = spec.grid.cells();
     let g = spec.grid;
     let lo = [g.ks.at(0).ln(), g.cs.at(0).ln()];
@@ -697,7 +702,7 @@ impl BatchProblem<2> for SimLevel<'_> {
     fn evaluate(&mut self, points: &[[f64; 2]]) -> Result<Vec<f64>, SimError> {
         let pts: Vec<(f64, f64)> = points.iter().map(|p| (p[0].exp(), p[1].exp())).collect();
         let vals = estimates_at(self.spec, self.params, &pts)?;
-        let physical = self.spec.road.physical();
+        let physical = reports_travel(self.spec);
         let mut out = Vec::with_capacity(pts.len());
         for (&(ks, cs), e) in pts.iter().zip(&vals) {
             let est = |o: &Objective| {

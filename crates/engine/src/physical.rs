@@ -21,18 +21,24 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
 use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
 use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet, QuadraticOutput};
+use ridemap_roads::RoadModel;
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
 use crate::drive::{BLOCK, SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
-use crate::estimator::{CellEstimate, Timing};
-use crate::objectives::{
-    Estimand, Objective, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
+use crate::estimator::{
+    CellEstimate, CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SimInfo, Timing,
 };
+use crate::objectives::{
+    ACC_W_RMS, Estimand, Objective, ObjectiveSet, PHYSICAL, PerObjective, Scale, TYRE_LOAD_RMS,
+    lift_off_estimate, rms_estimate, sag,
+};
+use crate::prepare::{Prepared, check_transient};
 use crate::sampling::sample;
-use crate::spec::{Precision, SimParams, Vehicle};
+use crate::spec::{MapSpec, Precision, SimParams, SpectralSpec, Vehicle};
 use crate::stats::ObjectiveEstimate;
 
 /// The lowest rate of the `x_s` records the weighted acceleration is computed from, Hz.
@@ -92,6 +98,225 @@ pub fn weighting_settling(rel_tol: f64) -> f64 {
     // −ω₁ / √2 (its Q is 1/√2).
     let sigma = 2.0 * std::f64::consts::PI * 0.4 / std::f64::consts::SQRT_2;
     (1.0 / rel_tol).ln() / (2.0 * sigma)
+}
+
+/// How long a road's shaping filter takes from rest to a stationary covariance within
+/// `rel_tol`, s: `ln(1/tol) / (2α)` for its slowest pole `α` (the filters' `A` are
+/// triangular: their poles are the diagonal; 0 for a filter without states, and pure
+/// integrators, which in the car's relative coordinates need no settling, are skipped).
+pub fn road_settling(road: &dyn RoadModel, rel_tol: f64) -> f64 {
+    let f = road.continuous();
+    let n = f.states();
+    (0..n)
+        .map(|i| f.a[i * n + i])
+        .filter(|&a| a < 0.0)
+        .map(|a| (1.0 / rel_tol).ln() / (2.0 * -a))
+        .fold(0.0, f64::max)
+}
+
+/// The shortest run of a precision-targeted cell on a physical road, s: shorter runs' mean
+/// squares are too skewed for a first stage of a few runs to judge their spread (measured,
+/// class C at 80 km/h: 18.75 s runs' intervals covered 91.1 %, 75 s runs' 97.7 %).
+pub const PHYSICAL_MIN_RUN: f64 = 60.0;
+
+/// The physical road's cell estimator (MISSION §10): every physical objective from one
+/// time-domain pass (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PhysicalEstimator;
+
+/// A run of `duration` s (the setting `field`) long enough for the weighted records.
+fn check_min_duration(duration: f64, field: &str) -> Result<(), SimError> {
+    if duration < MIN_DURATION {
+        return Err(invalid(
+            field,
+            duration,
+            format!("must be ≥ {MIN_DURATION} s on a physical road"),
+        ));
+    }
+    Ok(())
+}
+
+impl CellEstimator for PhysicalEstimator {
+    fn objectives(&self) -> ObjectiveSet {
+        &PHYSICAL
+    }
+
+    fn outputs(&self) -> OutputSet {
+        OutputSet::Physical
+    }
+
+    fn spectral(&self) -> bool {
+        false
+    }
+
+    fn pair(&self) -> (&'static Objective, &'static Objective) {
+        (&ACC_W_RMS, &TYRE_LOAD_RMS)
+    }
+
+    fn settling(&self, road: &dyn RoadModel) -> Option<f64> {
+        Some(road_settling(road, 1e-3).max(weighting_settling(1e-3)))
+    }
+
+    fn check_dt(&self, dt: f64, _: &SpectralSpec) -> Result<(), SimError> {
+        record_factor(dt).map(|_| ())
+    }
+
+    fn check_duration(
+        &self,
+        _: f64,
+        duration: f64,
+        _: &SpectralSpec,
+        field: &str,
+    ) -> Result<(), SimError> {
+        // The weighted acceleration needs a few seconds of records after its filter's
+        // start-up: at least 10 s per run.
+        check_min_duration(duration, field)
+    }
+
+    fn steps(
+        &self,
+        dt: f64,
+        duration: f64,
+        burn_in: f64,
+        _: &SpectralSpec,
+    ) -> Result<(u64, u64), SimError> {
+        let f = record_factor(dt)?;
+        Ok((burn_steps(burn_in, dt, f), run_steps(duration, dt, f)))
+    }
+
+    fn band(&self, _: f64, _: f64, _: &SpectralSpec) -> Result<Option<(f64, f64)>, SimError> {
+        Ok(None)
+    }
+
+    fn precision_needs(
+        &self,
+        road: &dyn RoadModel,
+        settle: f64,
+        _: f64,
+        _: &Precision,
+    ) -> (f64, f64) {
+        // Time-domain objectives only: no resolution to hold, but the road's and the Wk
+        // filter's start-up too, and runs at least as long as the burn-in they pay.
+        let settle = settle.max(road_settling(road, 1e-3)).max(weighting_settling(1e-3));
+        (settle.max(PHYSICAL_MIN_RUN), settle)
+    }
+
+    fn classes(&self, _: f64, duration: f64, _: &SpectralSpec) -> Result<Vec<f64>, SimError> {
+        let mut out = vec![duration];
+        loop {
+            let next = out.last().expect("one class") / 2.0;
+            if next < MIN_DURATION {
+                return Ok(out);
+            }
+            out.push(next);
+        }
+    }
+
+    fn map_memory(
+        &self,
+        spec: &MapSpec,
+        lanes: f64,
+        threads: f64,
+        values: f64,
+    ) -> Result<f64, SimError> {
+        // Per thread, one chunk's records of a batch, taken into per-lane vectors.
+        let f = record_factor(spec.dt)? as f64;
+        let records = 2.0 * lanes * 2.0 * (CHUNK as f64 / f + 1.0) * 8.0;
+        Ok(threads * records + values)
+    }
+
+    fn simulate_memory(&self, lanes: usize) -> f64 {
+        // Per task (one per thread at a time), one chunk's records of its lanes, twice
+        // (the batch's and the lanes' copies).
+        let records = CHUNK as f64 / 2.0;
+        rayon::current_num_threads() as f64 * lanes as f64 * 4.0 * records * 8.0
+    }
+
+    fn job(
+        &self,
+        vehicle: Vehicle,
+        params: &SimParams,
+        _: &SpectralSpec,
+        burn_in: f64,
+    ) -> Result<Box<dyn CellJob>, SimError> {
+        Ok(Box::new(PhysicalJob::new(vehicle, params, burn_in)?))
+    }
+
+    fn simulate(
+        &self,
+        vehicle: Vehicle,
+        points: &[(f64, f64)],
+        params: &SimParams,
+        prepared: &Prepared,
+    ) -> Result<SimInfo, SimError> {
+        check_min_duration(params.duration, "duration")?;
+        let job = PhysicalJob::new(vehicle, params, prepared.burn_in)?;
+        let (burn_steps, steps) = job.steps();
+        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
+        let tasks: Vec<(usize, usize)> =
+            (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+        let done: Vec<Result<Vec<PhysicalRun>, SimError>> = params.parallelism.install(|| {
+            tasks
+                .par_iter()
+                .map(|&(b, r)| {
+                    let gains = prepared
+                        .gains
+                        .as_deref()
+                        .map(|g| &g[b * SIMULATE_LANES..][..batches[b].len()]);
+                    job.run_one(batches[b], gains, r).map(|(ms, _)| ms)
+                })
+                .collect()
+        })?;
+        let done: Vec<Vec<PhysicalRun>> = done.into_iter().collect::<Result<_, _>>()?;
+        let mut out = Vec::with_capacity(points.len());
+        for (b, pts) in batches.iter().enumerate() {
+            let runs = &done[b * params.runs..(b + 1) * params.runs];
+            for c in job.cells(pts, runs)? {
+                let estimates =
+                    PerObjective::from_fn(c.objectives.set(), |o| Some(c.get(o).clone()));
+                out.push(PointEstimate { ks: c.ks, cs: c.cs, estimates });
+            }
+        }
+        Ok(SimInfo {
+            points: out,
+            burn_in: burn_steps as f64 * params.dt,
+            burn_steps,
+            steps,
+            transient,
+            scheme_bias: None,
+        })
+    }
+}
+
+impl CellJob for PhysicalJob {
+    fn steps(&self) -> (u64, u64) {
+        PhysicalJob::steps(self)
+    }
+
+    fn run(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        PhysicalJob::run(self, pts, gains, progress)
+    }
+
+    fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        _: &[&PerObjective<f64>],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        PhysicalJob::run_precise(self, pts, gains, precision, progress)
+    }
+
+    fn shared_s(&self) -> f64 {
+        0.0
+    }
 }
 
 /// One chunk's weighted-acceleration pipeline, its [`LANES`] lanes side by side: the

@@ -53,17 +53,11 @@ use ridemap_spectral::Transfer;
 use crate::error::SimError;
 use crate::exact::PassiveSolution;
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
+use crate::plan::Planner;
 use crate::spec::{LawRun, MapSpec, Precision};
 
-/// The shortest run of a precision-targeted cell on a physical road, s: shorter runs' mean
-/// squares are too skewed for a first stage of a few runs to judge their spread (measured,
-/// class C at 80 km/h: 18.75 s runs' intervals covered 91.1 %, 75 s runs' 97.7 %).
-pub const PHYSICAL_MIN_RUN: f64 = 60.0;
-
-/// Welch bins per half-power bandwidth of the narrowest mode for `target`.
-pub fn bins_per_bandwidth(target: f64) -> f64 {
-    (2.0 / target.sqrt()).max(4.0)
-}
+pub use crate::cells::bins_per_bandwidth;
+pub use crate::physical::PHYSICAL_MIN_RUN;
 
 /// What a cell's runs need: `(record length, settling time)`, s, for `run` at `cell` to
 /// `precision`.
@@ -83,16 +77,8 @@ pub fn needs(
         .map(|m| 2.0 * m.eigenvalue.re.abs() / (2.0 * std::f64::consts::PI))
         .fold(f64::INFINITY, f64::min);
     let settle = car.settling_time(1e-3, 0.5, run.duration)?;
-    if spec.road.physical() {
-        // Time-domain objectives only: no resolution to hold, but the road's and the Wk
-        // filter's start-up too, and runs at least as long as the burn-in they pay.
-        let settle = settle
-            .max(crate::prepare::road_settling(&*spec.road, 1e-3))
-            .max(crate::physical::weighting_settling(1e-3));
-        return Ok((settle.max(PHYSICAL_MIN_RUN), settle));
-    }
-    let segment = bins_per_bandwidth(precision.target) / bandwidth;
-    Ok((1.5 * segment, settle))
+    let estimator = Planner::new(&*spec.road).estimator();
+    Ok(estimator.precision_needs(&*spec.road, settle, bandwidth, precision))
 }
 
 /// The classes of run length of `run`: its duration halved while a run still holds one
@@ -101,19 +87,7 @@ pub fn needs(
 /// # Errors
 /// The spectral plan's errors.
 pub fn classes(spec: &MapSpec, run: LawRun) -> Result<Vec<f64>, SimError> {
-    let plan = if spec.road.physical() { None } else { Some(spec.spectral.plan(spec.dt)?) };
-    let mut out = vec![run.duration];
-    loop {
-        let next = out.last().expect("one class") / 2.0;
-        let fits = match &plan {
-            Some(plan) => plan.records(next, spec.dt, "duration").is_ok(),
-            None => next >= crate::physical::MIN_DURATION,
-        };
-        if !fits {
-            return Ok(out);
-        }
-        out.push(next);
-    }
+    Planner::new(&*spec.road).estimator().classes(spec.dt, run.duration, &spec.spectral)
 }
 
 /// What a precision-targeted law runs over a map's cells.
@@ -167,8 +141,9 @@ pub fn plan(
     cells: &[(f64, f64)],
     precision: &Precision,
 ) -> Result<Plan, SimError> {
+    let estimator = Planner::new(&*spec.road).estimator();
     let lengths = classes(spec, run)?;
-    let set = crate::objectives::for_road(&*spec.road);
+    let set = estimator.objectives();
     // Each cell alone (its class, burn-in and bias read nothing else), in parallel: the
     // bias is a few milliseconds a cell.
     let per_cell = cells
@@ -178,7 +153,7 @@ pub fn plan(
             let mut k = lengths.iter().rposition(|&d| d >= record).unwrap_or(0);
             let mut of_cell = PerObjective::from_fn(set, |_| 0.0);
             let passive = run.law == Control::Passive;
-            if !spec.road.physical() && (k > 0 || passive) {
+            if estimator.spectral() && (k > 0 || passive) {
                 let resolution = ResolutionBias::new(spec, &least_damped(spec, run, cell)?)?;
                 let mut biases = resolution.biases(lengths[k])?;
                 while k > 0

@@ -132,32 +132,24 @@ pub(crate) fn check_law(
     Ok(())
 }
 
-/// Checks the settings and every point's stability (before any work) and returns the
-/// burn-in in seconds: the fixed one, or for [`BurnIn::Auto`] the longest settling time
-/// over the points (covariance within 1e-3 of stationary; on a physical road also the
-/// road filter's and the Wk filter's own), at most 10 % of the duration.
+/// Checks the settings and every point's stability (before any work), designs the gains
+/// the law reads at every point (once, here), and finds the burn-in in seconds: the fixed
+/// one, or for [`BurnIn::Auto`] the longest settling time over the points (covariance
+/// within 1e-3 of stationary), with the estimator's own start-up `extra` where it has one
+/// (a physical road's filter and the Wk filter: [`crate::estimator::CellEstimator::settling`]),
+/// at most 10 % of the duration. [`crate::simulate::prepare_law`] asks the planner for
+/// `extra`.
 ///
 /// # Errors
 /// Invalid settings or parameters; an unstable scheme at a point; a design that fails.
-pub fn prepare(
+pub(crate) fn law(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
-) -> Result<f64, SimError> {
-    prepare_law(vehicle, points, params).map(|p| p.burn_in)
-}
-
-/// [`prepare`], with the gains the law reads at every point, designed once here.
-///
-/// # Errors
-/// As [`prepare`].
-pub fn prepare_law(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
+    extra: Option<f64>,
 ) -> Result<Prepared, SimError> {
     let mut gains = params.control.needs_gains().then(|| Vec::with_capacity(points.len()));
-    let burn_in = prepare_points(vehicle, points, params, |car| {
+    let burn_in = points_burn_in(vehicle, points, params, extra, |car| {
         let g = design_gains(car, params.control, &*params.road)?;
         if let (Some(all), Some(g)) = (&mut gains, g) {
             all.push(g);
@@ -167,30 +159,32 @@ pub fn prepare_law(
     Ok(Prepared { burn_in, gains })
 }
 
-/// [`prepare`] with the gains already designed at every point (`gains[i]` at `points[i]`,
-/// as [`prepare_law`] gives them).
+/// [`law`]'s burn-in with the gains already designed at every point (`gains[i]` at
+/// `points[i]`).
 ///
 /// # Errors
-/// As [`prepare`].
-pub(crate) fn prepare_with(
+/// As [`law`].
+pub(crate) fn with_gains(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
     gains: Option<&[[f64; 5]]>,
+    extra: Option<f64>,
 ) -> Result<f64, SimError> {
     let mut i = 0;
-    prepare_points(vehicle, points, params, |_| {
+    points_burn_in(vehicle, points, params, extra, |_| {
         let g = gains.map(|g| g[i]);
         i += 1;
         Ok(g)
     })
 }
 
-/// [`prepare`]'s checks and burn-in, `gains(car)` each point's gains in order.
-fn prepare_points(
+/// [`law`]'s checks and burn-in, `gains(car)` each point's gains in order.
+fn points_burn_in(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
+    extra: Option<f64>,
     mut gains: impl FnMut(&QuarterCar) -> Result<Option<[f64; 5]>, SimError>,
 ) -> Result<f64, SimError> {
     params.validate()?;
@@ -203,27 +197,13 @@ fn prepare_points(
             settle = settle.max(c.settling_time(1e-3, 0.5, 0.1 * params.duration)?);
         }
     }
-    if params.burn_in == BurnIn::Auto && params.road.physical() {
-        let road = road_settling(&*params.road, 1e-3);
-        let weighting = crate::physical::weighting_settling(1e-3);
-        settle = settle.max(road).max(weighting).min(0.1 * params.duration);
+    if params.burn_in == BurnIn::Auto
+        && let Some(extra) = extra
+    {
+        settle = settle.max(extra).min(0.1 * params.duration);
     }
     Ok(match params.burn_in {
         BurnIn::Seconds(b) => b,
         BurnIn::Auto => settle,
     })
-}
-
-/// How long a road's shaping filter takes from rest to a stationary covariance within
-/// `rel_tol`, s: `ln(1/tol) / (2α)` for its slowest pole `α` (the filters' `A` are
-/// triangular: their poles are the diagonal; 0 for a filter without states, and pure
-/// integrators, which in the car's relative coordinates need no settling, are skipped).
-pub fn road_settling(road: &dyn RoadModel, rel_tol: f64) -> f64 {
-    let f = road.continuous();
-    let n = f.states();
-    (0..n)
-        .map(|i| f.a[i * n + i])
-        .filter(|&a| a < 0.0)
-        .map(|a| (1.0 / rel_tol).ln() / (2.0 * -a))
-        .fold(0.0, f64::max)
 }

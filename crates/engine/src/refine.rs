@@ -28,8 +28,9 @@ use crate::exact::PassiveSolution;
 use crate::map::MapResult;
 use crate::objectives::{Objective, PerObjective, for_road};
 use crate::optima::{exact_optima, optima};
-use crate::prepare::prepare;
-use crate::simulate::{estimate_cells, simulate};
+
+use crate::plan::Planner;
+use crate::simulate::{estimate_cells, prepare, simulate};
 use crate::spec::{BurnIn, LawRun, MapSpec, SimParams};
 use crate::stats::ObjectiveEstimate;
 
@@ -566,13 +567,15 @@ pub(crate) fn estimates_at(
     params: &SimParams,
     points: &[(f64, f64)],
 ) -> Result<Vec<PerObjective<ObjectiveEstimate>>, SimError> {
-    if map.road.physical() {
+    let estimator = Planner::new(&*map.road).estimator();
+    if !estimator.spectral() {
+        // Every objective of the time-domain estimator is a time-domain one.
         let info = simulate(map.vehicle, points, params)?;
         return Ok(info
             .points
             .into_iter()
             .map(|p| {
-                PerObjective::from_fn(for_road(&*map.road), |o| {
+                PerObjective::from_fn(estimator.objectives(), |o| {
                     p.estimates[o].clone().expect("every physical objective is time-domain")
                 })
             })
