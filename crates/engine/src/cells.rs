@@ -21,37 +21,29 @@ use std::time::Instant;
 
 use num_complex::Complex64;
 use rayon::prelude::*;
-use ridemap_integrators::{IntegratorError, LANES, Mode};
+use ridemap_control::Control;
+use ridemap_integrators::{
+    IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, OutputSet, Scheme, stationary,
+};
+use ridemap_model::QuarterCar;
+use ridemap_roads::RoadModel;
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
 
-use crate::drive::{SharedRoad, drive, for_each_block, lane_batch, law_gains};
+use crate::drive::{SharedRoad, drive_one, for_each_block, lane_batch};
 use crate::error::SimError;
-use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
-use crate::simulate::{ObjectiveEstimate, mean_se, prepare};
-use crate::spec::{Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
+pub use crate::estimator::{CellEstimate, Timing};
+use crate::estimator::{
+    CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SchemeBias, SimInfo, WARN_SCHEME_BIAS,
+};
+use crate::objectives::{
+    Objective, ObjectiveSet, PerObjective, RMS_H1, ROADHOLD, Response, ResponseEstimate, STUDY,
+};
+use crate::prepare::{Prepared, check_transient};
+use crate::sampling::{room, sample};
+use crate::spec::{MapSpec, Precision, SimParams, SpectralPlan, SpectralSpec, Vehicle};
+use crate::stats::{ObjectiveEstimate, mean_se};
 
-/// Every objective of one cell.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellEstimate {
-    /// Suspension stiffness, N/m.
-    pub ks: f64,
-    /// Nominal damping, N·s/m.
-    pub cs: f64,
-    /// Every objective of the road's family.
-    pub objectives: PerObjective<ObjectiveEstimate>,
-    /// Mean coherence z → x_s over the band (1 for a linear system), where transfer
-    /// functions were estimated (the study's objectives).
-    pub coherence: Option<f64>,
-}
-
-impl CellEstimate {
-    /// The estimate of `o`.
-    pub fn get(&self, o: &Objective) -> &ObjectiveEstimate {
-        &self.objectives[o]
-    }
-}
-
-/// The result of [`estimate_cells`].
+/// The result of [`crate::simulate::estimate_cells`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellsInfo {
     /// One estimate per point, in order.
@@ -68,24 +60,6 @@ pub struct CellsInfo {
     pub steps: u64,
     /// Where the threads' time went.
     pub timing: Timing,
-}
-
-/// Thread-seconds (summed over worker threads) of the parts of [`estimate_cells`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Timing {
-    /// The kernel, with the road samples it is fed, s.
-    pub simulate_s: f64,
-    /// Each run's road through the anti-alias decimator (with its own road draw), s.
-    pub decimate_s: f64,
-    /// Records taken, Welch spectra, transfer estimates and objectives, s.
-    pub spectral_s: f64,
-}
-
-impl Timing {
-    /// Spectral estimation and decimation as a fraction of all three.
-    pub fn spectral_fraction(&self) -> f64 {
-        (self.decimate_s + self.spectral_s) / (self.simulate_s + self.decimate_s + self.spectral_s)
-    }
 }
 
 /// Nanoseconds accumulated from worker threads.
@@ -113,60 +87,340 @@ impl Clock {
     }
 }
 
-/// Every objective at every point, `params.runs` roads each, on `params.parallelism`'s
-/// threads.
+/// Every objective at `points` (the white road's study set), on the current thread pool,
+/// the law prepared over them (`prepared`, as [`crate::prepare::prepare_law`] gives it):
+/// what [`crate::simulate::estimate_cells`] runs.
 ///
 /// # Errors
-/// Invalid settings, an unstable point (checked before any work), a record too short for
-/// one Welch segment, or a blow-up (naming the point).
-pub fn estimate_cells(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-    spec: &SpectralSpec,
-) -> Result<CellsInfo, SimError> {
-    estimate_cells_with_progress(vehicle, points, params, spec, &|_| {})
-}
-
-/// As [`estimate_cells`], calling `progress(lane_steps)` from the worker threads as each
-/// batch finishes a run (burn-in included).
-///
-/// # Errors
-/// As [`estimate_cells`].
-pub fn estimate_cells_with_progress(
-    vehicle: Vehicle,
-    points: &[(f64, f64)],
-    params: &SimParams,
-    spec: &SpectralSpec,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<CellsInfo, SimError> {
-    params.validate()?;
-    params.parallelism.install(|| cells_here(vehicle, points, params, spec, progress, None))?
-}
-
-/// [`estimate_cells_with_progress`] on the current thread pool; `burn_in` as [`prepare`]
-/// found it, where the caller has.
+/// A record too short for one Welch segment, or a blow-up (naming the point).
 pub(crate) fn cells_here(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
     spec: &SpectralSpec,
     progress: &(dyn Fn(u64) + Sync),
-    burn_in: Option<f64>,
+    prepared: &Prepared,
 ) -> Result<CellsInfo, SimError> {
-    let burn_in = match burn_in {
-        Some(b) => b,
-        None => prepare(vehicle, points, params)?,
-    };
-    let job = LawJob::new(vehicle, params, spec, burn_in)?;
-    let batches: Vec<&[(f64, f64)]> = points.chunks(batch_lanes(points.len())).collect();
-    let results: Vec<Result<(Vec<CellEstimate>, Timing), SimError>> =
-        batches.par_iter().map(|b| job.run(b, progress)).collect();
+    let job = LawJob::new(vehicle, params, spec, prepared.burn_in)?;
+    let lanes = batch_lanes(points.len());
+    let batches: Vec<&[(f64, f64)]> = points.chunks(lanes).collect();
+    let results: Vec<Result<(Vec<CellEstimate>, Timing), SimError>> = batches
+        .par_iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let gains = prepared.gains.as_deref().map(|g| &g[k * lanes..][..b.len()]);
+            job.run(b, gains, progress)
+        })
+        .collect();
     let mut cells = Vec::with_capacity(points.len());
     for r in results {
         cells.extend(r?.0);
     }
     Ok(job.info(cells))
+}
+
+/// Welch bins per half-power bandwidth of the narrowest mode for `target`.
+pub fn bins_per_bandwidth(target: f64) -> f64 {
+    (2.0 / target.sqrt()).max(4.0)
+}
+
+/// The white road's cell estimator (the study's objectives): time-domain mean squares and
+/// Welch transfer estimates from one pass (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SpectralEstimator;
+
+impl CellEstimator for SpectralEstimator {
+    fn objectives(&self) -> ObjectiveSet {
+        &STUDY
+    }
+
+    fn outputs(&self) -> OutputSet {
+        OutputSet::Study
+    }
+
+    fn spectral(&self) -> bool {
+        true
+    }
+
+    fn pair(&self) -> (&'static Objective, &'static Objective) {
+        (&RMS_H1, &ROADHOLD)
+    }
+
+    fn settling(&self, _: &dyn RoadModel) -> Option<f64> {
+        None
+    }
+
+    fn check_dt(&self, dt: f64, spectral: &SpectralSpec) -> Result<(), SimError> {
+        spectral.plan(dt).map(|_| ())
+    }
+
+    fn check_duration(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+        field: &str,
+    ) -> Result<(), SimError> {
+        spectral.plan(dt)?.records(duration, dt, field).map(|_| ())
+    }
+
+    fn steps(
+        &self,
+        dt: f64,
+        duration: f64,
+        burn_in: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<(u64, u64), SimError> {
+        let plan = spectral.plan(dt)?;
+        let (steps, _, _) = plan.records(duration, dt, "duration")?;
+        Ok((plan.burn_steps(burn_in, dt), steps))
+    }
+
+    fn band(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<Option<(f64, f64)>, SimError> {
+        let plan = spectral.plan(dt)?;
+        let (_, _, segment) = plan.records(duration, dt, "duration")?;
+        Ok(Some((plan.max_hz(), 1.0 / (segment as f64 * plan.dt_d))))
+    }
+
+    fn precision_needs(
+        &self,
+        _: &dyn RoadModel,
+        settle: f64,
+        bandwidth: f64,
+        precision: &Precision,
+    ) -> (f64, f64) {
+        let segment = bins_per_bandwidth(precision.target) / bandwidth;
+        (1.5 * segment, settle)
+    }
+
+    fn classes(
+        &self,
+        dt: f64,
+        duration: f64,
+        spectral: &SpectralSpec,
+    ) -> Result<Vec<f64>, SimError> {
+        let plan = spectral.plan(dt)?;
+        let mut out = vec![duration];
+        loop {
+            let next = out.last().expect("one class") / 2.0;
+            if plan.records(next, dt, "duration").is_err() {
+                return Ok(out);
+            }
+            out.push(next);
+        }
+    }
+
+    fn map_memory(
+        &self,
+        spec: &MapSpec,
+        lanes: f64,
+        threads: f64,
+        values: f64,
+    ) -> Result<f64, SimError> {
+        let plan = spec.spectral.plan(spec.dt)?;
+        let mut peak: f64 = 0.0;
+        for run in &spec.laws {
+            let (_, samples, segment) = plan.records(run.duration, spec.dt, "duration")?;
+            let (samples, segment) = (samples as f64, segment as f64);
+            let records = 2.0 * lanes * 2.0 * (samples + 1.0) * 8.0;
+            let spectra = lanes * 5.0 * (segment / 2.0 + 1.0) * 16.0;
+            let roads = spec.runs as f64 * samples * 8.0;
+            peak = peak.max(threads * (records + spectra) + roads);
+        }
+        Ok(peak + values)
+    }
+
+    fn simulate_memory(&self, _: usize) -> f64 {
+        0.0
+    }
+
+    fn job(
+        &self,
+        vehicle: Vehicle,
+        params: &SimParams,
+        spectral: &SpectralSpec,
+        burn_in: f64,
+    ) -> Result<Box<dyn CellJob>, SimError> {
+        Ok(Box::new(LawJob::new(vehicle, params, spectral, burn_in)?))
+    }
+
+    /// The time-domain objectives only (the kernel's sums at every step, no records): the
+    /// spectral ones are `None`.
+    fn simulate(
+        &self,
+        vehicle: Vehicle,
+        points: &[(f64, f64)],
+        params: &SimParams,
+        prepared: &Prepared,
+    ) -> Result<SimInfo, SimError> {
+        let burn_steps = (prepared.burn_in / params.dt).round() as u64;
+        let steps = (params.duration / params.dt).round() as u64;
+        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let scheme_bias = worst_scheme_bias(vehicle, points, params)?;
+        let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
+        let tasks: Vec<(usize, usize)> =
+            (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+        // A task keeps what the estimates need of its batch: each lane's sums, and whether its
+        // state stayed finite.
+        let run_task = |&(b, r): &(usize, usize)| {
+            let gains =
+                prepared.gains.as_deref().map(|g| &g[b * SIMULATE_LANES..][..batches[b].len()]);
+            let mut batch = lane_batch(vehicle, batches[b], params.bounds, params.dt, gains);
+            let mut feed = SharedRoad::new(&*params.road, params.seed, r, params.dt);
+            let law = params.control;
+            drive_one(&mut feed, &mut batch, law, params.scheme, burn_steps, Mode::STEP);
+            drive_one(&mut feed, &mut batch, law, params.scheme, steps, Mode::ACCUMULATE);
+            Ok((0..batch.len())
+                .map(|l| (batch.sums(l), batch.state(l).iter().all(|v| v.is_finite())))
+                .collect::<Vec<_>>())
+        };
+        let done: Vec<Vec<([f64; N_OUTPUTS], bool)>> = params
+            .parallelism
+            .install(|| tasks.par_iter().map(run_task).collect::<Result<_, SimError>>())??;
+        let norm = 1.0 / (steps as f64 * params.road.reference_psd(params.dt));
+        let mut out = Vec::with_capacity(points.len());
+        for (b, pts) in batches.iter().enumerate() {
+            for (l, &(ks, cs)) in pts.iter().enumerate() {
+                let runs = &done[b * params.runs..(b + 1) * params.runs];
+                if runs.iter().any(|lanes| !lanes[l].1) {
+                    return Err(IntegratorError::BlowUp { ks, cs }.into());
+                }
+                let estimates = PerObjective::from_fn(&STUDY, |o| {
+                    let k = o.output()?.index().expect("an accumulated output");
+                    let per_run = runs.iter().map(|lanes| lanes[l].0[k] * norm).collect();
+                    Some(ObjectiveEstimate::mean_of(per_run))
+                });
+                out.push(PointEstimate { ks, cs, estimates });
+            }
+        }
+        Ok(SimInfo {
+            points: out,
+            burn_in: burn_steps as f64 * params.dt,
+            burn_steps,
+            steps,
+            transient,
+            scheme_bias,
+        })
+    }
+}
+
+impl CellJob for LawJob {
+    fn steps(&self) -> (u64, u64) {
+        (self.burn_steps, self.steps)
+    }
+
+    fn run(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        LawJob::run(self, pts, gains, progress)
+    }
+
+    fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        bias: &[&PerObjective<f64>],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        LawJob::run_precise(self, pts, gains, bias, precision, progress)
+    }
+
+    fn shared_s(&self) -> f64 {
+        self.timing().decimate_s
+    }
+}
+
+/// One objective's value under a scheme against the exact one.
+#[derive(Debug, Clone, Copy)]
+struct Biased {
+    objective: &'static str,
+    scheme_value: f64,
+    exact: f64,
+    bias: f64,
+}
+
+/// Of `ms_disp` and `ms_acc`, the one with the larger relative bias of `scheme` at `dt`
+/// for `car`; `None` where either cannot be solved (an unstable step, a car outside the
+/// exact solution's range).
+fn bias_at(car: &QuarterCar, scheme: Scheme, dt: f64) -> Option<Biased> {
+    let exact = car.mean_squares().ok()?;
+    let at = stationary::mean_squares(car, scheme, dt).ok()?;
+    let of = |objective, scheme_value: f64, exact: f64| Biased {
+        objective,
+        scheme_value,
+        exact,
+        bias: scheme_value / exact - 1.0,
+    };
+    let (disp, acc) = (of("ms_disp", at.0, exact.0), of("ms_acc", at.1, exact.1));
+    let worst = if acc.bias.abs() >= disp.bias.abs() { acc } else { disp };
+    worst.bias.is_finite().then_some(worst)
+}
+
+/// The scheme's own bias at the point of `points` where it is largest, if above
+/// [`WARN_SCHEME_BIAS`]: for the passive car on the white road, the spectral estimator's
+/// (the scheme's exact long-run values are the discrete Lyapunov equation's); `None` for
+/// other laws.
+///
+/// # Errors
+/// A point's parameters that do not make a car.
+pub(crate) fn worst_scheme_bias(
+    vehicle: Vehicle,
+    points: &[(f64, f64)],
+    params: &SimParams,
+) -> Result<Option<SchemeBias>, SimError> {
+    if params.control != Control::Passive {
+        return Ok(None);
+    }
+    let (scheme, dt) = (params.scheme, params.dt);
+    let mut worst: Option<(QuarterCar, (f64, f64), Biased)> = None;
+    for &(ks, cs) in points {
+        let car = vehicle.at(ks, cs).build()?;
+        if let Some(b) = bias_at(&car, scheme, dt)
+            && worst.as_ref().is_none_or(|w| b.bias.abs() > w.2.bias.abs())
+        {
+            worst = Some((car, (ks, cs), b));
+        }
+    }
+    let Some((car, (ks, cs), worst)) = worst else {
+        return Ok(None);
+    };
+    if worst.bias.abs() <= WARN_SCHEME_BIAS {
+        return Ok(None);
+    }
+    let good =
+        |dt: f64| bias_at(&car, scheme, dt).is_some_and(|b| b.bias.abs() <= WARN_SCHEME_BIAS);
+    // Halve to a step that does, bisect (in ln dt) to the edge, then the edge's two
+    // significant digits, rounded down until they do.
+    let mut lo = dt;
+    while !good(lo) && lo > 1e-9 {
+        lo /= 2.0;
+    }
+    let dt_within = if good(lo) {
+        let mut hi = (2.0 * lo).min(dt);
+        for _ in 0..30 {
+            let mid = (lo * hi).sqrt();
+            if good(mid) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let two_digits = |x: f64| format!("{x:.1e}").parse::<f64>().expect("a number");
+        (0..100).map(|k| two_digits(lo * 0.97f64.powi(k))).find(|&x| good(x))
+    } else {
+        None
+    };
+    let Biased { objective, scheme_value, exact, bias } = worst;
+    Ok(Some(SchemeBias { ks, cs, objective, scheme, dt, scheme_value, exact, bias, dt_within }))
 }
 
 /// Lanes per batch of a map's cells: a fixed function of the number of cells (not of the
@@ -384,7 +638,7 @@ pub(crate) struct LawJob {
 }
 
 impl LawJob {
-    /// The shared part of one law's cells, `burn_in` as [`prepare`] found it.
+    /// The shared part of one law's cells, `burn_in` as [`crate::prepare::prepare`] found it.
     pub(crate) fn new(
         vehicle: Vehicle,
         params: &SimParams,
@@ -453,9 +707,10 @@ impl LawJob {
     pub(crate) fn run(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut work = Work::new(self, pts)?;
+        let mut work = Work::new(self, pts, gains);
         let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
         let all: Vec<usize> = (0..pts.len()).collect();
         for r in 0..self.params.runs {
@@ -471,15 +726,16 @@ impl LawJob {
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         bias: &[&PerObjective<f64>],
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let work = Work::new(self, pts)?;
+        let work = Work::new(self, pts, gains);
         let states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
         let max = precision.max_runs.min(self.params.runs);
         let mut ctx = (work, states);
-        crate::precision::sample(
+        sample(
             &mut ctx,
             pts.len(),
             precision,
@@ -497,7 +753,7 @@ impl LawJob {
     }
 
     /// The largest ratio of Stein's half-width to what the target leaves it after the
-    /// cell's computed `bias` ([`crate::precision::room`]) over the targeted objectives of
+    /// cell's computed `bias` ([`room`]) over the targeted objectives of
     /// a cell's runs so far (≤ 1: within the target).
     fn worst_ratio(
         &self,
@@ -516,9 +772,7 @@ impl LawJob {
                 mean_se(per_run.iter().copied()).0
             };
             let b = bias.get(o).copied().unwrap_or(0.0);
-            values.push(
-                precision.half_width_of(per_run) / crate::precision::room(precision, value, b),
-            );
+            values.push(precision.half_width_of(per_run) / room(precision, value, b));
         }
         Ok(values.into_iter().fold(0.0, f64::max))
     }
@@ -543,11 +797,11 @@ impl CellState {
 /// that chunks stay full), record buffers, and the thread time it took.
 struct Work<'p> {
     pts: &'p [(f64, f64)],
-    batch: [ridemap_integrators::LaneBatch; 1],
+    batch: LaneBatch,
     /// The cells the lanes hold now.
     lanes: Vec<usize>,
     /// Every point's feedback gains, for the laws that read them.
-    gains: Option<Vec<[f64; 5]>>,
+    gains: Option<&'p [[f64; 5]]>,
     records: Vec<(Vec<f64>, Vec<f64>)>,
     welch: Welch,
     simulate: Clock,
@@ -555,23 +809,24 @@ struct Work<'p> {
 }
 
 impl<'p> Work<'p> {
-    fn new(job: &LawJob, pts: &'p [(f64, f64)]) -> Result<Self, SimError> {
+    /// The working memory of the cells `pts`, `gains[i]` the feedback gains at `pts[i]`.
+    fn new(job: &LawJob, pts: &'p [(f64, f64)], gains: Option<&'p [[f64; 5]]>) -> Self {
         let p = &job.params;
         // One batch and one set of record buffers for every run: fresh ones cost growth
         // copies and page faults of tens of megabytes per run.
-        let mut batch = [lane_batch(job.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
-        batch[0].record_every(job.plan.decimation);
-        batch[0].reserve_records((job.steps / job.plan.decimation as u64) as usize + 1);
-        Ok(Self {
+        let mut batch = lane_batch(job.vehicle, pts, p.bounds, p.dt, gains);
+        batch.record_every(job.plan.decimation);
+        batch.reserve_records((job.steps / job.plan.decimation as u64) as usize + 1);
+        Self {
             pts,
             batch,
             lanes: (0..pts.len()).collect(),
-            gains: law_gains(job.vehicle, pts, p.control, &*p.road)?,
+            gains,
             records: Vec::new(),
             welch: Welch { segment_len: job.segment_len, ..Welch::default() },
             simulate: Clock::default(),
             spectral: Clock::default(),
-        })
+        }
     }
 
     /// Run `r` of the cells `cells` (indices into the batch's points), added to their
@@ -587,26 +842,25 @@ impl<'p> Work<'p> {
         let p = &job.params;
         if self.lanes != cells {
             let pts: Vec<(f64, f64)> = cells.iter().map(|&i| self.pts[i]).collect();
-            self.batch[0].repoint(&pts);
-            if let Some(g) = &self.gains {
-                self.batch[0].set_gains(&cells.iter().map(|&i| g[i]).collect::<Vec<_>>());
+            self.batch.repoint(&pts);
+            if let Some(g) = self.gains {
+                self.batch.set_gains(&cells.iter().map(|&i| g[i]).collect::<Vec<_>>());
             }
             self.lanes = cells.to_vec();
         }
         let dt_d = job.plan.dt_d;
         let w_max = job.plan.w_max();
         let norm = 1.0 / (job.steps as f64 * p.road.reference_psd(p.dt));
-        let laws = [p.control];
-        self.batch[0].reset();
+        self.batch.reset();
         let mut feed = SharedRoad::new(&*p.road, p.seed, r, p.dt);
         let t_simulate = Instant::now();
-        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.burn_steps, Mode::STEP);
-        drive(&mut feed, &mut self.batch, &laws, p.scheme, job.steps, Mode::RECORD);
+        drive_one(&mut feed, &mut self.batch, p.control, p.scheme, job.burn_steps, Mode::STEP);
+        drive_one(&mut feed, &mut self.batch, p.control, p.scheme, job.steps, Mode::RECORD);
         self.simulate.add(t_simulate);
         progress((job.burn_steps + job.steps) * cells.len() as u64);
         let z = job.road(r);
         let t_spectral = Instant::now();
-        let batch = &mut self.batch[0];
+        let batch = &mut self.batch;
         batch.take_records_into(&mut self.records);
         if let Some(l) = batch.first_non_finite() {
             let (ks, cs) = self.pts[cells[l]];

@@ -5,9 +5,17 @@
 //! [`map::evaluate`], which returns every law's map with standard errors and the exact
 //! passive values; [`optima`] turns that into the study's summary tables. The pieces are
 //! public for the validation studies and benchmarks: [`simulate`] (time-domain estimates
-//! at some points), [`cells`] (every objective of a cell from one pass), [`drive`] (the
-//! one feed-and-advance loop), [`exact`] (exact answers through the road model),
-//! [`variance`] (the control variate) and [`bench`] (the kernel's rate).
+//! at some points, the burn-in rule), [`plan`] (the road's cell estimator, picked once:
+//! [`cells`] on the white road, every objective of a cell from one pass with Welch
+//! spectra; [`physical`] on a physical one), [`drive`] (the one feed-and-advance loop),
+//! [`exact`] (exact answers through the road model), [`variance`] (the control variate)
+//! and [`bench`] (the kernel's rate).
+//!
+//! Module layers (each imports only those below it): [`stats`]; [`objectives`] and the
+//! constraints; [`spec`]; [`drive`], [`exact`], [`prepare`] (checks, gains, burn-in rule)
+//! and the sampling rule; [`estimator`] (the [`estimator::CellEstimator`] trait); its
+//! two implementations [`cells`] and [`physical`]; [`plan`]; then [`simulate`],
+//! [`precision`], [`map`], [`optima`], [`refine`], [`pareto`], [`bounds`].
 //!
 //! # Registries
 //! - Laws: `ridemap_control::Control` (one file per law, one registry entry), dispatched
@@ -30,8 +38,10 @@
 pub mod bench;
 pub mod bounds;
 pub mod cells;
+mod constraints;
 pub mod drive;
 mod error;
+pub mod estimator;
 pub mod exact;
 pub mod map;
 pub mod objectives;
@@ -39,23 +49,26 @@ pub mod optima;
 mod parallel;
 pub mod pareto;
 pub mod physical;
+pub mod plan;
 pub mod precision;
+pub mod prepare;
 pub mod refine;
+mod sampling;
 pub mod simulate;
 pub mod spec;
+pub mod stats;
 pub mod study;
 pub mod variance;
 
 pub use error::{SimError, invalid};
 pub use map::{ControllerMap, MapResult, evaluate};
 pub use parallel::Parallelism;
-pub use simulate::{
-    Estimate, ObjectiveEstimate, PointEstimate, SchemeBias, SimInfo, mean_se, simulate,
-};
+pub use simulate::{PointEstimate, SchemeBias, SimInfo, simulate};
 pub use spec::{
     BurnIn, LawRun, MapSpec, Precision, SimParams, SpectralSpec, Targets, VarianceReduction,
     Vehicle,
 };
+pub use stats::{Estimate, ObjectiveEstimate, mean_se};
 
 pub use ridemap_control as control;
 pub use ridemap_integrators as integrators;

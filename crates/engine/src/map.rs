@@ -10,14 +10,16 @@ use ridemap_optimize::Grid;
 
 use rayon::prelude::*;
 
-use crate::cells::{CellEstimate, LawJob, Timing, batch_lanes};
+use crate::cells::{CellEstimate, Timing, batch_lanes};
 use crate::error::{SimError, invalid};
+use crate::estimator::{CellEstimator, CellJob};
 use crate::exact::PassiveSolution;
 use crate::exact::Transient;
 use crate::objectives::{ObjectiveSet, PerObjective, for_road};
-use crate::physical::{self, PhysicalJob};
+use crate::parallel::Parallelism;
+use crate::plan::Planner;
 use crate::precision;
-use crate::simulate::{check_law, check_transient, prepare};
+use crate::prepare::{Gains, check_law, check_transient, design_gains, with_gains};
 use crate::spec::{LawRun, MapSpec, Precision, VarianceReduction};
 use crate::variance::{self, PassiveReference};
 
@@ -44,7 +46,7 @@ pub struct ControllerMap {
     /// exact answers it used, per cell.
     pub reference: Option<Vec<PassiveReference>>,
     /// The worst start-up bias of the time-domain estimates where it exceeds
-    /// `simulate::WARN_BIAS` (runs short against the slowest cell's settling).
+    /// `prepare::WARN_BIAS` (runs short against the slowest cell's settling).
     pub transient: Option<Transient>,
     /// A precision-targeted map's plan for the law (each cell's run length, burn-in and
     /// computed bias), computed once for the writers.
@@ -87,6 +89,92 @@ impl MapResult {
     }
 }
 
+/// A map's checks and memory, here rather than in [`crate::spec`] since they ask the
+/// road's cell estimator (its records' rules).
+impl MapSpec {
+    /// Checks every setting, naming the first bad one with its value and allowed range.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] or a component's own error.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if self.laws.is_empty() {
+            return Err(invalid(
+                "controllers",
+                "[]",
+                format!("must name at least one of {}", Control::names()),
+            ));
+        }
+        if self.variance_reduction == VarianceReduction::ControlVariate && self.runs < 3 {
+            return Err(invalid(
+                "runs",
+                self.runs,
+                "must be ≥ 3 with the control variate (its fitted slope leaves n − 2 degrees of freedom)",
+            ));
+        }
+        let estimator = Planner::new(&*self.road).estimator();
+        if let Some(p) = &self.precision {
+            p.validate()?;
+            if self.variance_reduction == VarianceReduction::ControlVariate {
+                return Err(invalid(
+                    "precision",
+                    p.target,
+                    "cannot be combined with the control variate (it pairs every law's runs)",
+                ));
+            }
+        }
+        self.constraints.validate()?;
+        let set = estimator.objectives();
+        if self.constraints.reads().iter().any(|o| !set.iter().any(|x| x.name == o.name)) {
+            return Err(invalid(
+                "constraints",
+                self.constraints.describe(),
+                format!(
+                    "apply to a physical road (such as iso8608:C), whose objectives are in \
+                     physical units; the {} road's are per unit road PSD",
+                    self.road.name()
+                ),
+            ));
+        }
+        estimator.check_dt(self.dt, &self.spectral)?;
+        for (i, run) in self.laws.iter().enumerate() {
+            if self.laws[..i].iter().any(|r| r.law == run.law) {
+                return Err(invalid("controllers", run.law, "must name each law at most once"));
+            }
+            let field = format!("duration of {}", run.law);
+            if !(run.duration.is_finite() && run.duration > 0.0) {
+                return Err(invalid(field, run.duration, "must be finite and > 0 s"));
+            }
+            // The time-domain checks, and the spectral records' length, named for the law.
+            self.sim_params(*run).validate().map_err(|e| match e {
+                SimError::InvalidSetting { field: f, value, allowed } if f == "duration" => {
+                    SimError::InvalidSetting { field: field.clone(), value, allowed }
+                }
+                other => other,
+            })?;
+            estimator.check_duration(self.dt, run.duration, &self.spectral, &field)?;
+        }
+        self.vehicle.validate()?;
+        Ok(())
+    }
+
+    /// The memory a run of this map needs at its peak, bytes (an estimate within a small
+    /// factor): per thread, one batch's records (taken into per-lane vectors) and pooled
+    /// spectra; every run's decimated road; every cell's per-run values.
+    ///
+    /// # Errors
+    /// As [`SpectralSpec::plan`] and [`SpectralPlan::records`].
+    pub fn memory_bytes(&self) -> Result<f64, SimError> {
+        let cells = (self.grid.ks.len() * self.grid.cs.len()) as f64;
+        let threads = match self.parallelism {
+            Parallelism::Threads(n) => n,
+            Parallelism::Global => rayon::current_num_threads(),
+        } as f64;
+        let lanes = ((cells / (4.0 * threads)).ceil() / 16.0).ceil().clamp(1.0, 8.0) * 16.0;
+        let values = 2.0 * (self.laws.len() as f64 + 1.0) * cells * 8.0 * self.runs as f64 * 8.0;
+        Planner::new(&*self.road).estimator().map_memory(self, lanes, threads, values)
+    }
+}
+
 /// Evaluates every law of `spec` over its grid, on `spec.parallelism`'s threads. Every
 /// cell's stability is checked for every law, and every law's start-up transient, before
 /// any simulation starts. `start(total)` is called once with the lane-steps to do (burn-in
@@ -110,52 +198,34 @@ pub fn evaluate(
     })?
 }
 
-/// Burn-in steps and accumulated steps per run of `run` with a burn-in of `burn_in` s: in
-/// whole decimation blocks of the spectral records (the study's objectives) or of the
-/// weighted acceleration's records (a physical road).
-///
-/// # Errors
-/// When a run is too short for its records.
-fn run_steps(spec: &MapSpec, run: LawRun, burn_in: f64) -> Result<(u64, u64), SimError> {
-    if spec.road.physical() {
-        let f = physical::record_factor(spec.dt)?;
-        return Ok((
-            physical::burn_steps(burn_in, spec.dt, f),
-            physical::run_steps(run.duration, spec.dt, f),
-        ));
-    }
-    let plan = spec.spectral.plan(spec.dt)?;
-    let (steps, _, _) = plan.records(run.duration, spec.dt, "duration")?;
-    Ok((plan.burn_steps(burn_in, spec.dt), steps))
-}
-
-/// The work of one law run: spectral estimation with the study's objectives, or the
-/// physical ride study's.
+/// The work of one law run.
 enum Job {
-    Spectral(LawJob),
-    Physical(PhysicalJob),
+    /// Every cell the spec's runs.
+    Fixed(Box<dyn CellJob>),
     /// A precision-targeted law: one job per class of run length (see
     /// [`crate::precision`]) that the map's cells use, and each map cell's class.
     Precise {
-        classes: Vec<Option<Job>>,
+        classes: Vec<Option<Box<dyn CellJob>>>,
         class_of: Vec<usize>,
         /// Each map cell's computed bias ([`precision::Plan::bias`]).
-        bias: Vec<crate::objectives::PerObjective<f64>>,
+        bias: Vec<PerObjective<f64>>,
         precision: Precision,
     },
 }
 
 impl Job {
-    /// The cells `pts`, the map's cells from index `first`.
+    /// The cells `pts`, the map's cells from index `first`; `gains` the law's feedback
+    /// gains at every map cell.
     fn run(
         &self,
         pts: &[(f64, f64)],
         first: usize,
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        let of_batch = gains.map(|g| &g[first..][..pts.len()]);
         match self {
-            Job::Spectral(j) => j.run(pts, progress),
-            Job::Physical(j) => j.run(pts, progress),
+            Job::Fixed(job) => job.run(pts, of_batch, progress),
             Job::Precise { classes, class_of, bias, precision } => {
                 let mut out: Vec<Option<CellEstimate>> = pts.iter().map(|_| None).collect();
                 let mut timing = Timing::default();
@@ -164,14 +234,11 @@ impl Job {
                         (0..pts.len()).filter(|&i| class_of[first + i] == k).collect();
                     let Some(job) = job.as_ref().filter(|_| !mine.is_empty()) else { continue };
                     let cells: Vec<(f64, f64)> = mine.iter().map(|&i| pts[i]).collect();
-                    let (est, t) = match job {
-                        Job::Spectral(j) => {
-                            let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
-                            j.run_precise(&cells, &bias, precision, progress)?
-                        }
-                        Job::Physical(j) => j.run_precise(&cells, precision, progress)?,
-                        Job::Precise { .. } => unreachable!("a class is one law's job"),
-                    };
+                    let gains =
+                        gains.map(|g| mine.iter().map(|&i| g[first + i]).collect::<Vec<_>>());
+                    let gains = gains.as_deref();
+                    let bias: Vec<_> = mine.iter().map(|&i| &bias[first + i]).collect();
+                    let (est, t) = job.run_precise(&cells, gains, &bias, precision, progress)?;
                     timing.simulate_s += t.simulate_s;
                     timing.spectral_s += t.spectral_s;
                     for (i, e) in mine.into_iter().zip(est) {
@@ -185,9 +252,8 @@ impl Job {
 
     fn decimate_s(&self) -> f64 {
         match self {
-            Job::Spectral(j) => j.timing().decimate_s,
-            Job::Physical(_) => 0.0,
-            Job::Precise { classes, .. } => classes.iter().flatten().map(Job::decimate_s).sum(),
+            Job::Fixed(job) => job.shared_s(),
+            Job::Precise { classes, .. } => classes.iter().flatten().map(|j| j.shared_s()).sum(),
         }
     }
 }
@@ -224,6 +290,10 @@ pub struct MapPlan {
     runs: Vec<LawRun>,
     /// Per run: the burn-in (s) and the start-up transient.
     prepared: Vec<(f64, Option<Transient>)>,
+    /// Per run: the feedback gains its law reads at every cell, designed once.
+    gains: Vec<Gains>,
+    /// The road's cell estimator, planned once.
+    estimator: &'static dyn CellEstimator,
     lanes: usize,
     exact: Vec<PerObjective<f64>>,
 }
@@ -236,13 +306,24 @@ impl MapPlan {
     /// As [`evaluate`], before any simulation.
     pub fn new(spec: &MapSpec) -> Result<Self, SimError> {
         spec.validate()?;
+        let estimator = Planner::new(&*spec.road).estimator();
         let cells = spec.grid.cells();
         let search = PeakSearch::default();
         let mut exact = Vec::with_capacity(cells.len());
+        // Each law's gains at every cell, designed once here for its checks and its runs.
+        let mut law_gains: Vec<Gains> = spec
+            .laws
+            .iter()
+            .map(|r| r.law.needs_gains().then(|| Vec::with_capacity(cells.len())))
+            .collect();
         for &(ks, cs) in &cells {
             let c = spec.vehicle.at(ks, cs).build()?;
-            for run in &spec.laws {
-                check_law(&c, run.law, spec.bounds, spec.scheme, spec.dt, &*spec.road)?;
+            for (run, all) in spec.laws.iter().zip(&mut law_gains) {
+                let g = design_gains(&c, run.law, &*spec.road)?;
+                check_law(&c, run.law, spec.bounds, spec.scheme, spec.dt, g.as_ref())?;
+                if let (Some(all), Some(g)) = (all, g) {
+                    all.push(g);
+                }
             }
             exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
         }
@@ -261,11 +342,16 @@ impl MapPlan {
                 }
             }
         }
+        // The companions are passive: no gains.
+        let mut gains = law_gains;
+        gains.resize(runs.len(), None);
         let mut prepared = Vec::with_capacity(runs.len());
-        for &run in &runs {
+        for (&run, gains) in runs.iter().zip(&gains) {
             let params = spec.sim_params(run);
-            let burn_in = prepare(spec.vehicle, &cells, &params)?;
-            let (burn_steps, steps) = run_steps(spec, run, burn_in)?;
+            let extra = estimator.settling(&*spec.road);
+            let burn_in = with_gains(spec.vehicle, &cells, &params, gains.as_deref(), extra)?;
+            let (burn_steps, steps) =
+                estimator.steps(spec.dt, run.duration, burn_in, &spec.spectral)?;
             let field = format!("duration of {}", run.law);
             // A precision-targeted law's classes each burn in for their cells' settling.
             let transient = match spec.precision {
@@ -280,6 +366,8 @@ impl MapPlan {
             cells,
             runs,
             prepared,
+            gains,
+            estimator,
             exact,
         })
     }
@@ -367,11 +455,7 @@ impl MapPlan {
             .map(|(&duration, b)| {
                 b.map(|b| {
                     let params = spec.sim_params(LawRun { duration, ..run });
-                    Ok::<_, SimError>(if spec.road.physical() {
-                        Job::Physical(PhysicalJob::new(spec.vehicle, &params, b)?)
-                    } else {
-                        Job::Spectral(LawJob::new(spec.vehicle, &params, &spec.spectral, b)?)
-                    })
+                    self.estimator.job(spec.vehicle, &params, &spec.spectral, b)
                 })
                 .transpose()
             })
@@ -399,10 +483,9 @@ impl MapPlan {
                 let v = self.spec.vehicle;
                 jobs[id.run] = Some(match self.spec.precision {
                     Some(p) => self.precise_job(self.runs[id.run], p)?,
-                    None if self.spec.road.physical() => {
-                        Job::Physical(PhysicalJob::new(v, &params, burn_in)?)
+                    None => {
+                        Job::Fixed(self.estimator.job(v, &params, &self.spec.spectral, burn_in)?)
                     }
-                    None => Job::Spectral(LawJob::new(v, &params, &self.spec.spectral, burn_in)?),
                 });
             }
         }
@@ -410,8 +493,9 @@ impl MapPlan {
             .par_iter()
             .map(|&id| {
                 let job = jobs[id.run].as_ref().expect("a job per run");
+                let gains = self.gains[id.run].as_deref();
                 let (cells, timing) =
-                    job.run(self.cells_of(id), id.batch * self.lanes, progress)?;
+                    job.run(self.cells_of(id), id.batch * self.lanes, gains, progress)?;
                 let r = UnitResult { id, cells, timing };
                 done(&r);
                 Ok(r)
@@ -456,14 +540,10 @@ impl MapPlan {
         for (index, (&run, &(burn_in, transient))) in
             self.runs.iter().zip(&self.prepared).enumerate()
         {
-            let (burn_steps, steps) = run_steps(&self.spec, run, burn_in)?;
-            let (max_hz, resolution_hz) = if self.spec.road.physical() {
-                (None, None)
-            } else {
-                let plan = self.spec.spectral.plan(self.spec.dt)?;
-                let (_, _, segment) = plan.records(run.duration, self.spec.dt, "duration")?;
-                (Some(plan.max_hz()), Some(1.0 / (segment as f64 * plan.dt_d)))
-            };
+            let (dt, spectral) = (self.spec.dt, &self.spec.spectral);
+            let (burn_steps, steps) = self.estimator.steps(dt, run.duration, burn_in, spectral)?;
+            let band = self.estimator.band(dt, run.duration, spectral)?;
+            let (max_hz, resolution_hz) = (band.map(|b| b.0), band.map(|b| b.1));
             let mut cells = Vec::with_capacity(self.cells.len());
             let mut timing = Timing::default();
             while let Some(r) = results.next_if(|r| r.id.run == index) {

@@ -26,7 +26,7 @@ use ridemap_integrators::outputs::{
 use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar};
 use ridemap_roads::RoadModel;
 
-use crate::simulate::{ObjectiveEstimate, mean_se};
+use crate::stats::{ObjectiveEstimate, mean_se};
 
 /// Standard gravity, m/s² (MISSION §10: 9.81).
 pub const G: f64 = 9.81;
@@ -422,7 +422,12 @@ impl Objective {
     pub fn output(&self) -> Option<QuadraticOutput> {
         match self.estimand {
             Estimand::MeanSquare(o) | Estimand::Rms { output: o, .. } => Some(o),
-            _ => None,
+            Estimand::BandIntegralSq { .. }
+            | Estimand::PeakValue { .. }
+            | Estimand::PeakHz { .. }
+            | Estimand::WeightedRms
+            | Estimand::LiftOff
+            | Estimand::Sag => None,
         }
     }
 
@@ -444,7 +449,11 @@ impl Objective {
             Estimand::PeakHz { response, skip_dc } => {
                 est.peak(response, lowest(response, skip_dc), w_max).1 / (2.0 * PI)
             }
-            _ => return None,
+            Estimand::MeanSquare(_)
+            | Estimand::Rms { .. }
+            | Estimand::WeightedRms
+            | Estimand::LiftOff
+            | Estimand::Sag => return None,
         })
     }
 

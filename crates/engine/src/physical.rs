@@ -21,18 +21,25 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
 use ridemap_integrators::outputs::{BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION};
-use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet};
+use ridemap_integrators::{IntegratorError, LANES, Mode, OutputSet, QuadraticOutput};
+use ridemap_roads::RoadModel;
 use ridemap_spectral::{DigitalWeighting, Weighting, WeightingState};
 
-use crate::cells::{CellEstimate, Timing};
-use crate::drive::{BLOCK, SharedRoad, drive, lane_batch};
+use crate::drive::{BLOCK, SharedRoad, drive_one, lane_batch};
 use crate::error::{SimError, invalid};
-use crate::objectives::{
-    Estimand, PHYSICAL, PerObjective, Scale, lift_off_estimate, rms_estimate, sag,
+use crate::estimator::{
+    CellEstimate, CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SimInfo, Timing,
 };
-use crate::simulate::ObjectiveEstimate;
-use crate::spec::{Precision, SimParams, Vehicle};
+use crate::objectives::{
+    ACC_W_RMS, Estimand, Objective, ObjectiveSet, PHYSICAL, PerObjective, Scale, TYRE_LOAD_RMS,
+    lift_off_estimate, rms_estimate, sag,
+};
+use crate::prepare::{Prepared, check_transient};
+use crate::sampling::sample;
+use crate::spec::{MapSpec, Precision, SimParams, SpectralSpec, Vehicle};
+use crate::stats::ObjectiveEstimate;
 
 /// The lowest rate of the `x_s` records the weighted acceleration is computed from, Hz.
 pub const RECORD_HZ: f64 = 1000.0;
@@ -93,6 +100,225 @@ pub fn weighting_settling(rel_tol: f64) -> f64 {
     (1.0 / rel_tol).ln() / (2.0 * sigma)
 }
 
+/// How long a road's shaping filter takes from rest to a stationary covariance within
+/// `rel_tol`, s: `ln(1/tol) / (2α)` for its slowest pole `α` (the filters' `A` are
+/// triangular: their poles are the diagonal; 0 for a filter without states, and pure
+/// integrators, which in the car's relative coordinates need no settling, are skipped).
+pub fn road_settling(road: &dyn RoadModel, rel_tol: f64) -> f64 {
+    let f = road.continuous();
+    let n = f.states();
+    (0..n)
+        .map(|i| f.a[i * n + i])
+        .filter(|&a| a < 0.0)
+        .map(|a| (1.0 / rel_tol).ln() / (2.0 * -a))
+        .fold(0.0, f64::max)
+}
+
+/// The shortest run of a precision-targeted cell on a physical road, s: shorter runs' mean
+/// squares are too skewed for a first stage of a few runs to judge their spread (measured,
+/// class C at 80 km/h: 18.75 s runs' intervals covered 91.1 %, 75 s runs' 97.7 %).
+pub const PHYSICAL_MIN_RUN: f64 = 60.0;
+
+/// The physical road's cell estimator (MISSION §10): every physical objective from one
+/// time-domain pass (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PhysicalEstimator;
+
+/// A run of `duration` s (the setting `field`) long enough for the weighted records.
+fn check_min_duration(duration: f64, field: &str) -> Result<(), SimError> {
+    if duration < MIN_DURATION {
+        return Err(invalid(
+            field,
+            duration,
+            format!("must be ≥ {MIN_DURATION} s on a physical road"),
+        ));
+    }
+    Ok(())
+}
+
+impl CellEstimator for PhysicalEstimator {
+    fn objectives(&self) -> ObjectiveSet {
+        &PHYSICAL
+    }
+
+    fn outputs(&self) -> OutputSet {
+        OutputSet::Physical
+    }
+
+    fn spectral(&self) -> bool {
+        false
+    }
+
+    fn pair(&self) -> (&'static Objective, &'static Objective) {
+        (&ACC_W_RMS, &TYRE_LOAD_RMS)
+    }
+
+    fn settling(&self, road: &dyn RoadModel) -> Option<f64> {
+        Some(road_settling(road, 1e-3).max(weighting_settling(1e-3)))
+    }
+
+    fn check_dt(&self, dt: f64, _: &SpectralSpec) -> Result<(), SimError> {
+        record_factor(dt).map(|_| ())
+    }
+
+    fn check_duration(
+        &self,
+        _: f64,
+        duration: f64,
+        _: &SpectralSpec,
+        field: &str,
+    ) -> Result<(), SimError> {
+        // The weighted acceleration needs a few seconds of records after its filter's
+        // start-up: at least 10 s per run.
+        check_min_duration(duration, field)
+    }
+
+    fn steps(
+        &self,
+        dt: f64,
+        duration: f64,
+        burn_in: f64,
+        _: &SpectralSpec,
+    ) -> Result<(u64, u64), SimError> {
+        let f = record_factor(dt)?;
+        Ok((burn_steps(burn_in, dt, f), run_steps(duration, dt, f)))
+    }
+
+    fn band(&self, _: f64, _: f64, _: &SpectralSpec) -> Result<Option<(f64, f64)>, SimError> {
+        Ok(None)
+    }
+
+    fn precision_needs(
+        &self,
+        road: &dyn RoadModel,
+        settle: f64,
+        _: f64,
+        _: &Precision,
+    ) -> (f64, f64) {
+        // Time-domain objectives only: no resolution to hold, but the road's and the Wk
+        // filter's start-up too, and runs at least as long as the burn-in they pay.
+        let settle = settle.max(road_settling(road, 1e-3)).max(weighting_settling(1e-3));
+        (settle.max(PHYSICAL_MIN_RUN), settle)
+    }
+
+    fn classes(&self, _: f64, duration: f64, _: &SpectralSpec) -> Result<Vec<f64>, SimError> {
+        let mut out = vec![duration];
+        loop {
+            let next = out.last().expect("one class") / 2.0;
+            if next < MIN_DURATION {
+                return Ok(out);
+            }
+            out.push(next);
+        }
+    }
+
+    fn map_memory(
+        &self,
+        spec: &MapSpec,
+        lanes: f64,
+        threads: f64,
+        values: f64,
+    ) -> Result<f64, SimError> {
+        // Per thread, one chunk's records of a batch, taken into per-lane vectors.
+        let f = record_factor(spec.dt)? as f64;
+        let records = 2.0 * lanes * 2.0 * (CHUNK as f64 / f + 1.0) * 8.0;
+        Ok(threads * records + values)
+    }
+
+    fn simulate_memory(&self, lanes: usize) -> f64 {
+        // Per task (one per thread at a time), one chunk's records of its lanes, twice
+        // (the batch's and the lanes' copies).
+        let records = CHUNK as f64 / 2.0;
+        rayon::current_num_threads() as f64 * lanes as f64 * 4.0 * records * 8.0
+    }
+
+    fn job(
+        &self,
+        vehicle: Vehicle,
+        params: &SimParams,
+        _: &SpectralSpec,
+        burn_in: f64,
+    ) -> Result<Box<dyn CellJob>, SimError> {
+        Ok(Box::new(PhysicalJob::new(vehicle, params, burn_in)?))
+    }
+
+    fn simulate(
+        &self,
+        vehicle: Vehicle,
+        points: &[(f64, f64)],
+        params: &SimParams,
+        prepared: &Prepared,
+    ) -> Result<SimInfo, SimError> {
+        check_min_duration(params.duration, "duration")?;
+        let job = PhysicalJob::new(vehicle, params, prepared.burn_in)?;
+        let (burn_steps, steps) = job.steps();
+        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
+        let tasks: Vec<(usize, usize)> =
+            (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();
+        let done: Vec<Result<Vec<PhysicalRun>, SimError>> = params.parallelism.install(|| {
+            tasks
+                .par_iter()
+                .map(|&(b, r)| {
+                    let gains = prepared
+                        .gains
+                        .as_deref()
+                        .map(|g| &g[b * SIMULATE_LANES..][..batches[b].len()]);
+                    job.run_one(batches[b], gains, r).map(|(ms, _)| ms)
+                })
+                .collect()
+        })?;
+        let done: Vec<Vec<PhysicalRun>> = done.into_iter().collect::<Result<_, _>>()?;
+        let mut out = Vec::with_capacity(points.len());
+        for (b, pts) in batches.iter().enumerate() {
+            let runs = &done[b * params.runs..(b + 1) * params.runs];
+            for c in job.cells(pts, runs)? {
+                let estimates =
+                    PerObjective::from_fn(c.objectives.set(), |o| Some(c.get(o).clone()));
+                out.push(PointEstimate { ks: c.ks, cs: c.cs, estimates });
+            }
+        }
+        Ok(SimInfo {
+            points: out,
+            burn_in: burn_steps as f64 * params.dt,
+            burn_steps,
+            steps,
+            transient,
+            scheme_bias: None,
+        })
+    }
+}
+
+impl CellJob for PhysicalJob {
+    fn steps(&self) -> (u64, u64) {
+        PhysicalJob::steps(self)
+    }
+
+    fn run(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        PhysicalJob::run(self, pts, gains, progress)
+    }
+
+    fn run_precise(
+        &self,
+        pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
+        _: &[&PerObjective<f64>],
+        precision: &Precision,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
+        PhysicalJob::run_precise(self, pts, gains, precision, progress)
+    }
+
+    fn shared_s(&self) -> f64 {
+        0.0
+    }
+}
+
 /// One chunk's weighted-acceleration pipeline, its [`LANES`] lanes side by side: the
 /// lanes' filters are independent, so stepping them together hides each one's latency.
 #[derive(Debug, Clone)]
@@ -138,6 +364,39 @@ impl ChunkWeighting {
     }
 }
 
+/// One run's mean squares at one cell: what [`PhysicalJob::run_one`] gives per lane and
+/// [`PhysicalJob::cells`] turns into the physical objectives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalRun {
+    /// `E[a_s²]`, the body acceleration's (the kernel's sums), (m/s²)².
+    pub body_acceleration: f64,
+    /// `E[(x_s − x_u)²]`, the suspension travel's, m².
+    pub travel: f64,
+    /// `E[(x_u − z)²]`, the tyre deflection's, m².
+    pub tyre_deflection: f64,
+    /// `E[a_w²]`, the Wk-weighted body acceleration's (from the records), (m/s²)².
+    pub weighted_acceleration: f64,
+}
+
+impl PhysicalRun {
+    /// The mean square of a kernel output this run accumulated, if it did.
+    pub fn mean_square(&self, output: QuadraticOutput) -> Option<f64> {
+        [
+            (BODY_ACCELERATION, self.body_acceleration),
+            (TRAVEL, self.travel),
+            (TYRE_DEFLECTION, self.tyre_deflection),
+        ]
+        .into_iter()
+        .find_map(|(o, ms)| (o == output).then_some(ms))
+    }
+
+    fn is_finite(&self) -> bool {
+        [self.body_acceleration, self.travel, self.tyre_deflection, self.weighted_acceleration]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
 /// What every batch of one law's cells on a physical road shares.
 #[derive(Debug)]
 pub(crate) struct PhysicalJob {
@@ -150,7 +409,7 @@ pub(crate) struct PhysicalJob {
 }
 
 impl PhysicalJob {
-    /// The shared part of one law's cells, `burn_in` (s) as `simulate::prepare` found it.
+    /// The shared part of one law's cells, `burn_in` (s) as `prepare::prepare` found it.
     pub(crate) fn new(
         vehicle: Vehicle,
         params: &SimParams,
@@ -181,12 +440,13 @@ impl PhysicalJob {
     pub(crate) fn run(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
         let mut timing = Timing::default();
         let mut runs = Vec::with_capacity(self.params.runs);
         for r in 0..self.params.runs {
-            let (ms, t) = self.run_one(pts, r)?;
+            let (ms, t) = self.run_one(pts, gains, r)?;
             timing.simulate_s += t.simulate_s;
             timing.spectral_s += t.spectral_s;
             progress((self.burn_steps + self.steps) * pts.len() as u64);
@@ -201,24 +461,26 @@ impl PhysicalJob {
     pub(crate) fn run_precise(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let runs: Vec<Vec<[f64; 4]>> = pts.iter().map(|_| Vec::new()).collect();
+        let runs: Vec<Vec<PhysicalRun>> = pts.iter().map(|_| Vec::new()).collect();
         let max = precision.max_runs.min(self.params.runs);
-        let one = |i: usize, runs: &[[f64; 4]]| -> Result<CellEstimate, SimError> {
-            let per: Vec<Vec<[f64; 4]>> = runs.iter().map(|m| vec![*m]).collect();
+        let one = |i: usize, runs: &[PhysicalRun]| -> Result<CellEstimate, SimError> {
+            let per: Vec<Vec<PhysicalRun>> = runs.iter().map(|m| vec![*m]).collect();
             Ok(self.cells(&[pts[i]], &per)?.remove(0))
         };
         let mut ctx = (runs, Timing::default());
-        crate::precision::sample(
+        sample(
             &mut ctx,
             pts.len(),
             precision,
             max,
             |(runs, timing), r, active| {
                 let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
-                let (ms, t) = self.run_one(&cells, r)?;
+                let gains = gains.map(|g| active.iter().map(|&i| g[i]).collect::<Vec<_>>());
+                let (ms, t) = self.run_one(&cells, gains.as_deref(), r)?;
                 timing.simulate_s += t.simulate_s;
                 timing.spectral_s += t.spectral_s;
                 progress((self.burn_steps + self.steps) * cells.len() as u64);
@@ -238,23 +500,24 @@ impl PhysicalJob {
         Ok((out, timing))
     }
 
-    /// Run `r` of the cells `pts`: per lane the mean squares of `a_s`, travel, tyre
-    /// deflection (the kernel's sums) and `a_w` (the weighted records), with the thread time.
+    /// Run `r` of the cells `pts` (`gains[i]` the feedback gains at `pts[i]`): per lane the
+    /// mean squares of `a_s`, travel, tyre deflection (the kernel's sums) and `a_w` (the
+    /// weighted records), with the thread time.
     ///
     /// # Errors
     /// A blow-up, naming the first point whose state or mean squares are not finite.
     pub(crate) fn run_one(
         &self,
         pts: &[(f64, f64)],
+        gains: Option<&[[f64; 5]]>,
         r: usize,
-    ) -> Result<(Vec<[f64; 4]>, Timing), SimError> {
+    ) -> Result<(Vec<PhysicalRun>, Timing), SimError> {
         let p = &self.params;
         let (mut simulate_s, mut weighting_s) = (0.0, 0.0);
-        let mut batch = [lane_batch(self.vehicle, pts, p.control, p.bounds, p.dt, &*p.road)?];
-        batch[0].set_outputs(OutputSet::Physical);
-        batch[0].record_every(self.factor);
-        batch[0].reserve_records((CHUNK / self.factor as u64) as usize + 1);
-        let laws = [p.control];
+        let mut batch = lane_batch(self.vehicle, pts, p.bounds, p.dt, gains);
+        batch.set_outputs(OutputSet::Physical);
+        batch.record_every(self.factor);
+        batch.reserve_records((CHUNK / self.factor as u64) as usize + 1);
         let t = self.factor as f64 * p.dt;
         let inv_t2 = 1.0 / (t * t);
         let first = self.burn_steps / self.factor as u64;
@@ -266,25 +529,31 @@ impl PhysicalJob {
             while left > 0 {
                 let n = left.min(CHUNK);
                 let t0 = Instant::now();
-                drive(&mut feed, &mut batch, &laws, p.scheme, n, mode);
+                drive_one(&mut feed, &mut batch, p.control, p.scheme, n, mode);
                 simulate_s += t0.elapsed().as_secs_f64();
                 let t0 = Instant::now();
-                batch[0].drain_body_records(|c, row| {
+                batch.drain_body_records(|c, row| {
                     chunks[c].push(row, &self.weighting, inv_t2, first);
                 });
                 weighting_s += t0.elapsed().as_secs_f64();
                 left -= n;
             }
         }
-        let batch = &batch[0];
         let mut out = Vec::with_capacity(pts.len());
+        let accumulated = |q: QuadraticOutput| q.index().expect("an accumulated output");
+        let (acc, travel, tyre) =
+            (accumulated(BODY_ACCELERATION), accumulated(TRAVEL), accumulated(TYRE_DEFLECTION));
         for l in 0..pts.len() {
             let sums = batch.sums(l);
-            let ms =
-                OUTPUT_ORDER.map(|o| sums[o.index().expect("accumulated")] / self.steps as f64);
+            let per_step = self.steps as f64;
             let chunk = &chunks[l / LANES];
-            let ms = [ms[0], ms[1], ms[2], chunk.sums[l % LANES] / chunk.count.max(1) as f64];
-            if ms.iter().any(|v| !v.is_finite()) || !batch.state(l).iter().all(|v| v.is_finite()) {
+            let ms = PhysicalRun {
+                body_acceleration: sums[acc] / per_step,
+                travel: sums[travel] / per_step,
+                tyre_deflection: sums[tyre] / per_step,
+                weighted_acceleration: chunk.sums[l % LANES] / chunk.count.max(1) as f64,
+            };
+            if !ms.is_finite() || !batch.state(l).iter().all(|v| v.is_finite()) {
                 let (ks, cs) = pts[l];
                 return Err(IntegratorError::BlowUp { ks, cs }.into());
             }
@@ -301,36 +570,52 @@ impl PhysicalJob {
     pub(crate) fn cells(
         &self,
         pts: &[(f64, f64)],
-        runs: &[Vec<[f64; 4]>],
+        runs: &[Vec<PhysicalRun>],
     ) -> Result<Vec<CellEstimate>, SimError> {
         let mut out = Vec::with_capacity(pts.len());
         for (l, &(ks, cs)) in pts.iter().enumerate() {
             let car = self.vehicle.at(ks, cs).build()?;
-            let series = |k: usize| -> Vec<f64> { runs.iter().map(|r| r[l][k]).collect() };
-            let tyre = rms_estimate(&series(2), Scale::TyreLoad.factor(&car));
-            let objectives = PerObjective::from_fn(&PHYSICAL, |o| match o.estimand {
+            let series = |ms: fn(&PhysicalRun) -> f64| -> Vec<f64> {
+                runs.iter().map(|r| ms(&r[l])).collect()
+            };
+            let tyre = rms_estimate(&series(|r| r.tyre_deflection), Scale::TyreLoad.factor(&car));
+            let objectives = PerObjective::try_from_fn(&PHYSICAL, |o| match o.estimand {
                 Estimand::Rms { output, scale } => {
-                    let k = OUTPUT_ORDER.iter().position(|x| *x == output).expect("accumulated");
-                    rms_estimate(&series(k), scale.factor(&car))
+                    let per_run = runs
+                        .iter()
+                        .map(|r| r[l].mean_square(output).ok_or_else(|| not_estimated(o)))
+                        .collect::<Result<Vec<f64>, SimError>>()?;
+                    Ok(rms_estimate(&per_run, scale.factor(&car)))
                 }
-                Estimand::WeightedRms => rms_estimate(&series(3), 1.0),
-                Estimand::LiftOff => lift_off_estimate(&tyre),
+                Estimand::WeightedRms => {
+                    Ok(rms_estimate(&series(|r| r.weighted_acceleration), 1.0))
+                }
+                Estimand::LiftOff => Ok(lift_off_estimate(&tyre)),
                 Estimand::Sag => {
                     let v = sag(&car);
-                    ObjectiveEstimate { value: v, se: 0.0, per_run: vec![v; runs.len()] }
+                    Ok(ObjectiveEstimate { value: v, se: 0.0, per_run: vec![v; runs.len()] })
                 }
-                _ => unreachable!("{} is not a physical objective", o.name),
-            });
+                Estimand::MeanSquare(_)
+                | Estimand::BandIntegralSq { .. }
+                | Estimand::PeakValue { .. }
+                | Estimand::PeakHz { .. } => Err(not_estimated(o)),
+            })?;
             out.push(CellEstimate { ks, cs, objectives, coherence: None });
         }
         Ok(out)
     }
 }
 
-/// The kernel outputs the physical objectives read, in the order of the mean squares
-/// [`PhysicalJob::run_one`] returns (the weighted acceleration fourth).
-const OUTPUT_ORDER: [ridemap_integrators::QuadraticOutput; 3] =
-    [BODY_ACCELERATION, TRAVEL, TYRE_DEFLECTION];
+/// The error for an objective of the physical set that the time-domain pass does not
+/// estimate (a registry entry without its estimator).
+fn not_estimated(o: &Objective) -> SimError {
+    invalid(
+        "objective",
+        o.name,
+        "must be one the physical road's time-domain pass estimates (the RMS of the body \
+         acceleration, travel or tyre deflection, the Wk-weighted acceleration, lift-off, sag)",
+    )
+}
 
 #[cfg(test)]
 mod tests {

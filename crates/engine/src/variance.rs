@@ -25,8 +25,8 @@ use crate::exact::scheme_expectation;
 use crate::objectives::{
     Estimand, LIFT_OFF, PerObjective, TYRE_LOAD_RMS, for_road, lift_off_estimate,
 };
-use crate::simulate::mean_se;
 use crate::spec::Vehicle;
+use crate::stats::mean_se;
 
 /// The passive scheme's exact answers at one cell for the estimators of a map of one
 /// duration, in the objectives' own units (an RMS objective's is the RMS of the exact
@@ -56,10 +56,17 @@ pub fn passive_references(
             Ok(PassiveReference(PerObjective::from_fn(for_road(road), |o| {
                 let q = o.output().filter(|_| o.control_variate())?;
                 let ms = sums[q.index().expect("accumulated")]?;
-                Some(match o.estimand {
-                    Estimand::Rms { scale, .. } => scale.factor(&c) * ms.sqrt(),
-                    _ => ms,
-                })
+                match o.estimand {
+                    Estimand::Rms { scale, .. } => Some(scale.factor(&c) * ms.sqrt()),
+                    Estimand::MeanSquare(_) => Some(ms),
+                    // Not kernel outputs: no control variate (filtered out above).
+                    Estimand::BandIntegralSq { .. }
+                    | Estimand::PeakValue { .. }
+                    | Estimand::PeakHz { .. }
+                    | Estimand::WeightedRms
+                    | Estimand::LiftOff
+                    | Estimand::Sag => None,
+                }
             })))
         })
         .collect()
@@ -117,7 +124,7 @@ fn slope(x: &[f64], p: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::objectives::{MS_ACC, MS_DISP, STUDY};
-    use crate::simulate::ObjectiveEstimate;
+    use crate::stats::ObjectiveEstimate;
 
     fn cell(per_run: Vec<f64>) -> CellEstimate {
         CellEstimate {
