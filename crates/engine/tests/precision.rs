@@ -174,8 +174,10 @@ fn physical_precision_intervals_cover_the_schemes_expectation() {
 }
 
 /// The coverage of `law`'s reported half-widths of `outputs` on the precision map `base`
-/// over seeds 1 to 10, against long-run references: for each class of run length, a fixed
-/// map of 96 runs at that length on other roads (seed 1000).
+/// over seeds 1 to 10, against long-run references: for each class of run length that a
+/// cell of the plan runs, a fixed map of 96 runs at that length on other roads (seed 1000).
+/// (The plan's other classes, which no cell runs, need no reference: on the semi-active
+/// test's map every cell is of one class out of five.)
 fn coverage_of_references(base: &MapSpec, outputs: &[&Objective], seeds: u64) -> f64 {
     let law = base.laws[0].law;
     let p = base.precision.unwrap();
@@ -183,22 +185,25 @@ fn coverage_of_references(base: &MapSpec, outputs: &[&Objective], seeds: u64) ->
     let references: Vec<_> = pl
         .lengths
         .iter()
-        .map(|&duration| {
-            let spec = MapSpec {
-                laws: vec![LawRun { law, duration }],
-                runs: 96,
-                seed: 1000,
-                precision: None,
-                ..base.clone()
-            };
-            evaluate(&spec, |_| {}, &|_| {}).unwrap().maps.remove(0)
+        .enumerate()
+        .map(|(k, &duration)| {
+            pl.class_of.contains(&k).then(|| {
+                let spec = MapSpec {
+                    laws: vec![LawRun { law, duration }],
+                    runs: 96,
+                    seed: 1000,
+                    precision: None,
+                    ..base.clone()
+                };
+                evaluate(&spec, |_| {}, &|_| {}).unwrap().maps.remove(0)
+            })
         })
         .collect();
     let (mut inside, mut total, mut ratio) = (0, 0, Vec::new());
     for seed in 1..=seeds {
         let result = evaluate(&MapSpec { seed, ..base.clone() }, |_| {}, &|_| {}).unwrap();
         for (i, cell) in result.maps[0].cells.iter().enumerate() {
-            let reference = &references[pl.class_of[i]].cells[i];
+            let reference = &references[pl.class_of[i]].as_ref().unwrap().cells[i];
             for &o in outputs {
                 let (e, r) = (cell.get(o), reference.get(o));
                 let hw = p.half_width_of(&e.per_run);

@@ -4,6 +4,8 @@
 use std::sync::Arc;
 
 use ridemap_engine::control::Control;
+use ridemap_engine::exact::PassiveSolution;
+use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::{ACC_W_RMS, Objective, RMS_H1, ROADHOLD};
 use ridemap_engine::optima::Constraints;
 use ridemap_engine::optimize::{Grid, LogAxis, Termination};
@@ -15,42 +17,84 @@ fn passive(duration: f64) -> LawRun {
     LawRun { law: Control::Passive, duration }
 }
 
-/// The smallest feasible exact value of `o` by a zooming scan in `(ln k_s, ln c_s)`:
-/// `first × first` over the box, then `zooms` times `n × n` over ±`margin` cells of the
-/// best so far (each zoom shrinks the cell `(n − 1) / (2 margin)`-fold).
+/// The exact value of `o` at `(k_s, c_s)` on `sol` (one car's [`PassiveSolution`], which
+/// computes only what is asked of it, with the bits of [`exact_at`]'s table), or `∞` where
+/// the map's constraints exclude the car.
+fn feasible_value(map: &MapSpec, sol: &PassiveSolution<'_>, o: &Objective) -> f64 {
+    if map.constraints.admits(|c| sol.value(c).unwrap()) {
+        sol.value(o).unwrap()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// One car's exact solution on the map's road (as [`exact_at`] solves it).
+fn solution<'a>(map: &'a MapSpec, search: &'a PeakSearch, ks: f64, cs: f64) -> PassiveSolution<'a> {
+    PassiveSolution::new(map.vehicle.at(ks, cs).build().unwrap(), &*map.road, search)
+}
+
+/// For each of `objectives`, its smallest feasible exact value by a zooming scan in
+/// `(ln k_s, ln c_s)`: `first × first` over the box (one scan for all the objectives,
+/// each point's car solved once), then `zooms` times `n × n` over ±`margin` cells of the
+/// objective's best so far (each zoom shrinks the cell `(n − 1) / (2 margin)`-fold).
+/// Each point's value is the exact one, `exact_at`'s.
 fn dense_scan(
     map: &MapSpec,
-    o: &Objective,
+    objectives: &[&Objective],
     first: usize,
     zoom: (usize, f64, usize),
-) -> (f64, f64, f64) {
+) -> Vec<(f64, f64, f64)> {
     let (n_zoom, margin, zooms) = zoom;
     use rayon::prelude::*;
     let g = map.grid;
-    let (mut lo, mut hi) = (
+    let search = PeakSearch::default();
+    let (box_lo, box_hi) = (
         [g.ks.at(0).ln(), g.cs.at(0).ln()],
         [g.ks.at(g.ks.len() - 1).ln(), g.cs.at(g.cs.len() - 1).ln()],
     );
-    let (box_lo, box_hi) = (lo, hi);
-    let mut best = (f64::INFINITY, 0.0, 0.0);
-    for n in std::iter::once(first).chain(std::iter::repeat_n(n_zoom, zooms)) {
+    let points = |lo: [f64; 2], hi: [f64; 2], n: usize| {
         let step = [(hi[0] - lo[0]) / (n - 1) as f64, (hi[1] - lo[1]) / (n - 1) as f64];
-        let found = (0..n * n)
-            .into_par_iter()
-            .map(|k| {
-                let (x, y) = (lo[0] + (k / n) as f64 * step[0], lo[1] + (k % n) as f64 * step[1]);
-                let v = exact_at(map, x.exp(), y.exp()).unwrap();
-                (if map.constraints.feasible_exact(&v) { v[o] } else { f64::INFINITY }, x, y)
-            })
-            .reduce(|| (f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a });
-        if found.0 < best.0 {
-            best = found;
+        let at =
+            move |k: usize| (lo[0] + (k / n) as f64 * step[0], lo[1] + (k % n) as f64 * step[1]);
+        (step, at)
+    };
+    // The least of `(value, x, y)`, the first of equals (as a sequential scan finds it).
+    let least = |a: (f64, f64, f64), b: (f64, f64, f64)| if b.0 < a.0 { b } else { a };
+    let none = (f64::INFINITY, 0.0, 0.0);
+    let (step, at) = points(box_lo, box_hi, first);
+    let values: Vec<Vec<f64>> = (0..first * first)
+        .into_par_iter()
+        .map(|k| {
+            let (x, y) = at(k);
+            let sol = solution(map, &search, x.exp(), y.exp());
+            objectives.iter().map(|o| feasible_value(map, &sol, o)).collect()
+        })
+        .collect();
+    let mut out = Vec::new();
+    for (j, &o) in objectives.iter().enumerate() {
+        let mut best = (0..first * first).fold(none, |b, k| {
+            let (x, y) = at(k);
+            least(b, (values[k][j], x, y))
+        });
+        let mut step = step;
+        for _ in 0..zooms {
+            let (dx, dy) = (margin * step[0], margin * step[1]);
+            let lo = [(best.1 - dx).max(box_lo[0]), (best.2 - dy).max(box_lo[1])];
+            let hi = [(best.1 + dx).min(box_hi[0]), (best.2 + dy).min(box_hi[1])];
+            let (s, at) = points(lo, hi, n_zoom);
+            let found = (0..n_zoom * n_zoom)
+                .into_par_iter()
+                .map(|k| {
+                    let (x, y) = at(k);
+                    (feasible_value(map, &solution(map, &search, x.exp(), y.exp()), o), x, y)
+                })
+                .reduce(|| none, least);
+            best = least(best, found);
+            step = s;
         }
-        let (dx, dy) = (margin * step[0], margin * step[1]);
-        lo = [(best.1 - dx).max(box_lo[0]), (best.2 - dy).max(box_lo[1])];
-        hi = [(best.1 + dx).min(box_hi[0]), (best.2 + dy).min(box_hi[1])];
+        out.push((best.0, best.1.exp(), best.2.exp()));
     }
-    (best.0, best.1.exp(), best.2.exp())
+    out
 }
 
 /// The passive exact roadhold (the peak of |H2 − 1|: a minimax of the two resonance peaks,
@@ -60,9 +104,10 @@ fn dense_scan(
 #[test]
 fn exact_optima_agree_with_a_dense_scan() {
     let map = MapSpec { laws: vec![passive(600.0)], ..MapSpec::default() };
-    for o in [&ROADHOLD, &RMS_H1] {
+    let objectives = [&ROADHOLD, &RMS_H1];
+    let scans = dense_scan(&map, &objectives, 201, (41, 3.0, 10));
+    for (o, (scan, ks, cs)) in objectives.into_iter().zip(scans) {
         let r = refine(&RefineSpec::new(map.clone(), passive(600.0), o, true)).unwrap();
-        let (scan, ks, cs) = dense_scan(&map, o, 201, (41, 3.0, 10));
         let rel = r.optimum.value / scan - 1.0;
         eprintln!(
             "{}: refined {:.12e} at ({:.6e}, {:.6e}) in {} points ({} restarts); scan {scan:.12e} \
@@ -98,7 +143,7 @@ fn a_constrained_exact_optimum_agrees_with_a_dense_scan() {
         ..MapSpec::default()
     };
     let r = refine(&RefineSpec::new(map.clone(), passive(60.0), &ACC_W_RMS, true)).unwrap();
-    let (scan, ks, cs) = dense_scan(&map, &ACC_W_RMS, 41, (21, 2.0, 10));
+    let (scan, ks, cs) = dense_scan(&map, &[&ACC_W_RMS], 41, (21, 2.0, 10))[0];
     let rel = r.optimum.value / scan - 1.0;
     eprintln!(
         "acc_w_rms, 3 travel_rms ≤ 0.06 m: refined {:.10} at ({:.5e}, {:.5e}), scan {scan:.10} \
@@ -213,6 +258,7 @@ fn octave_band_limits_bind_and_agree_with_a_scan() {
         ([g.ks.at(0).ln(), g.cs.at(0).ln()], [g.ks.at(10).ln(), g.cs.at(10).ln()]);
     let (blo, bhi) = (lo, hi);
     let mut best = (f64::INFINITY, 0.0, 0.0);
+    let search = PeakSearch::default();
     for n in std::iter::once(101).chain([41; 10]) {
         let step = [(hi[0] - lo[0]) / (n - 1) as f64, (hi[1] - lo[1]) / (n - 1) as f64];
         let found = (0..n * n)
@@ -220,8 +266,13 @@ fn octave_band_limits_bind_and_agree_with_a_scan() {
             .map(|k| {
                 let (x, y) = (lo[0] + (k / n) as f64 * step[0], lo[1] + (k % n) as f64 * step[1]);
                 let c = QuarterCar::new(x.exp(), y.exp()).unwrap();
-                let v = exact_at(&map, x.exp(), y.exp()).unwrap()[&ROADHOLD];
-                (if limit.band_max(&c) <= limit.max_gain { v } else { f64::INFINITY }, x, y)
+                // The roadhold only where the limit admits the car (exact_at's value there).
+                let v = if limit.band_max(&c) <= limit.max_gain {
+                    solution(&map, &search, x.exp(), y.exp()).value(&ROADHOLD).unwrap()
+                } else {
+                    f64::INFINITY
+                };
+                (v, x, y)
             })
             .reduce(|| (f64::INFINITY, 0.0, 0.0), |a, b| if b.0 < a.0 { b } else { a });
         if found.0 < best.0 {
