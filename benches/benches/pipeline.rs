@@ -3,9 +3,9 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ridemap_engine::cells::RunSpectra;
-use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::roads::{RoadModel, WhiteRoad};
 use ridemap_engine::spec::study_road;
 use ridemap_engine::spectral::Welch;
@@ -46,7 +46,13 @@ fn analytic_map(c: &mut Criterion) {
         b.iter(|| {
             for &(ks, cs) in &cells {
                 let car = vehicle.at(ks, cs).build().unwrap();
-                black_box(PassiveSolution::new(car, &*road, &search).values().unwrap());
+                black_box(
+                    Planner::new(&*road)
+                        .estimator()
+                        .passive(car, &*road, &search)
+                        .values()
+                        .unwrap(),
+                );
             }
         })
     });

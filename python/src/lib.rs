@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use ridemap_app::map::MapConfig;
 use ridemap_app::memory::Memory;
 use ridemap_engine::control::{Bounds, Control};
-use ridemap_engine::exact::PassiveSolution;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate};
@@ -143,10 +143,11 @@ fn analytic(
         let road = cfg.road_at(0)?;
         let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
         let search = PeakSearch::default();
+        let estimator = Planner::new(&*road).estimator();
         let mut out: HashMap<String, Vec<f64>> = HashMap::new();
         for &(k, c) in &points {
             let car = vehicle.at(k, c).build()?;
-            for (o, &x) in PassiveSolution::new(car, &*road, &search).values()?.iter() {
+            for (o, &x) in estimator.passive(car, &*road, &search).values()?.iter() {
                 out.entry(o.name.to_string()).or_default().push(x);
             }
         }
@@ -221,10 +222,11 @@ fn simulate(
             memory.check(ridemap_engine::simulate::memory_bytes(points.len(), &params))?;
             let info = ridemap_engine::simulate(vehicle, &points, &params)?;
             let search = PeakSearch::default();
+            let estimator = Planner::new(&*params.road).estimator();
             let mut out: HashMap<String, Vec<f64>> = HashMap::new();
             for p in &info.points {
                 let car = vehicle.at(p.ks, p.cs).build()?;
-                let known = ridemap_app::exact::Exact::new(control, car, &*params.road, &search)?;
+                let known = estimator.exact(control, car, &*params.road, &search)?;
                 for (o, e) in p.estimates.iter() {
                     let Some(e) = e else { continue };
                     out.entry(o.name.to_string()).or_default().push(e.value);

@@ -10,6 +10,7 @@ use anyhow::{Context, Result, bail};
 use ridemap_engine::exact::scheme_expectation;
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::objectives::{MS_ACC, MS_DISP};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::study::NINE_POINTS;
 use ridemap_engine::{Parallelism, SimParams, Vehicle, simulate};
 
@@ -142,6 +143,7 @@ fn run() -> Result<bool> {
         let t0 = Instant::now();
         let info = simulate(car, &grid, &params)?;
         let secs = t0.elapsed().as_secs_f64();
+        let outputs = Planner::new(&*params.road).estimator().outputs();
         let burn_steps = info.burn_steps;
         println!(
             "{scheme}: {:.1} s wall, burn-in {} s, {} accumulated steps per run",
@@ -150,8 +152,15 @@ fn run() -> Result<bool> {
         for (p, est) in pts.iter().zip(&info.points) {
             let qc = car.at(p.1, p.2).build()?;
             let exact = qc.mean_squares()?;
-            let expected =
-                scheme_expectation(&qc, scheme, params.dt, &*params.road, burn_steps, info.steps)?;
+            let expected = scheme_expectation(
+                &qc,
+                scheme,
+                params.dt,
+                &*params.road,
+                outputs,
+                burn_steps,
+                info.steps,
+            )?;
             let (disp, acc) = (
                 est.get(&MS_DISP).expect("a time-domain objective"),
                 est.get(&MS_ACC).expect("a time-domain objective"),

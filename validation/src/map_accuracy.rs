@@ -23,6 +23,7 @@ use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::{MS_DISP, RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::simulate::estimate_cells;
 use ridemap_engine::{Parallelism, SimParams, SpectralSpec, Vehicle};
 
@@ -70,13 +71,15 @@ pub fn run(quick: bool, out_dir: &Path, parallelism: Parallelism) -> Result<bool
     let t0 = Instant::now();
     let info = estimate_cells(car, &cells, &params, &SpectralSpec::default())?;
     let secs = t0.elapsed().as_secs_f64();
+    let outputs = Planner::new(&*params.road).estimator().outputs();
     let (burn_steps, steps) = (info.burn_steps, info.steps);
     let search = PeakSearch { max_hz: info.max_hz, ..PeakSearch::default() };
     let mut rows = Vec::with_capacity(cells.len());
     for c in &info.cells {
         let qc = car.at(c.ks, c.cs).build()?;
         let (rms_exact, _) = qc.mean_squares()?;
-        let sums = scheme_expectation(&qc, scheme, params.dt, &*params.road, burn_steps, steps)?;
+        let sums =
+            scheme_expectation(&qc, scheme, params.dt, &*params.road, outputs, burn_steps, steps)?;
         let ms_expected = sums[MS_DISP.output().and_then(|o| o.index()).expect("accumulated")]
             .expect("x_s is stationary on the white road");
         let (ms, rms, road) = (c.get(&MS_DISP), c.get(&RMS_H1), c.get(&ROADHOLD));

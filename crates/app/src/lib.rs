@@ -2,11 +2,11 @@
 //! command line, the Python package): settings from TOML files ([`map::MapConfig`], turned
 //! into the engine's typed [`ridemap_engine::MapSpec`]), the runs of a map orchestrated once
 //! ([`run`]: install, plan, run, assemble, write — for a map, a speed sweep, a resumed run,
-//! a shard and a merge), work units on disk ([`units`]), output directories ([`target`]),
-//! the memory guard ([`memory`]), the continuous optimum ([`optimum`]), exact values
-//! ([`exact`]), the products and their writers (CSV, NPY, NetCDF, Markdown, JSON, HTML and,
-//! with the `figures` feature, PNG/SVG figures), number formatting ([`format`]) and readable
-//! messages ([`say`]).
+//! a shard and a merge), the `optimize` and `bounds` runs ([`optimize`], [`bounds`]), work
+//! units on disk ([`units`]), output directories ([`target`]), the memory guard
+//! ([`memory`]), the continuous optimum's search ([`optimum`]), the products and their
+//! writers (CSV, NPY, NetCDF, Markdown, JSON, HTML and, with the `figures` feature, PNG/SVG
+//! figures), number formatting ([`format`]) and readable messages ([`say`]).
 //!
 //! *Invariant: the app never prints and knows no terminal or argument crate* (no clap, no
 //! indicatif): what a run has to tell the user goes through a [`run::Observer`] that the
@@ -15,10 +15,11 @@
 //! feature (on by default; the Python extension builds without it). The computing is the
 //! engine's: the same settings and seed give the same bits whichever front end runs them.
 
-pub mod exact;
+pub mod bounds;
 pub mod format;
 pub mod map;
 pub mod memory;
+pub mod optimize;
 pub mod optimum;
 pub mod run;
 pub mod say;

@@ -5,6 +5,7 @@
 use ridemap_engine::control::Control;
 use ridemap_engine::objectives::minimised_named;
 use ridemap_engine::optimize::Termination;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::refine::{RefineSpec, Refined};
 use ridemap_engine::{LawRun, MapSpec, Parallelism, SimError, invalid};
 use serde_json::{Value, json};
@@ -34,7 +35,7 @@ pub fn search(
     }
     let cfg = MapConfig { controllers: vec![law.name().to_string()], ..cfg.clone() };
     let spec: MapSpec = cfg.to_spec(parallelism)?;
-    let o = minimised_named(objective, &*spec.road)?;
+    let o = minimised_named(objective, Planner::new(&*spec.road).estimator().objectives())?;
     let run = LawRun { law, duration: spec.laws[0].duration };
     let mut rs = RefineSpec::new(spec.clone(), run, o, exact);
     if let Some(n) = final_runs {

@@ -15,7 +15,8 @@ use std::path::{Path, PathBuf};
 
 use ridemap_engine::cells::{CellEstimate, Timing};
 use ridemap_engine::map::{MapPlan, UnitId, UnitResult};
-use ridemap_engine::objectives::{ObjectiveSet, PerObjective, for_road};
+use ridemap_engine::objectives::{ObjectiveSet, PerObjective};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::{ObjectiveEstimate, SimError, invalid};
 use serde_json::{Value, json};
 
@@ -174,7 +175,7 @@ pub struct Stored {
 /// `plan`, damaged files and units of another configuration.
 pub fn load(dir: &Path, plan: &MapPlan) -> Stored {
     let fingerprint = plan.fingerprint();
-    let set = for_road(&*plan.spec().road);
+    let set = Planner::new(&*plan.spec().road).estimator().objectives();
     let wanted = plan.units();
     let mut stored = Stored::default();
     let Ok(entries) = fs::read_dir(dir) else { return stored };

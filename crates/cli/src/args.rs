@@ -6,6 +6,7 @@ use ridemap_app::map::{self, MapConfig};
 use ridemap_engine::control::Control;
 use ridemap_engine::integrators::{OutputSet, Scheme};
 use ridemap_engine::model::QuarterCarParams;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::{SimError, Vehicle, invalid};
 
 use crate::{bounds, optimize};
@@ -147,26 +148,16 @@ impl RoadArgs {
         let mut cfg = MapConfig::default();
         self.apply(&mut cfg.road)?;
         let road = cfg.road_at(0)?;
-        if !road.physical() {
-            for (field, value) in [
-                ("speed", self.speed.clone()),
-                ("cutoff", self.cutoff.map(|v| v.to_string())),
-                ("gd0", self.gd0.map(|v| v.to_string())),
-                ("waviness", self.waviness.map(|v| v.to_string())),
-            ] {
-                if let Some(value) = value {
-                    return Err(invalid(
-                        field,
-                        value,
-                        format!(
-                            "applies to a physical road only (road = {}): choose one such as \
-                             --road iso8608:C",
-                            self.road
-                        ),
-                    ));
-                }
-            }
-        }
+        let given: Vec<(&str, String)> = [
+            ("speed", self.speed.clone()),
+            ("cutoff", self.cutoff.map(|v| v.to_string())),
+            ("gd0", self.gd0.map(|v| v.to_string())),
+            ("waviness", self.waviness.map(|v| v.to_string())),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect();
+        Planner::new(&*road).estimator().check_applies(&given, &self.road, "")?;
         Ok(road)
     }
 

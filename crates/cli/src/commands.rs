@@ -10,10 +10,10 @@ use ridemap_app::memory::Memory;
 use ridemap_app::run::{self, MapRun, Written};
 use ridemap_app::say::transient_text;
 use ridemap_engine::control::{Bounds, Control};
-use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::integrators::OutputSet;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::ACC_W_RMS;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, invalid};
 use serde_json::json;
 
@@ -235,7 +235,8 @@ pub(crate) fn analytic(
     let car = args.params().build()?;
     let road = road_args.road()?;
     let search = PeakSearch::default();
-    let values = PassiveSolution::new(car, &*road, &search).values()?;
+    let estimator = Planner::new(&*road).estimator();
+    let values = estimator.passive(car, &*road, &search).values()?;
     let modes = car.modes()?;
     if json {
         let modes: Vec<_> = modes
@@ -256,8 +257,9 @@ pub(crate) fn analytic(
         v.insert("modes".into(), json!(modes));
         v.insert("road".into(), json!(road.name()));
         v.insert("road_description".into(), json!(road.describe()));
-        if road.physical() {
-            v.insert("comfort".into(), json!(map::comfort(values[&ACC_W_RMS])));
+        // The ISO 2631-1 rating, where the weighted acceleration is among the values.
+        if let Some(&x) = values.get(&ACC_W_RMS) {
+            v.insert("comfort".into(), json!(map::comfort(x)));
         }
         return Ok(json_text(&v));
     }
@@ -265,17 +267,7 @@ pub(crate) fn analytic(
         "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)\n",
         args.ks, args.cs, args.ms, args.mu, args.kt
     );
-    if road.physical() {
-        text.push_str(&format!(
-            "Road: {}.\nExact (state space of the car, the road filter and the Wk filter + \
-             Lyapunov); RMS values in SI units.\n\n",
-            road.describe()
-        ));
-    } else {
-        text.push_str(
-            "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n\n",
-        );
-    }
+    text.push_str(&estimator.heading(&*road, true));
     let rows: Vec<Vec<String>> = values
         .iter()
         .map(|(o, &x)| {
@@ -341,7 +333,8 @@ pub(crate) fn simulate(
     }
     let p = &info.points[0];
     let search = PeakSearch::default();
-    let known = ridemap_app::exact::Exact::new(args.control, car, &*params.road, &search)?;
+    let estimator = Planner::new(&*params.road).estimator();
+    let known = estimator.exact(args.control, car, &*params.road, &search)?;
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
     if args.json {
@@ -367,16 +360,7 @@ pub(crate) fn simulate(
         info.burn_in,
         args.seed
     );
-    if params.road.physical() {
-        text.push_str(&format!(
-            "Road: {}.\nRMS values in SI units, ± one standard error over runs.\n\n",
-            params.road.describe()
-        ));
-    } else {
-        text.push_str(
-            "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error over runs.\n\n",
-        );
-    }
+    text.push_str(&estimator.heading(&*params.road, false));
     let mut rows = Vec::new();
     for &(o, e) in &estimates {
         rows.push(vec![

@@ -1,5 +1,6 @@
 //! The terminal as a run's observer: the map's progress bar (indicatif, on stderr) and its
-//! messages as `say!` lines (`ridemap map: …` for a note, `warning: …` for a warning).
+//! messages as `say!` lines (`ridemap map: …` for a note of `map`'s run, `warning: …` for a
+//! warning).
 
 use std::sync::Mutex;
 
@@ -11,11 +12,19 @@ use ridemap_app::run::{Message, Observer};
 pub(crate) struct Terminal {
     /// The bar of the computation under way (hidden before the first).
     bar: Mutex<ProgressBar>,
+    /// The command whose notes these are (`ridemap <command>: …`).
+    command: &'static str,
 }
 
 impl Terminal {
+    /// The terminal of `ridemap map` (and `merge`).
     pub(crate) fn new() -> Self {
-        Terminal { bar: Mutex::new(ProgressBar::hidden()) }
+        Self::named("map")
+    }
+
+    /// The terminal of `ridemap <command>`.
+    pub(crate) fn named(command: &'static str) -> Self {
+        Terminal { bar: Mutex::new(ProgressBar::hidden()), command }
     }
 
     fn bar(&self) -> ProgressBar {
@@ -54,7 +63,7 @@ impl Observer for Terminal {
 
     fn message(&self, message: Message) {
         match message {
-            Message::Note(text) => crate::say!("ridemap map: {text}"),
+            Message::Note(text) => crate::say!("ridemap {}: {text}", self.command),
             Message::Warning(text) => crate::say!("warning: {text}"),
         }
     }

@@ -11,7 +11,8 @@ use ridemap_control::Control;
 use ridemap_optimize::{Grid, LogAxis};
 
 use crate::error::{SimError, invalid};
-use crate::objectives::{PerObjective, for_road};
+use crate::objectives::PerObjective;
+use crate::plan::Planner;
 use crate::simulate::prepare;
 use crate::spec::{BurnIn, LawRun, MapSpec};
 use crate::stats::{Estimate, ObjectiveEstimate, mean_se};
@@ -102,7 +103,7 @@ pub fn bounds_study(spec: &BoundsSpec) -> Result<BoundsResult, SimError> {
     let passive_params =
         crate::spec::SimParams { burn_in: BurnIn::Seconds(burn_in), ..passive_params };
     let passive = crate::refine::estimates_at(&spec.map, &passive_params, &points)?.remove(0);
-    let set = for_road(&*spec.map.road);
+    let set = Planner::new(&*spec.map.road).estimator().objectives();
     let mut cells = Vec::new();
     for (floor, ceiling) in spec.grid().cells() {
         let bounds =

@@ -22,9 +22,7 @@ use std::time::Instant;
 use num_complex::Complex64;
 use rayon::prelude::*;
 use ridemap_control::Control;
-use ridemap_integrators::{
-    IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, OutputSet, Scheme, stationary,
-};
+use ridemap_integrators::{IntegratorError, LANES, LaneBatch, Mode, N_OUTPUTS, Scheme, stationary};
 use ridemap_model::QuarterCar;
 use ridemap_roads::RoadModel;
 use ridemap_spectral::{Decimator, DecimatorDesign, Spectrum, Transfer, TransferEstimate, Welch};
@@ -36,7 +34,7 @@ use crate::estimator::{
     CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SchemeBias, SimInfo, WARN_SCHEME_BIAS,
 };
 use crate::objectives::{
-    Objective, ObjectiveSet, PerObjective, RMS_H1, ROADHOLD, Response, ResponseEstimate, STUDY,
+    Family, Objective, PerObjective, RMS_H1, ROADHOLD, Response, ResponseEstimate, STUDY,
 };
 use crate::prepare::{Prepared, check_transient};
 use crate::sampling::{room, sample};
@@ -130,12 +128,38 @@ pub fn bins_per_bandwidth(target: f64) -> f64 {
 pub struct SpectralEstimator;
 
 impl CellEstimator for SpectralEstimator {
-    fn objectives(&self) -> ObjectiveSet {
-        &STUDY
+    fn family(&self) -> Family {
+        Family::Study
     }
 
-    fn outputs(&self) -> OutputSet {
-        OutputSet::Study
+    fn check_applies(
+        &self,
+        given: &[(&str, String)],
+        road: &str,
+        note: &str,
+    ) -> Result<(), SimError> {
+        match given.first() {
+            Some((field, value)) => Err(crate::invalid(
+                *field,
+                value,
+                format!(
+                    "applies to a physical road only (road = {road}): choose one such as \
+                     --road iso8608:C{note}"
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    fn heading(&self, _: &dyn RoadModel, exact: bool) -> String {
+        if exact {
+            "Exact (state space + Lyapunov); mean squares per unit one-sided road PSD in rad/s.\n\n"
+                .into()
+        } else {
+            "Time-domain mean squares per unit one-sided road PSD in rad/s, ± one standard error \
+             over runs.\n\n"
+                .into()
+        }
     }
 
     fn spectral(&self) -> bool {
@@ -260,7 +284,15 @@ impl CellEstimator for SpectralEstimator {
     ) -> Result<SimInfo, SimError> {
         let burn_steps = (prepared.burn_in / params.dt).round() as u64;
         let steps = (params.duration / params.dt).round() as u64;
-        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let transient = check_transient(
+            vehicle,
+            points,
+            params,
+            self.outputs(),
+            burn_steps,
+            steps,
+            "duration",
+        )?;
         let scheme_bias = worst_scheme_bias(vehicle, points, params)?;
         let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
         let tasks: Vec<(usize, usize)> =

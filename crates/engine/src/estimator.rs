@@ -8,12 +8,14 @@
 //! per-run accumulator). What they give: every objective of a cell with its standard
 //! error, time-domain estimates at points, and where the threads' time went.
 
+use ridemap_control::Control;
 use ridemap_integrators::{LANES, OutputSet, Scheme};
+use ridemap_model::{PeakSearch, QuarterCar};
 use ridemap_roads::RoadModel;
 
 use crate::error::SimError;
-use crate::exact::Transient;
-use crate::objectives::{Objective, ObjectiveSet, PerObjective};
+use crate::exact::{Exact, PassiveSolution, Transient};
+use crate::objectives::{Family, Objective, ObjectiveSet, PerObjective};
 use crate::prepare::Prepared;
 use crate::spec::{MapSpec, Precision, SimParams, SpectralSpec, Vehicle};
 use crate::stats::ObjectiveEstimate;
@@ -22,11 +24,65 @@ use crate::stats::ObjectiveEstimate;
 /// hands out a `&'static` one, and every setting comes with the call (`spectral` is read by
 /// the white road's estimator only).
 pub trait CellEstimator: Send + Sync + std::fmt::Debug {
+    /// The registry's family of its objectives and kernel outputs: what the exact values
+    /// on its roads are computed for ([`crate::exact`]).
+    fn family(&self) -> Family;
+
     /// The objectives it estimates, in column order.
-    fn objectives(&self) -> ObjectiveSet;
+    fn objectives(&self) -> ObjectiveSet {
+        self.family().objectives()
+    }
 
     /// The kernel outputs its time-domain objectives read.
-    fn outputs(&self) -> OutputSet;
+    fn outputs(&self) -> OutputSet {
+        self.family().outputs()
+    }
+
+    /// The passive `car`'s exact values on `road` (one of its roads) for its objectives,
+    /// peaks found by `search`.
+    fn passive<'a>(
+        &self,
+        car: QuarterCar,
+        road: &'a dyn RoadModel,
+        search: &'a PeakSearch,
+    ) -> PassiveSolution<'a> {
+        PassiveSolution::new(car, road, self.family(), search)
+    }
+
+    /// What is known exactly of `control` for `car` on `road` (one of its roads), for its
+    /// objectives: the values `simulate` shows beside its estimates.
+    ///
+    /// # Errors
+    /// As [`Exact::new`].
+    fn exact<'a>(
+        &self,
+        control: Control,
+        car: QuarterCar,
+        road: &'a dyn RoadModel,
+        search: &'a PeakSearch,
+    ) -> Result<Exact<'a>, SimError> {
+        Exact::new(control, car, road, self.family(), search)
+    }
+
+    /// Checks the settings in `given` (name, value as written) that only some roads read —
+    /// a road's speed, cut-off, Gd(n0) and waviness, the constraints on the physical
+    /// objectives — against its roads: the white road's estimator reads none of them.
+    /// `road` is the road model as written; `note` ends the error's text.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming the first setting in `given` that does not
+    /// apply.
+    fn check_applies(
+        &self,
+        given: &[(&str, String)],
+        road: &str,
+        note: &str,
+    ) -> Result<(), SimError>;
+
+    /// The heading of a table of its values on `road`: the road where the values depend
+    /// on it, what they are and their units; for `exact` values how they are computed,
+    /// else estimates ± one standard error over runs. Ends with a blank line.
+    fn heading(&self, road: &dyn RoadModel, exact: bool) -> String;
 
     /// Whether it reads transfer functions (Welch spectra): the white road's study set.
     fn spectral(&self) -> bool;

@@ -3,11 +3,16 @@
 //! together, peaks of the closed-form responses), and the exact expectation of the
 //! time-domain estimators of a *discretised* scheme (the discrete filter composed with the
 //! scheme's step map, start-up included), which the control variate and the validation
-//! studies compare with.
+//! studies compare with; and what `simulate` shows beside its estimates ([`Exact`]).
+//!
+//! Which objectives and kernel outputs a road's values are computed for (its [`Family`],
+//! its [`OutputSet`]) the caller says, from the road's cell estimator
+//! (`crate::plan::Planner`): this module never asks the road's family.
 
 use std::cell::OnceCell;
 
 use faer::Mat;
+use ridemap_control::Control;
 use ridemap_integrators::outputs::{N_OUTPUTS, OUTPUTS, OutputSet, QuadraticOutput};
 use ridemap_integrators::{Scheme, stationary};
 use ridemap_model::{Complex64, ModelError, Peak, PeakSearch, QuarterCar, StateSpace, linalg};
@@ -17,7 +22,7 @@ use ridemap_spectral::Weighting;
 use crate::error::{SimError, invalid};
 use crate::objectives::{
     ACC_RMS, ACC_W_RMS, Estimand, Family, Objective, PerObjective, Response, TRAVEL_RMS,
-    TYRE_LOAD_RMS, for_road, lift_off, sag,
+    TYRE_LOAD_RMS, lift_off, sag,
 };
 
 /// The car (continuous `x' = A x + b z`, or a scheme's `x_{n+1} = A x_n + b z_n`) driven by
@@ -168,6 +173,7 @@ impl Composite {
 pub struct PassiveSolution<'a> {
     car: QuarterCar,
     road: &'a dyn RoadModel,
+    family: Family,
     search: &'a PeakSearch,
     white: OnceCell<(Composite, linalg::Solution)>,
     driven: OnceCell<(Composite, linalg::Solution)>,
@@ -181,11 +187,18 @@ fn unit_white() -> ShapingFilter {
 }
 
 impl<'a> PassiveSolution<'a> {
-    /// The answers of `car` on `road`, peaks found by `search`.
-    pub fn new(car: QuarterCar, road: &'a dyn RoadModel, search: &'a PeakSearch) -> Self {
+    /// The answers of `car` on `road`, whose objectives and kernel outputs are `family`'s
+    /// (its cell estimator's), peaks found by `search`.
+    pub fn new(
+        car: QuarterCar,
+        road: &'a dyn RoadModel,
+        family: Family,
+        search: &'a PeakSearch,
+    ) -> Self {
         Self {
             car,
             road,
+            family,
             search,
             white: OnceCell::new(),
             driven: OnceCell::new(),
@@ -208,7 +221,7 @@ impl<'a> PassiveSolution<'a> {
         let sys = Composite::new(&ss.a, &ss.b, filter, false);
         // The rows the guard checks: the road family's kernel outputs (the study's x_s and
         // a_s on the white road, so that its values keep their bits).
-        let set = Family::of(self.road).outputs();
+        let set = self.family.outputs();
         let rows: Vec<Vec<f64>> = OUTPUTS
             .iter()
             .enumerate()
@@ -326,7 +339,7 @@ impl<'a> PassiveSolution<'a> {
     /// # Errors
     /// As [`PassiveSolution::value`].
     pub fn values(&self) -> Result<PerObjective<f64>, SimError> {
-        PerObjective::try_from_fn(for_road(self.road), |o| self.value(o))
+        PerObjective::try_from_fn(self.family.objectives(), |o| self.value(o))
     }
 }
 
@@ -363,9 +376,9 @@ fn outputs_of(
     })
 }
 
-/// The exact expectation of the time-domain estimator of every kernel output of the
-/// road's family (per unit reference PSD; `None` for the others and for outputs without a
-/// stationary value) for the passive `car` simulated by `scheme` at `dt` on `road` from
+/// The exact expectation of the time-domain estimator of every kernel output in `outputs`
+/// (the road's cell estimator's; per unit reference PSD; `None` for the others and for
+/// outputs without a stationary value) for the passive `car` simulated by `scheme` at `dt` on `road` from
 /// rest, skipping `burn_steps` steps and averaging `steps`: what the estimates converge to.
 ///
 /// # Errors
@@ -375,16 +388,16 @@ pub fn scheme_expectation(
     scheme: Scheme,
     dt: f64,
     road: &dyn RoadModel,
+    outputs: OutputSet,
     burn_steps: u64,
     steps: u64,
 ) -> Result<[Option<f64>; N_OUTPUTS], ModelError> {
     let (sys, q) = scheme_system(car, scheme, dt, road);
     let m = stationary::window_mean_covariance(&sys.a, &q, burn_steps, steps)?;
-    Ok(outputs_of(car, &sys, Family::of(road).outputs(), &m))
+    Ok(outputs_of(car, &sys, outputs, &m))
 }
 
-/// The long-run mean square of every kernel output of the road's family (per unit
-/// reference PSD) of the passive `car` simulated by `scheme` at `dt` on `road`: the
+/// The long-run mean square of every kernel output in `outputs` (per unit reference PSD) of the passive `car` simulated by `scheme` at `dt` on `road`: the
 /// stationary covariance of the scheme and the road's discrete filter together.
 ///
 /// # Errors
@@ -394,10 +407,11 @@ pub fn scheme_stationary(
     scheme: Scheme,
     dt: f64,
     road: &dyn RoadModel,
+    outputs: OutputSet,
 ) -> Result<[Option<f64>; N_OUTPUTS], ModelError> {
     let (sys, q) = scheme_system(car, scheme, dt, road);
     let p = linalg::discrete(&sys.a, &q)?;
-    Ok(outputs_of(car, &sys, Family::of(road).outputs(), &p))
+    Ok(outputs_of(car, &sys, outputs, &p))
 }
 
 /// How far a run's time-domain estimates sit from the long-run values because the car
@@ -420,7 +434,8 @@ pub struct Transient {
     pub settling_s: f64,
 }
 
-/// The worst [`Transient`] over `points` for runs of `steps` after `burn_steps` at `dt`.
+/// The worst [`Transient`] over `points` for runs of `steps` after `burn_steps` at `dt`,
+/// over the kernel outputs in `outputs`.
 ///
 /// # Errors
 /// When a Stein equation cannot be solved.
@@ -430,6 +445,7 @@ pub fn worst_transient(
     scheme: Scheme,
     dt: f64,
     road: &dyn RoadModel,
+    outputs: OutputSet,
     burn_steps: u64,
     steps: u64,
 ) -> Result<Option<Transient>, SimError> {
@@ -438,8 +454,8 @@ pub fn worst_transient(
         .par_iter()
         .map(|&(ks, cs)| {
             let car = vehicle.at(ks, cs).build()?;
-            let expected = scheme_expectation(&car, scheme, dt, road, burn_steps, steps)?;
-            let stationary = scheme_stationary(&car, scheme, dt, road)?;
+            let expected = scheme_expectation(&car, scheme, dt, road, outputs, burn_steps, steps)?;
+            let stationary = scheme_stationary(&car, scheme, dt, road, outputs)?;
             Ok::<_, SimError>(
                 (0..N_OUTPUTS)
                     .filter_map(|k| Some((ks, cs, k, expected[k]? / stationary[k]? - 1.0)))
@@ -467,6 +483,15 @@ mod tests {
     use ridemap_model::QuarterCarParams;
     use ridemap_roads::{Iso8608Road, WhiteRoad};
     use std::f64::consts::PI;
+
+    /// The passive car's answers on `road`, for its family as the planner picks it.
+    fn passive<'a>(
+        car: QuarterCar,
+        road: &'a dyn RoadModel,
+        search: &'a PeakSearch,
+    ) -> PassiveSolution<'a> {
+        crate::plan::Planner::new(road).estimator().passive(car, road, search)
+    }
 
     /// Cars across the passenger-car range (and the study's), `(k_s, c_s, M_s, M_u, k_t)`.
     const CARS: [(f64, f64, f64, f64, f64); 5] = [
@@ -506,7 +531,7 @@ mod tests {
             let q = road.velocity_intensity();
             for p in CARS {
                 let (ks, cs, ms, mu, kt) = p;
-                let sol = PassiveSolution::new(car(p), &road, &search);
+                let sol = passive(car(p), &road, &search);
                 let acc = q * (cs * cs * kt + ks * ks * (ms + mu)) / (2.0 * cs * ms * ms);
                 let travel = q * (ms + mu) / (2.0 * cs);
                 let got_acc = sol.value(&ACC_RMS).unwrap().powi(2);
@@ -532,7 +557,7 @@ mod tests {
         let p = CARS[0];
         let at = |nc: f64| {
             let road = Iso8608Road::class('C', 80.0 / 3.6, nc).unwrap();
-            PassiveSolution::new(car(p), &road, &search).values().unwrap()
+            passive(car(p), &road, &search).values().unwrap()
         };
         let none = at(0.0);
         for o in PHYSICAL.iter().filter(|o| o.name != SAG.name) {
@@ -559,7 +584,7 @@ mod tests {
         let wk = Weighting::wk();
         for p in CARS {
             let c = car(p);
-            let sol = PassiveSolution::new(c, &road, &search);
+            let sol = passive(c, &road, &search);
             let velocity = |w: f64| q * w * w / (w * w + alpha * alpha);
             let integrate =
                 |f: &dyn Fn(f64) -> f64| simpson_ln(&|hz| 2.0 * f(hz), 1e-5, 1e5, 400_000);
@@ -599,7 +624,7 @@ mod tests {
             let psd = |om: f64| road.spatial_psd(om / v) / v;
             for p in CARS {
                 let c = car(p);
-                let sol = PassiveSolution::new(c, &road, &search);
+                let sol = passive(c, &road, &search);
                 let integrate =
                     |f: &dyn Fn(f64) -> f64| simpson_ln(&|om| f(om) * psd(om), 1e-4, 1e8, 400_000);
                 let acc = integrate(&|om| (om * om * c.h1(om)).norm_sqr());
@@ -670,12 +695,13 @@ mod tests {
                     }
                 }
                 for cs in [100.0, 300.0, 1000.0, 3000.0, 1e4] {
-                    let passive = PassiveSolution::new(
+                    let v = passive(
                         QuarterCarParams { cs, ..params(p) }.build().unwrap(),
                         &road,
                         &search,
-                    );
-                    let v = passive.values().unwrap();
+                    )
+                    .values()
+                    .unwrap();
                     let scale = c.kt() / ((c.ms() + c.mu()) * 9.81);
                     let j = active_cost(
                         &c,
@@ -689,7 +715,7 @@ mod tests {
                 let mut g = vec![0.0; lqr.gains.len()];
                 (g[2], g[3]) = (-c.cs(), c.cs());
                 let as_feedback = active_with(&c, &road, Some(g)).unwrap();
-                let v = PassiveSolution::new(c, &road, &search).values().unwrap();
+                let v = passive(c, &road, &search).values().unwrap();
                 assert!((as_feedback.acc_rms / v[&ACC_RMS] - 1.0).abs() < 1e-9);
                 assert!((as_feedback.acc_w_rms / v[&ACC_W_RMS] - 1.0).abs() < 1e-9);
                 assert!((as_feedback.travel_rms / v[&TRAVEL_RMS] - 1.0).abs() < 1e-9);
@@ -754,8 +780,7 @@ mod tests {
         for p in CARS {
             let c = car(p);
             let w = white_values(&c, &[0.0, 0.0, -c.cs(), c.cs(), 0.0], &search).unwrap();
-            let v =
-                PassiveSolution::new(c, &WhiteRoad::new(0.01).unwrap(), &search).values().unwrap();
+            let v = passive(c, &WhiteRoad::new(0.01).unwrap(), &search).values().unwrap();
             for (got, want) in
                 [(w.rms_h1, v[&RMS_H1]), (w.ms_acc, v[&MS_ACC]), (w.roadhold, v[&ROADHOLD])]
             {
@@ -782,7 +807,7 @@ mod tests {
         let search = PeakSearch::default();
         for (ks, cs) in [(1e3, 1e3), (1e5, 1e2), (2e2, 3e4)] {
             let car = QuarterCar::new(ks, cs).unwrap();
-            let sol = PassiveSolution::new(car, &road, &search);
+            let sol = passive(car, &road, &search);
             let (rms, acc) = car.mean_squares().unwrap();
             let v = sol.values().unwrap();
             assert_eq!(v[&RMS_H1], rms);
@@ -793,9 +818,7 @@ mod tests {
             assert_eq!(v.iter().count(), STUDY.len());
         }
         assert!(
-            (PassiveSolution::new(QuarterCar::new(1e3, 1e3).unwrap(), &road, &search)
-                .value(&RMS_H1)
-                .unwrap()
+            (passive(QuarterCar::new(1e3, 1e3).unwrap(), &road, &search).value(&RMS_H1).unwrap()
                 - 8.50131)
                 .abs()
                 < 0.5e-5
@@ -842,10 +865,8 @@ mod tests {
         let road = Coloured(3.0);
         let search = PeakSearch::default();
         let car = QuarterCar::new(2e4, 1500.0).unwrap();
-        let got = PassiveSolution::new(car, &road, &search)
-            .mean_square(&BODY_DISPLACEMENT_OUT)
-            .unwrap()
-            .unwrap();
+        let got =
+            passive(car, &road, &search).mean_square(&BODY_DISPLACEMENT_OUT).unwrap().unwrap();
         let f = |w: f64| car.h1(w).norm_sqr() * road.one_sided_psd(w, 0.0);
         // Below 1e-5 rad/s |H1| = 1 and S_z = 1/a²: the tail is 1e-5 / a².
         let want = simpson_ln(&f, 1e-5, 1e5, 200_000) + 1e-5 / 9.0;
@@ -860,9 +881,34 @@ mod tests {
     fn a_road_fed_output_has_no_finite_value_on_a_white_road() {
         let (road, search) = (WhiteRoad::new(0.01).unwrap(), PeakSearch::default());
         let tyre = QuadraticOutput::new("x_u - z", [0.0, 1.0, 0.0, 0.0, 0.0, -1.0]);
-        let sol = PassiveSolution::new(QuarterCar::new(1e4, 1e3).unwrap(), &road, &search);
+        let sol = passive(QuarterCar::new(1e4, 1e3).unwrap(), &road, &search);
         assert_eq!(sol.mean_square(&tyre).unwrap(), None);
         assert_eq!(sol.band_integral_sq(Response::H2MinusOne).unwrap(), None);
+    }
+
+    /// `simulate`'s exact values: every objective of the passive car, the LQR car's where
+    /// its cost is finite (a physical road, not the white one), no other law's.
+    #[test]
+    fn exact_values_of_each_law() {
+        let search = PeakSearch::default();
+        let c = QuarterCar::new(2e4, 1500.0).unwrap();
+        let iso = Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap();
+        let white = WhiteRoad::new(0.01).unwrap();
+        let lqr = active_lqr(&c, &iso).unwrap();
+        let on = Exact::new(Control::ActiveLqr, c, &iso, Family::Physical, &search).unwrap();
+        assert!(on.covers(&ACC_RMS));
+        assert_eq!(on.value(&ACC_RMS), Some(lqr.acc_rms));
+        assert_eq!(on.value(&ACC_W_RMS), lqr.value(&ACC_W_RMS));
+        let off = Exact::new(Control::ActiveLqr, c, &white, Family::Study, &search).unwrap();
+        assert!(!off.covers(&MS_ACC) && off.value(&MS_ACC).is_none());
+        let passive = Exact::new(Control::Passive, c, &white, Family::Study, &search).unwrap();
+        let sol = PassiveSolution::new(c, &white, Family::Study, &search);
+        for o in STUDY {
+            assert!(passive.covers(o));
+            assert_eq!(passive.value(o), sol.value(o).ok(), "{}", o.name);
+        }
+        let sky = Exact::new(Control::Skyhook, c, &iso, Family::Physical, &search).unwrap();
+        assert!(PHYSICAL.iter().all(|o| !sky.covers(o) && sky.value(o).is_none()));
     }
 
     /// The scheme's expectation through the white road's discrete filter equals the
@@ -872,7 +918,8 @@ mod tests {
         let car = QuarterCar::new(1e5, 100.0).unwrap();
         let (dt, n0, n) = (1e-3, 300u64, 2000u64);
         let road = WhiteRoad::new(0.01).unwrap();
-        let got = scheme_expectation(&car, Scheme::Rk4, dt, &road, n0, n).unwrap();
+        let got =
+            scheme_expectation(&car, Scheme::Rk4, dt, &road, OutputSet::Study, n0, n).unwrap();
         let (phi, gamma) = Scheme::Rk4.step_matrices(&car, dt);
         let q = Mat::from_fn(4, 4, |i, j| gamma[i] * gamma[j]);
         let m = stationary::window_mean_covariance(&phi, &q, n0, n).unwrap();
@@ -1171,7 +1218,7 @@ fn active_with(
     road: &dyn RoadModel,
     gains: Option<Vec<f64>>,
 ) -> Result<ActiveSolution, SimError> {
-    if Family::of(road) != Family::Physical {
+    if !lqr_cost_finite(road) {
         return Err(invalid(
             "road",
             road.name(),
@@ -1205,4 +1252,61 @@ fn active_with(
         gains: k,
         iterations,
     })
+}
+
+/// Whether the LQR car's cost is finite on `road`: its height does not feed the road's
+/// white noise straight through (`D = 0`; on the white displacement road the tyre
+/// deflection's mean square is infinite).
+fn lqr_cost_finite(road: &dyn RoadModel) -> bool {
+    road.continuous().d.iter().all(|&d| d == 0.0)
+}
+
+/// What is known exactly at one point for one law: every passive objective (Lyapunov, on
+/// any road), and where the LQR cost is finite (a physical road) the `active-lqr` car's
+/// time-domain objectives (its closed loop is linear too). Other laws have none.
+#[derive(Debug)]
+pub struct Exact<'a> {
+    passive: Option<PassiveSolution<'a>>,
+    active: Option<ActiveSolution>,
+}
+
+impl<'a> Exact<'a> {
+    /// `control`'s exact values for `car` on `road`, whose objectives are `family`'s (its
+    /// cell estimator's), peaks found by `search`.
+    ///
+    /// # Errors
+    /// The LQR design's Lyapunov solve failing.
+    pub fn new(
+        control: Control,
+        car: QuarterCar,
+        road: &'a dyn RoadModel,
+        family: Family,
+        search: &'a PeakSearch,
+    ) -> Result<Self, SimError> {
+        let passive =
+            (control == Control::Passive).then(|| PassiveSolution::new(car, road, family, search));
+        let active = (control == Control::ActiveLqr && lqr_cost_finite(road))
+            .then(|| active_lqr(&car, road))
+            .transpose()?;
+        Ok(Self { passive, active })
+    }
+
+    /// Whether the law has an exact value of `o` here (the passive car has every
+    /// objective's, though [`Self::value`] may still leave one out).
+    pub fn covers(&self, o: &Objective) -> bool {
+        self.passive.is_some() || self.active_value(o).is_some()
+    }
+
+    /// The exact value of `o`, if known. A passive value outside the range where it is
+    /// accurate is left out, not fatal: the simulation does not depend on it.
+    pub fn value(&self, o: &Objective) -> Option<f64> {
+        match &self.passive {
+            Some(s) => s.value(o).ok(),
+            None => self.active_value(o),
+        }
+    }
+
+    fn active_value(&self, o: &Objective) -> Option<f64> {
+        self.active.as_ref()?.value(o)
+    }
 }

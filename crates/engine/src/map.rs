@@ -13,9 +13,8 @@ use rayon::prelude::*;
 use crate::cells::{CellEstimate, Timing, batch_lanes};
 use crate::error::{SimError, invalid};
 use crate::estimator::{CellEstimator, CellJob};
-use crate::exact::PassiveSolution;
 use crate::exact::Transient;
-use crate::objectives::{ObjectiveSet, PerObjective, for_road};
+use crate::objectives::{ObjectiveSet, PerObjective};
 use crate::parallel::Parallelism;
 use crate::plan::Planner;
 use crate::precision;
@@ -79,7 +78,7 @@ impl MapResult {
 
     /// The objectives of the map, in column order (those of its road's family).
     pub fn objectives(&self) -> ObjectiveSet {
-        for_road(&*self.spec.road)
+        Planner::new(&*self.spec.road).estimator().objectives()
     }
 
     /// The passive maps a law's map is compared with: the mapped passive one and the
@@ -325,7 +324,7 @@ impl MapPlan {
                     all.push(g);
                 }
             }
-            exact.push(PassiveSolution::new(c, &*spec.road, &search).values()?);
+            exact.push(estimator.passive(c, &*spec.road, &search).values()?);
         }
         // Semi-active maps whose duration no passive map shares need a passive companion on
         // the same roads for the control variate.
@@ -356,7 +355,18 @@ impl MapPlan {
             // A precision-targeted law's classes each burn in for their cells' settling.
             let transient = match spec.precision {
                 Some(_) => None,
-                None => check_transient(spec.vehicle, &cells, &params, burn_steps, steps, &field)?,
+                None => {
+                    let outputs = estimator.outputs();
+                    check_transient(
+                        spec.vehicle,
+                        &cells,
+                        &params,
+                        outputs,
+                        burn_steps,
+                        steps,
+                        &field,
+                    )?
+                }
             };
             prepared.push((burn_in, transient));
         }
@@ -587,6 +597,7 @@ impl MapPlan {
                     .expect("a passive map of every semi-active duration");
                 let (burn_steps, steps) = m.steps;
                 let refs = variance::passive_references(
+                    self.estimator,
                     self.spec.vehicle,
                     &self.cells,
                     self.spec.scheme,

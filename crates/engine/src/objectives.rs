@@ -5,8 +5,8 @@
 //! [`Estimand`] — what it measures, from which both how it is read from a cell's
 //! accumulators and how its exact passive value is computed follow. Two sets list them in
 //! column order: [`STUDY`] (the study's, on its white displacement road) and [`PHYSICAL`]
-//! (the physical ride study's, on a physical road such as ISO 8608); [`for_road`] picks a
-//! road's set, and map.csv columns, npy names, the summary tables, figures, the control
+//! (the physical ride study's, on a physical road such as ISO 8608); a road's cell
+//! estimator (`crate::plan::Planner`) gives its set, and map.csv columns, npy names, the summary tables, figures, the control
 //! variate and the convergence series all iterate it. A new objective is one more constant
 //! here and one entry in its set (and, for a new time-domain quadratic, one
 //! [`QuadraticOutput`] in the kernel's `ridemap_integrators::OUTPUTS` and its output set).
@@ -24,7 +24,6 @@ use ridemap_integrators::outputs::{
     BODY_ACCELERATION, BODY_DISPLACEMENT, OutputSet, QuadraticOutput, TRAVEL, TYRE_DEFLECTION,
 };
 use ridemap_model::{ModelError, Peak, PeakSearch, QuarterCar};
-use ridemap_roads::RoadModel;
 
 use crate::stats::{ObjectiveEstimate, mean_se};
 
@@ -142,7 +141,9 @@ impl Scale {
     }
 }
 
-/// The roads an objective belongs to.
+/// The roads an objective belongs to: the registry's tag of the objectives (and kernel
+/// outputs) that one cell estimator gives. Which family a road is, only the planner
+/// (`crate::plan::Planner`) asks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Family {
     /// The study's white displacement road: per unit road PSD.
@@ -152,11 +153,6 @@ pub enum Family {
 }
 
 impl Family {
-    /// The family of `road`'s objectives.
-    pub fn of(road: &dyn RoadModel) -> Self {
-        if road.physical() { Family::Physical } else { Family::Study }
-    }
-
     /// Its objectives, in column order.
     pub fn objectives(self) -> ObjectiveSet {
         match self {
@@ -365,20 +361,15 @@ pub const OBJECTIVES: [&Objective; 12] = [
     &SAG,
 ];
 
-/// The objectives of maps on `road`.
-pub fn for_road(road: &dyn RoadModel) -> ObjectiveSet {
-    Family::of(road).objectives()
-}
-
-/// The minimised objective called `name` among `road`'s (what `optimize` may minimise).
+/// The minimised objective called `name` in `set`, a road's objectives (what `optimize`
+/// may minimise).
 ///
 /// # Errors
 /// [`crate::SimError::InvalidSetting`] naming `objective` and listing the road's choices.
 pub fn minimised_named(
     name: &str,
-    road: &dyn RoadModel,
+    set: ObjectiveSet,
 ) -> Result<&'static Objective, crate::SimError> {
-    let set = for_road(road);
     set.iter().copied().find(|o| o.name == name && o.minimised).ok_or_else(|| {
         let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
         crate::invalid(

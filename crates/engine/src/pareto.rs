@@ -36,7 +36,6 @@ use ridemap_model::PeakSearch;
 use ridemap_optimize::{BatchProblem, NelderMead};
 
 use crate::error::SimError;
-use crate::exact::PassiveSolution;
 use crate::map::MapResult;
 use crate::objectives::{LIFT_OFF, Objective, PerObjective, SAG, TRAVEL_RMS};
 use crate::optima::TRAVEL_SIGMAS;
@@ -205,7 +204,8 @@ impl Probe<'_> {
     /// value / limit − 1 …)`, ≤ 0 where the point meets the level and the constraints.
     fn margin(&self, (ks, cs): (f64, f64), eps: f64) -> Result<f64, SimError> {
         let car = self.spec.vehicle.at(ks, cs).build()?;
-        let sol = PassiveSolution::new(car, &*self.spec.road, &self.search);
+        let sol =
+            Planner::new(&*self.spec.road).estimator().passive(car, &*self.spec.road, &self.search);
         let mut m = sol.value(self.r)? / eps - 1.0;
         let k = &self.spec.constraints;
         if let Some(l) = k.max_sag {
@@ -224,7 +224,8 @@ impl Probe<'_> {
     /// Both objectives and the constraints at a point.
     fn sample(&self, (ks, cs): (f64, f64)) -> Result<Sample, SimError> {
         let car = self.spec.vehicle.at(ks, cs).build()?;
-        let sol = PassiveSolution::new(car, &*self.spec.road, &self.search);
+        let sol =
+            Planner::new(&*self.spec.road).estimator().passive(car, &*self.spec.road, &self.search);
         let read = self
             .spec
             .constraints
@@ -639,7 +640,10 @@ pub fn exact_front_from(
                     true => result.exact[i].clone(),
                     false => {
                         let car = spec.vehicle.at(s.ks, s.cs).build()?;
-                        PassiveSolution::new(car, &*spec.road, &probe.search).values()?
+                        Planner::new(&*spec.road)
+                            .estimator()
+                            .passive(car, &*spec.road, &probe.search)
+                            .values()?
                     }
                 };
                 Ok(exact_point((s.ks, s.cs), &e, c, r, physical))

@@ -33,7 +33,7 @@ use crate::estimator::{
     CellEstimate, CellEstimator, CellJob, PointEstimate, SIMULATE_LANES, SimInfo, Timing,
 };
 use crate::objectives::{
-    ACC_W_RMS, Estimand, Objective, ObjectiveSet, PHYSICAL, PerObjective, Scale, TYRE_LOAD_RMS,
+    ACC_W_RMS, Estimand, Family, Objective, PHYSICAL, PerObjective, Scale, TYRE_LOAD_RMS,
     lift_off_estimate, rms_estimate, sag,
 };
 use crate::prepare::{Prepared, check_transient};
@@ -137,12 +137,23 @@ fn check_min_duration(duration: f64, field: &str) -> Result<(), SimError> {
 }
 
 impl CellEstimator for PhysicalEstimator {
-    fn objectives(&self) -> ObjectiveSet {
-        &PHYSICAL
+    fn family(&self) -> Family {
+        Family::Physical
     }
 
-    fn outputs(&self) -> OutputSet {
-        OutputSet::Physical
+    fn check_applies(&self, _: &[(&str, String)], _: &str, _: &str) -> Result<(), SimError> {
+        // Its roads read every road setting, its objectives every constraint.
+        Ok(())
+    }
+
+    fn heading(&self, road: &dyn RoadModel, exact: bool) -> String {
+        let values = if exact {
+            "Exact (state space of the car, the road filter and the Wk filter + Lyapunov); RMS \
+             values in SI units."
+        } else {
+            "RMS values in SI units, ± one standard error over runs."
+        };
+        format!("Road: {}.\n{values}\n\n", road.describe())
     }
 
     fn spectral(&self) -> bool {
@@ -252,7 +263,15 @@ impl CellEstimator for PhysicalEstimator {
         check_min_duration(params.duration, "duration")?;
         let job = PhysicalJob::new(vehicle, params, prepared.burn_in)?;
         let (burn_steps, steps) = job.steps();
-        let transient = check_transient(vehicle, points, params, burn_steps, steps, "duration")?;
+        let transient = check_transient(
+            vehicle,
+            points,
+            params,
+            self.outputs(),
+            burn_steps,
+            steps,
+            "duration",
+        )?;
         let batches: Vec<&[(f64, f64)]> = points.chunks(SIMULATE_LANES).collect();
         let tasks: Vec<(usize, usize)> =
             (0..batches.len()).flat_map(|b| (0..params.runs).map(move |r| (b, r))).collect();

@@ -51,7 +51,6 @@ use ridemap_model::{PeakSearch, QuarterCar};
 use ridemap_spectral::Transfer;
 
 use crate::error::SimError;
-use crate::exact::PassiveSolution;
 use crate::objectives::{Objective, PerObjective, Response, ResponseEstimate, STUDY};
 use crate::plan::Planner;
 use crate::spec::{LawRun, MapSpec, Precision};
@@ -376,7 +375,7 @@ impl<'s> ResolutionBias<'s> {
     /// When an exact value cannot be computed.
     pub fn new(spec: &'s MapSpec, car: &QuarterCar) -> Result<Self, SimError> {
         let search = PeakSearch::default();
-        let solution = PassiveSolution::new(*car, &*spec.road, &search);
+        let solution = Planner::new(&*spec.road).estimator().passive(*car, &*spec.road, &search);
         let exact = STUDY
             .iter()
             .copied()

@@ -3,7 +3,7 @@
 //! here: the batches take them), the burn-in rule, and the start-up transient's check.
 
 use ridemap_control::{Bounds, Control};
-use ridemap_integrators::{Scheme, stability};
+use ridemap_integrators::{OutputSet, Scheme, stability};
 use ridemap_model::QuarterCar;
 use ridemap_roads::RoadModel;
 
@@ -18,8 +18,9 @@ pub const WARN_BIAS: f64 = 0.01;
 /// rest, not the car (below it the run goes on, and the bias is reported).
 pub const MAX_BIAS: f64 = 0.9;
 
-/// The worst start-up transient of runs of `steps` after `burn_steps` (see
-/// [`crate::exact::worst_transient`]): `Some` above [`WARN_BIAS`].
+/// The worst start-up transient of runs of `steps` after `burn_steps` over the kernel
+/// outputs in `outputs` (see [`crate::exact::worst_transient`]): `Some` above
+/// [`WARN_BIAS`].
 ///
 /// # Errors
 /// [`SimError::InvalidSetting`] naming `field` (the run length) above [`MAX_BIAS`], with
@@ -29,6 +30,7 @@ pub fn check_transient(
     vehicle: Vehicle,
     points: &[(f64, f64)],
     params: &SimParams,
+    outputs: OutputSet,
     burn_steps: u64,
     steps: u64,
     field: &str,
@@ -39,6 +41,7 @@ pub fn check_transient(
         params.scheme,
         params.dt,
         &*params.road,
+        outputs,
         burn_steps,
         steps,
     )?;

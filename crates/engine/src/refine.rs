@@ -2,7 +2,7 @@
 //! `(ln k_s, ln c_s)` inside a map's grid box, started from the map's best cell.
 //!
 //! - **Exact** (`exact`, the passive car): the objective is the exact value
-//!   ([`PassiveSolution`]); the start map is the exact map of the grid. Nelder–Mead's
+//!   ([`crate::exact::PassiveSolution`]); the start map is the exact map of the grid. Nelder–Mead's
 //!   point is then polished by nested golden sections (inner over ln c_s, outer over
 //!   ln k_s), which converge on a minimax's ridge (the roadhold optimum, where two peaks
 //!   tie) where the simplex stalls about 1e-6 above the optimum.
@@ -24,9 +24,8 @@ use ridemap_model::PeakSearch;
 use ridemap_optimize::{BatchProblem, NelderMead, Termination};
 
 use crate::error::{SimError, invalid};
-use crate::exact::PassiveSolution;
 use crate::map::MapResult;
-use crate::objectives::{Objective, PerObjective, for_road};
+use crate::objectives::{Objective, PerObjective};
 use crate::optima::{exact_optima, optima};
 
 use crate::plan::Planner;
@@ -205,7 +204,11 @@ impl Evaluator<'_> {
                         // Only the objective and what the constraints read: the solution
                         // computes each on demand.
                         let car = map.vehicle.at(ks, cs).build()?;
-                        let sol = PassiveSolution::new(car, &*map.road, &self.search);
+                        let sol = Planner::new(&*map.road).estimator().passive(
+                            car,
+                            &*map.road,
+                            &self.search,
+                        );
                         let read = c
                             .reads()
                             .into_iter()
@@ -318,9 +321,9 @@ fn prepare_search(spec: &RefineSpec) -> Result<(Evaluator<'_>, usize), SimError>
     let (map, o) = (&spec.map, spec.objective);
     map.validate()?;
     map.constraints.validate()?;
-    if !o.minimised || !for_road(&*map.road).iter().any(|x| x.name == o.name) {
-        let names: Vec<&str> =
-            for_road(&*map.road).iter().filter(|o| o.minimised).map(|o| o.name).collect();
+    let set = Planner::new(&*map.road).estimator().objectives();
+    if !o.minimised || !set.iter().any(|x| x.name == o.name) {
+        let names: Vec<&str> = set.iter().filter(|o| o.minimised).map(|o| o.name).collect();
         return Err(invalid("objective", o.name, format!("must be one of {}", names.join(", "))));
     }
     if spec.exact && spec.law.law != Control::Passive {
@@ -591,5 +594,5 @@ pub(crate) fn estimates_at(
 /// Invalid parameters, or a Lyapunov equation that cannot be solved.
 pub fn exact_at(map: &MapSpec, ks: f64, cs: f64) -> Result<PerObjective<f64>, SimError> {
     let car = map.vehicle.at(ks, cs).build()?;
-    PassiveSolution::new(car, &*map.road, &PeakSearch::default()).values()
+    Planner::new(&*map.road).estimator().passive(car, &*map.road, &PeakSearch::default()).values()
 }

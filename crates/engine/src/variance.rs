@@ -21,10 +21,9 @@ use ridemap_roads::RoadModel;
 
 use crate::cells::CellEstimate;
 use crate::error::SimError;
+use crate::estimator::CellEstimator;
 use crate::exact::scheme_expectation;
-use crate::objectives::{
-    Estimand, LIFT_OFF, PerObjective, TYRE_LOAD_RMS, for_road, lift_off_estimate,
-};
+use crate::objectives::{Estimand, LIFT_OFF, PerObjective, TYRE_LOAD_RMS, lift_off_estimate};
 use crate::spec::Vehicle;
 use crate::stats::mean_se;
 
@@ -34,12 +33,13 @@ use crate::stats::mean_se;
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassiveReference(pub PerObjective<Option<f64>>);
 
-/// The references of every cell: `burn_steps` and `steps` as the map's estimators used
-/// them.
+/// The references of every cell for `estimator`'s objectives: `burn_steps` and `steps` as
+/// the map's estimators used them.
 ///
 /// # Errors
 /// When a scheme's Lyapunov equation cannot be solved.
 pub fn passive_references(
+    estimator: &dyn CellEstimator,
     vehicle: Vehicle,
     cells: &[(f64, f64)],
     scheme: Scheme,
@@ -52,8 +52,9 @@ pub fn passive_references(
         .par_iter()
         .map(|&(ks, cs)| {
             let c = vehicle.at(ks, cs).build()?;
-            let sums = scheme_expectation(&c, scheme, dt, road, burn_steps, steps)?;
-            Ok(PassiveReference(PerObjective::from_fn(for_road(road), |o| {
+            let outputs = estimator.outputs();
+            let sums = scheme_expectation(&c, scheme, dt, road, outputs, burn_steps, steps)?;
+            Ok(PassiveReference(PerObjective::from_fn(estimator.objectives(), |o| {
                 let q = o.output().filter(|_| o.control_variate())?;
                 let ms = sums[q.index().expect("accumulated")]?;
                 match o.estimand {

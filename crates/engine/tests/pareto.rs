@@ -157,8 +157,8 @@ fn simulated_fronts_refine_the_map_fronts() {
 // from the engine (`PassiveSolution`, through `exact_at`).
 
 use ridemap_engine::MapResult;
-use ridemap_engine::exact::PassiveSolution;
 use ridemap_engine::model::PeakSearch;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::spec::Vehicle;
 
 /// How far (relative, in both objectives at once) a listed point may be beaten.
@@ -205,7 +205,11 @@ fn dense_scan(spec: &MapSpec, n: usize) -> Vec<(f64, f64, f64, f64)> {
                             let (ks, cs) = (at(k0, k1, i), at(c0, c1, j));
                             let car = spec.vehicle.at(ks, cs).build().unwrap();
                             let search = PeakSearch::default();
-                            let sol = PassiveSolution::new(car, &*spec.road, &search);
+                            let sol = Planner::new(&*spec.road).estimator().passive(
+                                car,
+                                &*spec.road,
+                                &search,
+                            );
                             let value = |o: &Objective| sol.value(o).unwrap();
                             if spec.constraints.admits(value) {
                                 v.push((ks, cs, value(c), value(r)));

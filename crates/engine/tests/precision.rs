@@ -7,6 +7,7 @@ use ridemap_engine::exact::scheme_expectation;
 use ridemap_engine::model::Complex64;
 use ridemap_engine::objectives::{MS_ACC, MS_DISP, Objective, RMS_H1, ROADHOLD};
 use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::precision::plan;
 use ridemap_engine::{LawRun, MapSpec, Parallelism, Precision, Targets, evaluate};
 
@@ -89,6 +90,7 @@ fn coverage(
     let law = base.laws[0];
     let p = base.precision.unwrap();
     let pl = plan(base, law, &base.grid.cells(), &p).unwrap();
+    let kernel = Planner::new(&*base.road).estimator().outputs();
     let (mut inside, mut total) = (0, 0);
     for seed in 1..=8 {
         let spec = MapSpec { seed, ..base.clone() };
@@ -97,7 +99,8 @@ fn coverage(
             let (burn, run) = steps(pl.burn_in_of(i), pl.duration(i));
             let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
             let want =
-                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, burn, run).unwrap();
+                scheme_expectation(&car, spec.scheme, spec.dt, &*spec.road, kernel, burn, run)
+                    .unwrap();
             for &(o, slot, scale) in outputs {
                 let ms = want[slot].unwrap();
                 let exact = scale.map_or(ms, |f| f(&car) * ms.sqrt());
@@ -276,13 +279,12 @@ fn semi_active_white_road_intervals_cover_long_run_references() {
 /// The passive white-road maps of `grid` at `target` (RK4, the study's 600 s) over
 /// `seeds`: the number of their reported half-widths ([`Plan::half_width`], map.csv's
 /// `_hw`) of `rms_h1` and `roadhold` that hold the continuous exact value
-/// ([`PassiveSolution`]), and the number of intervals.
+/// ([`ridemap_engine::exact::PassiveSolution`]), and the number of intervals.
 fn exact_coverage(
     grid: Grid,
     precision: Precision,
     seeds: std::ops::RangeInclusive<u64>,
 ) -> (usize, usize) {
-    use ridemap_engine::exact::PassiveSolution;
     use ridemap_engine::integrators::Scheme;
     use ridemap_engine::model::PeakSearch;
     let base = MapSpec {
@@ -302,7 +304,7 @@ fn exact_coverage(
         let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
         for (i, cell) in result.maps[0].cells.iter().enumerate() {
             let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
-            let exact = PassiveSolution::new(car, &*spec.road, &search);
+            let exact = Planner::new(&*spec.road).estimator().passive(car, &*spec.road, &search);
             for o in [&RMS_H1, &ROADHOLD] {
                 let (e, want) = (cell.get(o), exact.value(o).unwrap());
                 let hw = pl.half_width(&p, i, o, &e.per_run);
@@ -495,7 +497,6 @@ fn plan_keeps_the_bias_under_a_fifth_of_the_target() {
 /// 2 % to 20 %: the old rule's failure).
 #[test]
 fn computed_bias_is_the_estimators() {
-    use ridemap_engine::exact::PassiveSolution;
     use ridemap_engine::integrators::Scheme;
     use ridemap_engine::model::PeakSearch;
     use ridemap_engine::precision::ResolutionBias;
@@ -517,7 +518,7 @@ fn computed_bias_is_the_estimators() {
         let result = evaluate(&spec, |_| {}, &|_| {}).unwrap();
         for cell in &result.maps[0].cells {
             let car = spec.vehicle.at(cell.ks, cell.cs).build().unwrap();
-            let exact = PassiveSolution::new(car, &*spec.road, &search);
+            let exact = Planner::new(&*spec.road).estimator().passive(car, &*spec.road, &search);
             let bias = ResolutionBias::new(&spec, &car).unwrap().biases(duration).unwrap();
             for (o, b) in bias {
                 let (e, want) = (cell.get(o), exact.value(o).unwrap());

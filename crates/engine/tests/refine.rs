@@ -9,6 +9,7 @@ use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::{ACC_W_RMS, Objective, RMS_H1, ROADHOLD};
 use ridemap_engine::optima::Constraints;
 use ridemap_engine::optimize::{Grid, LogAxis, Termination};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::refine::{RefineSpec, exact_at, refine};
 use ridemap_engine::roads::Iso8608Road;
 use ridemap_engine::{LawRun, MapSpec, Parallelism, evaluate};
@@ -30,7 +31,11 @@ fn feasible_value(map: &MapSpec, sol: &PassiveSolution<'_>, o: &Objective) -> f6
 
 /// One car's exact solution on the map's road (as [`exact_at`] solves it).
 fn solution<'a>(map: &'a MapSpec, search: &'a PeakSearch, ks: f64, cs: f64) -> PassiveSolution<'a> {
-    PassiveSolution::new(map.vehicle.at(ks, cs).build().unwrap(), &*map.road, search)
+    Planner::new(&*map.road).estimator().passive(
+        map.vehicle.at(ks, cs).build().unwrap(),
+        &*map.road,
+        search,
+    )
 }
 
 /// For each of `objectives`, its smallest feasible exact value by a zooming scan in

@@ -5,6 +5,7 @@ use ridemap_engine::control::Control;
 use ridemap_engine::exact::scheme_expectation;
 use ridemap_engine::integrators::{IntegratorError, Scheme};
 use ridemap_engine::objectives::{MS_ACC, MS_DISP, Objective};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, simulate};
 
 fn pts() -> Vec<(f64, f64)> {
@@ -43,6 +44,7 @@ fn passive_estimates_match_the_exact_expectation() {
                 scheme,
                 params.dt,
                 &*params.road,
+                Planner::new(&*params.road).estimator().outputs(),
                 info.burn_steps,
                 info.steps,
             )

@@ -44,6 +44,7 @@ use ridemap_engine::integrators::{LANES, LaneBatch, Mode, Plant, Scheme};
 use ridemap_engine::objectives::{
     Estimand, OBJECTIVES, Objective, PEAK_HZ, RMS_H1, ROADHOLD, Response, ResponseEstimate,
 };
+use ridemap_engine::plan::Planner;
 use ridemap_engine::roads::{RoadModel, SampleStream};
 use ridemap_engine::spec::{SpectralPlan, study_road};
 use ridemap_engine::spectral::{Decimator, PaperEstimate, Smoothed, Welch, real_pair_dft};
@@ -361,11 +362,12 @@ pub fn run(protocol: &Protocol, progress: &(dyn Fn(usize, usize) + Sync)) -> Res
         .flatten()
         .collect();
     let mut exact = vec![0.0; series().len() * steps.len() * 9];
+    let outputs = Planner::new(&*road).estimator().outputs();
     for (p, &(ks, cs)) in pts.iter().enumerate() {
         let qc = car.at(ks, cs).build()?;
         let r = SchemeReference::new(&qc, Scheme::Euler, DT, plan.max_hz())?;
         for (di, &n) in steps.iter().enumerate() {
-            let sums = scheme_expectation(&qc, Scheme::Euler, DT, &*road, burn_steps, n)?;
+            let sums = scheme_expectation(&qc, Scheme::Euler, DT, &*road, outputs, burn_steps, n)?;
             for (s, (_, metric)) in series().iter().enumerate() {
                 exact[(s * steps.len() + di) * 9 + p] =
                     r.value(metric.objective, &sums).context("an exact answer for every series")?;

@@ -9,6 +9,7 @@ use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::ModelError;
 use ridemap_engine::optima::Constraints;
 use ridemap_engine::optimize::{Grid, LogAxis};
+use ridemap_engine::plan::Planner;
 use ridemap_engine::roads::{RoadError, RoadModel, RoadSettings, by_name};
 use ridemap_engine::spec::STUDY_DURATION;
 use ridemap_engine::{
@@ -416,13 +417,10 @@ impl MapConfig {
             return Err(invalid("dt", self.dt, "must be in (0, 0.1] s"));
         }
         let road = self.road_at(0)?;
-        if road.physical() {
-            // The weighted acceleration's records (dt ≤ 2.5e-3 s).
-            ridemap_engine::physical::record_factor(self.dt)?;
-        } else {
-            // A map's records must hold the spectral band at this step (dt ≤ 0.02 s).
-            SpectralSpec::default().plan(self.dt)?;
-        }
+        let estimator = Planner::new(&*road).estimator();
+        // The records' step: the spectral band's (dt ≤ 0.02 s) on the white road, the
+        // weighted acceleration's (dt ≤ 2.5e-3 s) on a physical one.
+        estimator.check_dt(self.dt, &SpectralSpec::default())?;
         if self.integrator.parse::<Scheme>().is_err() {
             return Err(invalid("integrator", &self.integrator, "must be `euler` or `rk4`"));
         }
@@ -466,37 +464,29 @@ impl MapConfig {
         }
         let constraints = self.constraints();
         constraints.validate()?;
-        if !road.physical() {
-            let speed = self.road.speed.as_ref().map(|s| match &s.list()[..] {
-                [SpeedText::Text(t)] => t.clone(),
-                [SpeedText::Mps(v)] => v.to_string(),
-                list => format!("{} speeds", list.len()),
-            });
-            let number = |v: Option<f64>| v.map(|v| v.to_string());
-            let set: Vec<(&str, String)> = [
-                ("speed", speed),
-                ("cutoff", number(self.road.cutoff)),
-                ("gd0", number(self.road.gd0)),
-                ("waviness", number(self.road.waviness)),
-                ("max_sag", number(self.max_sag)),
-                ("max_travel", number(self.max_travel)),
-                ("max_lift_off", number(self.max_lift_off)),
-            ]
-            .into_iter()
-            .filter_map(|(k, v)| v.map(|v| (k, v)))
-            .collect();
-            if let Some((field, value)) = set.first() {
-                return Err(invalid(
-                    *field,
-                    value,
-                    format!(
-                        "applies to a physical road only (road = {}): choose one such as \
-                         --road iso8608:C (the white road's objectives are per unit road PSD)",
-                        self.road.model
-                    ),
-                ));
-            }
-        }
+        let speed = self.road.speed.as_ref().map(|s| match &s.list()[..] {
+            [SpeedText::Text(t)] => t.clone(),
+            [SpeedText::Mps(v)] => v.to_string(),
+            list => format!("{} speeds", list.len()),
+        });
+        let number = |v: Option<f64>| v.map(|v| v.to_string());
+        let set: Vec<(&str, String)> = [
+            ("speed", speed),
+            ("cutoff", number(self.road.cutoff)),
+            ("gd0", number(self.road.gd0)),
+            ("waviness", number(self.road.waviness)),
+            ("max_sag", number(self.max_sag)),
+            ("max_travel", number(self.max_travel)),
+            ("max_lift_off", number(self.max_lift_off)),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect();
+        estimator.check_applies(
+            &set,
+            &self.road.model,
+            " (the white road's objectives are per unit road PSD)",
+        )?;
         // Last, as the field is: with several bad settings, the first in the file's order
         // is named.
         let dpi = DPI_RANGE;
