@@ -14,9 +14,9 @@ use pyo3::prelude::*;
 use ridemap_app::map::MapConfig;
 use ridemap_app::memory::Memory;
 use ridemap_engine::control::{Bounds, Control};
-use ridemap_engine::plan::Planner;
 use ridemap_engine::integrators::Scheme;
 use ridemap_engine::model::PeakSearch;
+use ridemap_engine::plan::Planner;
 use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate};
 use serde_json::{Value, json};
 
