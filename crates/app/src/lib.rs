@@ -4,8 +4,10 @@
 //! ([`run`]: install, plan, run, assemble, write — for a map, a speed sweep, a resumed run,
 //! a shard and a merge), work units on disk ([`units`]), output directories ([`target`]),
 //! the memory guard ([`memory`]), the continuous optimum ([`optimum`]), exact values
-//! ([`exact`]), the products and their writers (CSV, NPY, NetCDF, Markdown, JSON, HTML and,
-//! with the `figures` feature, PNG/SVG figures), number formatting ([`format`]) and readable
+//! ([`exact`]), a map's computed product ([`map::MapProduct`]: the optima, refinements and
+//! fronts, computed once) and its writers, pure functions of it behind one trait in one list
+//! ([`map::WRITERS`]: CSV, NPY, NetCDF, summary, figures with the `figures` feature, report,
+//! manifest; `formats` chooses among them), number formatting ([`format`]) and readable
 //! messages ([`say`]).
 //!
 //! *Invariant: the app never prints and knows no terminal or argument crate* (no clap, no

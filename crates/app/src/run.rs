@@ -15,7 +15,7 @@ use ridemap_engine::{Parallelism, SimError, invalid};
 use serde_json::json;
 
 use crate::format::sig;
-use crate::map::{self, MapConfig, Provenance};
+use crate::map::{self, MapConfig, MapProduct, Provenance};
 use crate::memory::Memory;
 use crate::say::transient_text;
 use crate::target::{self, Target};
@@ -188,8 +188,9 @@ pub fn run_map(
             )));
         }
     }
-    let files =
-        map::write(&result, cfg, &provenance, target, observer).map_err(|e| kept(e, &units_dir))?;
+    let files = MapProduct::new(&result, cfg, &provenance, observer)
+        .and_then(|product| map::write(&product, target))
+        .map_err(|e| kept(e, &units_dir))?;
     Ok(Written::Map { out, files, seconds: result.seconds })
 }
 
@@ -271,10 +272,18 @@ fn run_sweep(
         let sub = product.join(&dir);
         std::fs::create_dir_all(&sub)
             .map_err(|e| SimError::Io(format!("could not create {}: {e}", sub.display())))?;
-        for f in map::write_all(&result, &one, &provenance, &sub, observer)? {
-            files.push(format!("{dir}/{f}"));
-        }
-        maps.push(map::sweep::SpeedMap { mps: *mps, label: label.clone(), dir, result });
+        // The speed's product, written; its optima kept for the sweep's own tables.
+        let optima = {
+            let product = MapProduct::new(&result, &one, &provenance, observer)?;
+            for f in map::write_all(&product, &sub)? {
+                files.push(format!("{dir}/{f}"));
+            }
+            match product.analysis {
+                Some(a) => a.optima,
+                None => ridemap_engine::optima::optima(&result),
+            }
+        };
+        maps.push(map::sweep::SpeedMap { mps: *mps, label: label.clone(), dir, result, optima });
     }
     let provenance = Provenance::now(&specs[0]);
     files.extend(map::sweep::write_sweep(&maps, cfg, &provenance, &product)?);
@@ -283,8 +292,10 @@ fn run_sweep(
 }
 
 /// Puts the shards in `dirs` (`map --shard I/N`) together into `out` (replaced with
-/// `force`): checks that they are one split of one configuration, complete, then writes
-/// what one run of the map would, bit for bit.
+/// `force`): checks that they are one split of one configuration, complete, assembles the
+/// map and writes what one run of the map would, bit for bit: its product is computed once,
+/// here (the shards hold cells only). It writes the formats of the shards' configuration
+/// (`map --formats … --shard I/N`), or `formats` where given (`merge --formats`).
 ///
 /// # Errors
 /// An input error naming the shard (another configuration or version, one missing or
@@ -294,6 +305,7 @@ pub fn merge(
     dirs: &[PathBuf],
     out: &str,
     force: bool,
+    formats: Option<&[String]>,
     parallelism: Parallelism,
     observer: &dyn Observer,
 ) -> Result<Merged, SimError> {
@@ -328,6 +340,9 @@ pub fn merge(
         invalid("shard", first.dir.display(), format!("a readable configuration ({e})"))
     })?;
     cfg.out = out.to_string();
+    if let Some(f) = formats {
+        cfg.formats = Some(f.to_vec());
+    }
     let spec = cfg.to_spec(parallelism)?;
     let out = PathBuf::from(out);
     apart_from_shards(&out, &shards)?;
@@ -350,7 +365,8 @@ pub fn merge(
         plan.assemble(all, t0.elapsed().as_secs_f64()).map(|r| (r, provenance))
     })?;
     let (result, provenance) = result?;
-    let files = map::write(&result, &cfg, &provenance, target, observer)?;
+    let product = MapProduct::new(&result, &cfg, &provenance, observer)?;
+    let files = map::write(&product, target)?;
     Ok(Merged { out, shards: n, files })
 }
 

@@ -114,9 +114,15 @@ fn two_shards_merged_are_the_map_of_one_run() {
         shards.push(out);
     }
     let merged_out = dir.join("merged");
-    let merged =
-        merge(&shards, &merged_out.display().to_string(), false, Parallelism::Threads(2), &quiet)
-            .unwrap();
+    let merged = merge(
+        &shards,
+        &merged_out.display().to_string(),
+        false,
+        None,
+        Parallelism::Threads(2),
+        &quiet,
+    )
+    .unwrap();
     assert_eq!(merged.shards, 2);
     assert_eq!(merged.out, merged_out);
     for name in ["map.csv", "optimum.csv", "pareto.csv"] {

@@ -334,6 +334,8 @@ pub(crate) fn map_settings() -> String {
     \"study\"                   targeted: study (rms_h1, roadhold; on a physical road
                               acc_w_rms, tyre_load_rms) or all (every minimised)
   out = \"ridemap-out\"         output directory
+  formats = [\"csv\", \"netcdf\"] output formats: csv, npy, netcdf, summary, figures,
+                              report (default every one; manifest.json always)
   [road]                      the road, by default the study's white one:
   model = \"white\"             white, iso8608:A … iso8608:H, or iso8608 (with gd0)
   speed = \"80km/h\"            on an ISO 8608 road; 22.2m/s or a number of m/s; a list
@@ -440,6 +442,10 @@ pub(crate) struct MapArgs {
     /// 9 × 7 in, 900 × 700 pixels; 300 for print). The SVGs are the same at any.
     #[arg(long, value_parser = dpi)]
     pub(crate) dpi: Option<u32>,
+    /// Comma-separated output formats to write: csv, npy, netcdf, summary, figures, report
+    /// (default: every one; manifest.json is always written).
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) formats: Option<Vec<String>>,
     /// Replace an existing output directory: only an untouched ridemap output (what its
     /// files.json lists, unchanged, and nothing else); any other file in it is refused.
     #[arg(long)]
@@ -469,6 +475,10 @@ pub(crate) struct MergeArgs {
     /// files.json lists, unchanged, and nothing else).
     #[arg(long)]
     pub(crate) force: bool,
+    /// Comma-separated output formats to write (as `map --formats`); by default those the
+    /// shards were run with.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) formats: Option<Vec<String>>,
 }
 
 /// What `bench` times.

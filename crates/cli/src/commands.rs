@@ -70,6 +70,9 @@ pub(crate) fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
     if let Some(v) = args.dpi {
         cfg.dpi = v;
     }
+    if let Some(v) = &args.formats {
+        cfg.formats = Some(v.clone());
+    }
     if let Some(v) = &args.variance_reduction {
         cfg.variance_reduction = v.clone();
     }
@@ -171,7 +174,14 @@ pub(crate) fn run_map(
 
 /// `ridemap merge`: the app's merge of the shards, for stdout the files written.
 pub(crate) fn merge(args: &MergeArgs, parallelism: Parallelism) -> Result<String, SimError> {
-    let merged = run::merge(&args.shards, &args.out, args.force, parallelism, &Terminal::new())?;
+    let merged = run::merge(
+        &args.shards,
+        &args.out,
+        args.force,
+        args.formats.as_deref(),
+        parallelism,
+        &Terminal::new(),
+    )?;
     Ok(format!(
         "merged {} shards into {} files in {}\n",
         merged.shards,

@@ -110,6 +110,10 @@ pub struct MapConfig {
     /// pixels at 100 dpi, 2700 × 2100 at 300 (the SVGs are the same at any). By default,
     /// 100.
     pub dpi: u32,
+    /// The output formats to write, `formats = ["csv", "netcdf"]`: any of csv, npy,
+    /// netcdf, summary, figures, report (manifest.json is always written). By default,
+    /// every one.
+    pub formats: Option<Vec<String>>,
 }
 
 /// A precision as written: `"20%"`, `"0.2"` or a number.
@@ -281,6 +285,7 @@ impl Default for MapConfig {
             precision_objectives: "study".into(),
             out: "ridemap-out".into(),
             dpi: DEFAULT_DPI,
+            formats: None,
         }
     }
 }
@@ -504,7 +509,17 @@ impl MapConfig {
             let allowed = format!("must be in [{}, {}] dots per inch", dpi.start(), dpi.end());
             return Err(invalid("dpi", self.dpi, allowed));
         }
+        self.formats()?;
         Ok(())
+    }
+
+    /// The formats to write.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `formats`, a name that is not a format, and the
+    /// formats there are.
+    pub fn formats(&self) -> Result<crate::map::Formats, SimError> {
+        crate::map::Formats::named(self.formats.as_deref())
     }
 
     /// The speeds mapped, m/s, with their labels: the road's `speed` (a list for a sweep),

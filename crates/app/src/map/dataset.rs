@@ -84,17 +84,17 @@ pub fn dataset(result: &MapResult) -> Result<MapDataset, SimError> {
         variables.push(cube("feasible".into(), "1", what, over(&f)));
     }
     if let Some(p) = &result.spec.precision {
-        let runs = over(&|x| super::write::cell_runs(x) as f64);
+        let runs = over(&|x| super::product::cell_runs(x) as f64);
         variables.push(cube("runs".into(), "1", "runs (roads) the cell took".into(), runs));
         let mut lengths = Vec::new();
         for m in &result.maps {
-            lengths.extend(super::write::cell_durations(result, m)?);
+            lengths.extend(super::product::cell_durations(result, m)?);
         }
         variables.push(cube("duration".into(), "s", "length of each run, s".into(), lengths));
         let plans = result
             .maps
             .iter()
-            .map(|m| super::write::precision_plan(result, m))
+            .map(|m| super::product::precision_plan(result, m))
             .collect::<Result<Vec<_>, SimError>>()?;
         for o in set {
             let what = format!(

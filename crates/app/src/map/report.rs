@@ -1,5 +1,6 @@
-//! `report.html`: a map's results as one self-contained page (no network): summary.md's
-//! tables rendered, every PNG figure inline (base64 data URIs; with the `figures` feature),
+//! `report.html`: a map's results as one self-contained page (no network): the summary's
+//! tables rendered, every PNG figure inline (base64 data URIs; with the `figures` feature
+//! and format), the files written,
 //! an interactive heat map per law and drawn objective that reads out the cell under the
 //! pointer (k_s, c_s, value ± standard error, unit), and the manifest. The page's script marks the `<body>` with
 //! `data-heatmaps="N"` once it has drawn its N heat maps (for headless checks).
@@ -14,7 +15,8 @@ use base64::Engine as _;
 use ridemap_engine::{MapResult, SimError};
 use serde_json::json;
 
-use crate::map::write::io_err;
+use crate::map::product::MapProduct;
+use crate::map::write::{Writer, Wrote, io_err, manifest_text, with_manifest};
 
 const NAME: &str = "report.html";
 
@@ -83,26 +85,68 @@ fn figures_html(
     Ok(String::new())
 }
 
-/// Writes `report.html` into `dir` from the files already there (`summary.md`,
-/// `manifest.json`, the PNG figures among `files`) and `result`'s grids.
+/// `report.html`: the map's results as one self-contained page.
+#[derive(Debug, Clone, Copy)]
+pub struct Report;
+
+impl Writer for Report {
+    fn name(&self) -> &'static str {
+        "report"
+    }
+    fn describe(&self) -> &'static str {
+        "report.html, the summary, heat maps, figures, files and manifest on one page"
+    }
+    fn reads_analysis(&self) -> bool {
+        true
+    }
+    fn write(&self, p: &MapProduct, dir: &Path, before: &[Wrote]) -> Result<Vec<String>, SimError> {
+        Ok(vec![write_report(p, dir, before)?])
+    }
+}
+
+/// Writes `report.html` into `dir` from the product (its summary's tables, its grids, its
+/// manifest) and the files the writers before it wrote (`before`: the PNG figures inline,
+/// every file listed). The report comes just before the manifest, which lists it: the page
+/// shows the manifest as it is written.
 ///
 /// # Errors
-/// [`SimError::Io`] when a file cannot be read or written.
-pub fn write_report(result: &MapResult, dir: &Path, files: &[String]) -> Result<String, SimError> {
+/// [`SimError::Io`] when a figure cannot be read or the page written.
+fn write_report(p: &MapProduct, dir: &Path, before: &[Wrote]) -> Result<String, SimError> {
+    let result = p.result;
     let path = dir.join(NAME);
     let read = |name: &str| {
         let p = dir.join(name);
         fs::read(&p).map_err(|e| SimError::Io(format!("could not read {}: {e}", p.display())))
     };
-    let summary = String::from_utf8_lossy(&read("summary.md")?).into_owned();
-    let manifest = String::from_utf8_lossy(&read("manifest.json")?).into_owned();
+    let summary = crate::map::summary::summary(p, p.analysis()?);
+    let mut wrote = before.to_vec();
+    wrote.push(Wrote { format: "report", files: vec![NAME.into()] });
+    let wrote = with_manifest(&wrote);
+    let manifest = manifest_text(p, &wrote);
     let mut summary_html = String::new();
     let options = pulldown_cmark::Options::ENABLE_TABLES;
     pulldown_cmark::html::push_html(
         &mut summary_html,
         pulldown_cmark::Parser::new_ext(&summary, options),
     );
-    let figures = figures_html(&read, files)?;
+    let files: Vec<String> = before.iter().flat_map(|w| w.files.iter().cloned()).collect();
+    let figures = if before.iter().any(|w| w.format == "figures") {
+        figures_html(&read, &files)?
+    } else if cfg!(feature = "figures") {
+        "<p>No figures: the <code>figures</code> format was not chosen (<code>--formats</code>).</p>"
+            .to_string()
+    } else {
+        "<p>No figures: this ridemap was built without its <code>figures</code> feature.</p>"
+            .to_string()
+    };
+    let listed: String = wrote
+        .iter()
+        .map(|w| {
+            let names: Vec<String> =
+                w.files.iter().map(|f| format!("<code>{}</code>", escape(f))).collect();
+            format!("<li>{}: {}</li>", escape(w.format), names.join(", "))
+        })
+        .collect();
     // `</` cannot end the script early: JSON has no other way to contain it.
     let data = heatmap_data(result).to_string().replace("</", "<\\/");
     let title = format!(
@@ -116,12 +160,13 @@ pub fn write_report(result: &MapResult, dir: &Path, files: &[String]) -> Result<
 <style>{STYLE}</style></head>
 <body>
 <h1>{title}</h1>
-<nav><a href="#summary">Summary</a> · <a href="#heatmaps">Heat maps</a> · <a href="#figures">Figures</a> · <a href="#manifest">Manifest</a></nav>
+<nav><a href="#summary">Summary</a> · <a href="#heatmaps">Heat maps</a> · <a href="#figures">Figures</a> · <a href="#files">Files</a> · <a href="#manifest">Manifest</a></nav>
 <section id="summary">{summary_html}</section>
 <section id="heatmaps"><h2>Heat maps</h2>
 <p>Cells coloured by value (viridis; a log scale where positive values span more than 30×). The readout gives the cell under the pointer.</p>
 <div id="maps"></div></section>
 <section id="figures"><h2>Figures</h2>{figures}</section>
+<section id="files"><h2>Files</h2><p>What this output holds, by format (with <code>files.json</code>, their sizes and checksums):</p><ul>{listed}</ul></section>
 <section id="manifest"><h2>Manifest</h2><pre>{manifest}</pre></section>
 <script id="data" type="application/json">{data}</script>
 <script>{SCRIPT}</script>

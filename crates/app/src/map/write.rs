@@ -1,85 +1,272 @@
-//! Writing a map's files. Everything is written into a fresh sibling directory that is
-//! renamed into place at the end, so a failure leaves no partial output. Every list of
-//! objectives here is the engine's registry.
+//! Writing a map's files: the writers, pure functions of a [`MapProduct`] behind one trait
+//! ([`Writer`]), in one list ([`WRITERS`]); `--formats` (TOML `formats`) chooses among
+//! them ([`Formats`]), the manifest is always written. Everything is written into a fresh
+//! sibling directory that is renamed into place at the end, so a failure leaves no partial
+//! output. Every list of objectives here is the engine's registry.
 
-use std::fmt::Write as _;
 use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use npyz::WriterBuilder;
 use ridemap_engine::control::Control;
-use ridemap_engine::exact::{active_cost, active_lqr};
-use ridemap_engine::objectives::{
-    ACC_RMS, ACC_W_RMS, LIFT_OFF, MS_ACC, Objective, RMS_H1, SAG, TRAVEL_RMS, TYRE_LOAD_RMS,
-};
-use ridemap_engine::optima::{OptimumRow, TRAVEL_SIGMAS, exact_optima, minimised, optima};
-use ridemap_engine::optimize::Termination;
-use ridemap_engine::pareto::{
-    Front, exact_front, exact_front_from, map_fronts, pair, simulated_front,
-};
-use ridemap_engine::refine::{RefinedRow, refine_map};
-use ridemap_engine::{ControllerMap, MapResult, SimError};
+use ridemap_engine::{SimError, invalid};
 use serde_json::json;
 
-use crate::format::sig;
-#[cfg(feature = "figures")]
-use crate::map::figures::{self, Figure};
-use crate::map::{MapConfig, Provenance};
-use crate::run::{Message, Observer};
+use crate::map::product::{MapProduct, cell_durations, cell_runs, precision_plan};
 use crate::target::Target;
 
 pub(crate) fn io_err(path: &Path, e: impl std::fmt::Display) -> SimError {
     SimError::Io(format!("could not write {}: {e}", path.display()))
 }
 
-/// Writes every output file of `result` (made from `config`) into `target`'s staging
-/// directory, puts them in place of the target at once, and returns their paths.
+/// What one writer wrote: its format's name and its files, relative to the output.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Wrote {
+    /// The format ([`Writer::name`]).
+    pub format: &'static str,
+    /// Its files, in the order written.
+    pub files: Vec<String>,
+}
+
+/// One output format: a pure function of a map's product that writes its files. It does
+/// no numerical work: what it needs computed is in the product ([`Writer::reads_analysis`],
+/// [`Writer::reads_dataset`] say what the product must hold for it).
+pub trait Writer: Sync + std::fmt::Debug {
+    /// The format's name, as `--formats` and the TOML `formats` spell it.
+    fn name(&self) -> &'static str;
+    /// What it writes, in a phrase (for the help).
+    fn describe(&self) -> &'static str;
+    /// Whether it reads the product's optima, refinements and fronts.
+    fn reads_analysis(&self) -> bool {
+        false
+    }
+    /// Whether it reads the product's named grids (`map.nc`'s).
+    fn reads_dataset(&self) -> bool {
+        false
+    }
+    /// Writes its files into `dir`, returning their paths relative to it; `before` is what
+    /// the writers before it in [`WRITERS`] wrote.
+    ///
+    /// # Errors
+    /// [`SimError::Io`] when a file cannot be written.
+    fn write(
+        &self,
+        product: &MapProduct,
+        dir: &Path,
+        before: &[Wrote],
+    ) -> Result<Vec<String>, SimError>;
+}
+
+/// Every output format, in the order they are written: the report after the files it
+/// shows, the manifest (always written) last.
+pub const WRITERS: &[&dyn Writer] = &[
+    &Csv,
+    &Npy,
+    &NetCdf,
+    &crate::map::summary::Summary,
+    #[cfg(feature = "figures")]
+    &crate::map::plots::Figures,
+    &crate::map::report::Report,
+    &Manifest,
+];
+
+/// The name of the format that is always written.
+pub const MANIFEST: &str = "manifest";
+
+/// The formats a map writes: some of [`WRITERS`], in its order, the manifest always
+/// among them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Formats {
+    chosen: Vec<&'static str>,
+}
+
+impl Formats {
+    /// Every format of this build.
+    pub fn all() -> Self {
+        Self { chosen: WRITERS.iter().map(|w| w.name()).collect() }
+    }
+
+    /// The formats named in `names` (`None`: every one), and the manifest.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming `formats`, the name and the formats there are.
+    pub fn named(names: Option<&[String]>) -> Result<Self, SimError> {
+        let Some(names) = names else { return Ok(Self::all()) };
+        let known: Vec<&str> = WRITERS.iter().map(|w| w.name()).collect();
+        let names: Vec<&str> = names.iter().map(|n| n.trim()).filter(|n| !n.is_empty()).collect();
+        if names.is_empty() {
+            return Err(invalid(
+                "formats",
+                "[]",
+                format!("must name at least one of {}", known.join(", ")),
+            ));
+        }
+        if let Some(bad) = names.iter().find(|n| !known.contains(n)) {
+            let built = if *bad == "figures" {
+                " (this ridemap was built without its `figures` feature)"
+            } else {
+                ""
+            };
+            return Err(invalid(
+                "formats",
+                bad,
+                format!("each must be one of {}{built}", known.join(", ")),
+            ));
+        }
+        let chosen = known.into_iter().filter(|k| *k == MANIFEST || names.contains(k)).collect();
+        Ok(Self { chosen })
+    }
+
+    /// The chosen formats' names, in [`WRITERS`]' order.
+    pub fn names(&self) -> &[&'static str] {
+        &self.chosen
+    }
+
+    /// Whether `name` is chosen.
+    pub fn contains(&self, name: &str) -> bool {
+        self.chosen.contains(&name)
+    }
+
+    /// The chosen writers, in [`WRITERS`]' order.
+    pub fn writers(&self) -> impl Iterator<Item = &'static dyn Writer> + '_ {
+        WRITERS.iter().copied().filter(|w| self.contains(w.name()))
+    }
+
+    /// Whether a chosen writer reads the product's analysis.
+    pub fn reads_analysis(&self) -> bool {
+        self.writers().any(|w| w.reads_analysis())
+    }
+
+    /// Whether a chosen writer reads the product's named grids.
+    pub fn reads_dataset(&self) -> bool {
+        self.writers().any(|w| w.reads_dataset())
+    }
+}
+
+/// Writes the chosen files of `product` into `target`'s staging directory, puts them in
+/// place of the target at once, and returns their paths.
 ///
 /// # Errors
 /// [`SimError::Io`] when a file cannot be written (the target then holds its old output,
 /// or nothing if it had none).
-pub fn write(
-    result: &MapResult,
-    config: &MapConfig,
-    provenance: &Provenance,
-    target: Target,
-    observer: &dyn Observer,
-) -> Result<Vec<PathBuf>, SimError> {
-    let written = write_all(result, config, provenance, &target.product(), observer)?;
+pub fn write(product: &MapProduct, target: Target) -> Result<Vec<PathBuf>, SimError> {
+    let written = write_all(product, &target.product())?;
     let out = target.path().to_path_buf();
     target.commit()?;
     Ok(written.iter().map(|f| out.join(f)).collect())
 }
 
-/// Writes every output file of `result` into `dir` (a speed sweep's per-speed directory),
+/// Writes the chosen files of `product` into `dir` (a speed sweep's per-speed directory),
 /// returning their paths relative to it.
 ///
 /// # Errors
 /// [`SimError::Io`] when a file cannot be written.
-pub fn write_all(
-    result: &MapResult,
-    config: &MapConfig,
-    provenance: &Provenance,
-    dir: &Path,
-    observer: &dyn Observer,
-) -> Result<Vec<String>, SimError> {
-    let mut files = vec![write_csv(result, dir)?];
-    files.extend(write_npy(result, dir)?);
-    files.push(write_netcdf(result, dir)?);
-    files.extend(write_optimum(result, config.refine, config.dpi, dir, observer)?);
-    #[cfg(feature = "figures")]
-    files.extend(write_figures(result, config.dpi, dir)?);
-    files.push(write_manifest(result, config, provenance, dir)?);
-    files.push(crate::map::report::write_report(result, dir, &files)?);
-    Ok(files)
+pub fn write_all(product: &MapProduct, dir: &Path) -> Result<Vec<String>, SimError> {
+    Ok(write_each(product, dir)?.into_iter().flat_map(|w| w.files).collect())
 }
 
-fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
+/// Writes the chosen files of `product` into `dir`, returning what each writer wrote.
+///
+/// # Errors
+/// [`SimError::Io`] when a file cannot be written.
+pub fn write_each(product: &MapProduct, dir: &Path) -> Result<Vec<Wrote>, SimError> {
+    let mut wrote = Vec::new();
+    for w in product.formats.writers() {
+        let files = w.write(product, dir, &wrote)?;
+        wrote.push(Wrote { format: w.name(), files });
+    }
+    Ok(wrote)
+}
+
+/// `map.csv`: one row per law and cell, every objective with its standard error, the
+/// passive car's exact values, and (as the map has them) coherence, feasibility and the
+/// precision target's runs, run lengths and half-widths.
+#[derive(Debug, Clone, Copy)]
+pub struct Csv;
+
+impl Writer for Csv {
+    fn name(&self) -> &'static str {
+        "csv"
+    }
+    fn describe(&self) -> &'static str {
+        "map.csv, every cell of every law"
+    }
+    fn write(&self, p: &MapProduct, dir: &Path, _: &[Wrote]) -> Result<Vec<String>, SimError> {
+        Ok(vec![write_csv(p, dir)?])
+    }
+}
+
+/// `npy/`: every grid as a NumPy array.
+#[derive(Debug, Clone, Copy)]
+pub struct Npy;
+
+impl Writer for Npy {
+    fn name(&self) -> &'static str {
+        "npy"
+    }
+    fn describe(&self) -> &'static str {
+        "npy/, one NumPy grid per law and objective"
+    }
+    fn write(&self, p: &MapProduct, dir: &Path, _: &[Wrote]) -> Result<Vec<String>, SimError> {
+        write_npy(p, dir)
+    }
+}
+
+/// `map.nc`: the whole map as one NetCDF-3 file.
+#[derive(Debug, Clone, Copy)]
+pub struct NetCdf;
+
+impl Writer for NetCdf {
+    fn name(&self) -> &'static str {
+        "netcdf"
+    }
+    fn describe(&self) -> &'static str {
+        "map.nc, the whole map as one NetCDF file (xarray)"
+    }
+    fn reads_dataset(&self) -> bool {
+        true
+    }
+    fn write(&self, p: &MapProduct, dir: &Path, _: &[Wrote]) -> Result<Vec<String>, SimError> {
+        Ok(vec![write_netcdf(p, dir)?])
+    }
+}
+
+/// `manifest.json`: the settings, provenance, units and per-law facts of the run, and the
+/// files each format wrote. Always written, last.
+#[derive(Debug, Clone, Copy)]
+pub struct Manifest;
+
+impl Writer for Manifest {
+    fn name(&self) -> &'static str {
+        MANIFEST
+    }
+    fn describe(&self) -> &'static str {
+        "manifest.json, the settings, provenance and files (always written)"
+    }
+    fn write(&self, p: &MapProduct, dir: &Path, before: &[Wrote]) -> Result<Vec<String>, SimError> {
+        let path = dir.join(MANIFEST_FILE);
+        fs::write(&path, manifest_text(p, &with_manifest(before))).map_err(|e| io_err(&path, e))?;
+        Ok(vec![MANIFEST_FILE.into()])
+    }
+}
+
+/// The manifest's file.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// `before` and the manifest's own entry: what the manifest lists.
+pub(crate) fn with_manifest(before: &[Wrote]) -> Vec<Wrote> {
+    let mut all = before.to_vec();
+    all.push(Wrote { format: MANIFEST, files: vec![MANIFEST_FILE.into()] });
+    all
+}
+
+fn write_csv(p: &MapProduct, dir: &Path) -> Result<String, SimError> {
+    let result = p.result;
     let path = dir.join("map.csv");
     let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
     let set = result.objectives();
-    let spectral = !result.spec.road.physical();
+    let spectral = p.spectral;
     let constrained = !result.spec.constraints.is_empty();
     let mut header = vec!["controller".to_string(), "k_s".into(), "c_s".into()];
     for o in set {
@@ -145,89 +332,6 @@ fn write_csv(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     Ok("map.csv".into())
 }
 
-/// A precision-targeted law's line in summary.md: its target, runs, run lengths and
-/// simulated time against the fixed settings', and the cells the most runs left outside
-/// the target.
-fn precision_line(
-    md: &mut String,
-    result: &MapResult,
-    m: &ControllerMap,
-    p: &ridemap_engine::Precision,
-) {
-    let Ok(plan) = precision_plan(result, m) else { return };
-    let runs: Vec<usize> = m.cells.iter().map(cell_runs).collect();
-    let simulated: f64 = runs
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| n as f64 * (plan.burn_in_of(i) + plan.duration(i)))
-        .sum();
-    let fixed = m.cells.len() as f64 * result.spec.runs as f64 * (m.burn_in + m.duration);
-    let over = m
-        .cells
-        .iter()
-        .filter(|c| {
-            p.worst_ratio(c.objectives.iter().map(|(o, e)| (o, e.value, &e.per_run[..]))) > 1.0
-        })
-        .count();
-    let targeted: Vec<&str> =
-        result.objectives().iter().filter(|o| p.objectives.covers(o)).map(|o| o.name).collect();
-    let lengths = (0..m.cells.len()).map(|i| plan.duration(i));
-    let (lo, hi) = lengths.fold((f64::INFINITY, 0.0f64), |(a, b), d| (a.min(d), b.max(d)));
-    let _ = writeln!(
-        md,
-        "  - **to ±{} % (95 %)** on {}: {}–{} runs per cell (mean {:.2}; first check after {}, \
-         at most {}) of {}–{} s (by the cell's narrowest mode), {} s simulated with burn-in, \
-         against {} s for {} runs of {} s everywhere; {}",
-        sig(100.0 * p.target, 3),
-        targeted.join(" and "),
-        runs.iter().min().unwrap_or(&0),
-        runs.iter().max().unwrap_or(&0),
-        runs.iter().sum::<usize>() as f64 / runs.len().max(1) as f64,
-        p.min_runs,
-        p.max_runs,
-        sig(lo, 4),
-        sig(hi, 4),
-        sig(simulated, 3),
-        sig(fixed, 3),
-        result.spec.runs,
-        m.duration,
-        if over == 0 {
-            "every cell within the target".to_string()
-        } else {
-            format!(
-                "**{over} of {} cells outside the target after {} runs**",
-                m.cells.len(),
-                p.max_runs
-            )
-        }
-    );
-}
-
-/// A precision-targeted law's plan over the map's cells (the engine's, made once).
-pub(super) fn precision_plan(
-    result: &MapResult,
-    m: &ControllerMap,
-) -> Result<ridemap_engine::precision::Plan, SimError> {
-    debug_assert!(result.spec.precision.is_some(), "a precision-targeted map");
-    m.plan.clone().ok_or_else(|| {
-        ridemap_engine::invalid("precision", m.control, "must be set for a precision map's plan")
-    })
-}
-
-/// Each cell's run length, s: its precision class's, or the law's.
-pub(super) fn cell_durations(result: &MapResult, m: &ControllerMap) -> Result<Vec<f64>, SimError> {
-    if result.spec.precision.is_none() {
-        return Ok(vec![m.duration; m.cells.len()]);
-    }
-    let plan = precision_plan(result, m)?;
-    Ok((0..m.cells.len()).map(|i| plan.duration(i)).collect())
-}
-
-/// The runs a cell took (every objective has one value per run).
-pub(super) fn cell_runs(cell: &ridemap_engine::cells::CellEstimate) -> usize {
-    cell.objectives.iter().next().map_or(0, |(_, e)| e.per_run.len())
-}
-
 fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Result<(), SimError> {
     let file = fs::File::create(path).map_err(|e| io_err(path, e))?;
     let mut w = npyz::WriteOptions::new()
@@ -244,7 +348,8 @@ fn npy(path: &Path, shape: &[u64], values: impl IntoIterator<Item = f64>) -> Res
 /// passive grids, and the axes: `npy/<controller>_<objective>[_se].npy`,
 /// `npy/passive_<objective>_exact.npy`, `npy/k_s.npy`, `npy/c_s.npy`; with constraints,
 /// each law's feasible cells as 1.0 (else 0.0), `npy/<controller>_feasible.npy`.
-fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
+fn write_npy(p: &MapProduct, dir: &Path) -> Result<Vec<String>, SimError> {
+    let result = p.result;
     let sub = dir.join("npy");
     fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
     let grid = result.grid();
@@ -297,13 +402,15 @@ fn write_npy(result: &MapResult, dir: &Path) -> Result<Vec<String>, SimError> {
 /// character coordinate (`_Encoding = "utf-8"`, which xarray decodes to strings). With
 /// constraints, `feasible` (1 or 0) over `(controller, k_s, c_s)`; with a precision target,
 /// `runs` and `duration` (s).
-fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
-    use crate::map::dataset::{Attr, dataset};
+fn write_netcdf(p: &MapProduct, dir: &Path) -> Result<String, SimError> {
+    use crate::map::dataset::Attr;
     use netcdf3::{DataSet, FileWriter, Version};
     const NAME: &str = "map.nc";
     let path = dir.join(NAME);
     let err = |e: &dyn std::fmt::Debug| io_err(&path, format!("{e:?}"));
-    let map = dataset(result)?;
+    let map = p.dataset.as_ref().ok_or_else(|| {
+        SimError::Io("the map's product was made without its grids for map.nc".into())
+    })?;
     let width = map.controllers.iter().map(|n| n.len()).max().unwrap_or(1);
     let mut ds = DataSet::new();
     (|| -> Result<(), netcdf3::error::InvalidDataSet> {
@@ -356,797 +463,10 @@ fn write_netcdf(result: &MapResult, dir: &Path) -> Result<String, SimError> {
     Ok(NAME.into())
 }
 
-fn write_optimum(
-    result: &MapResult,
-    refine: bool,
-    dpi: u32,
-    dir: &Path,
-    observer: &dyn Observer,
-) -> Result<Vec<String>, SimError> {
-    let rows = optima(result);
-    if refine {
-        observer
-            .message(Message::Note("refining every law's optima by simulation (--refine)".into()));
-    }
-    let refined = result.spec.parallelism.install(|| refine_map(result, refine))??;
-    let path = dir.join("optimum.csv");
-    let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
-    w.write_record([
-        "controller",
-        "objective",
-        "k_s",
-        "c_s",
-        "value",
-        "value_se",
-        "passive_value",
-        "passive_value_se",
-        "percent_of_passive",
-        "percent_of_passive_se",
-        "constrained",
-    ])
-    .map_err(|e| io_err(&path, e))?;
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
-    for r in &rows {
-        w.write_record([
-            r.control.name().to_string(),
-            r.objective.name.to_string(),
-            format!("{:e}", r.k_s),
-            format!("{:e}", r.c_s),
-            format!("{:e}", r.value.value),
-            format!("{:e}", r.value.se),
-            opt(r.passive.map(|p| p.value)),
-            opt(r.passive.map(|p| p.se)),
-            opt(r.percent.map(|p| p.value)),
-            opt(r.percent.map(|p| p.se)),
-            r.constrained.to_string(),
-        ])
-        .map_err(|e| io_err(&path, e))?;
-    }
-    w.flush().map_err(|e| io_err(&path, e))?;
-    write_refined(&refined, dir)?;
-    let mut fronts = map_fronts(result);
-    fronts.pop();
-    if refine {
-        observer.message(Message::Note(
-            "refining every law's Pareto front by simulation (--refine)".into(),
-        ));
-        let spec = &result.spec;
-        for (front, law) in fronts.iter_mut().zip(&spec.laws) {
-            *front = spec.parallelism.install(|| simulated_front(result, *law, 4))??;
-        }
-    }
-    // The passive car's exact front, between the exact optima refined above (under the
-    // map's constraints, as the front's).
-    let (c, r) = pair(&result.spec);
-    let constrained = !result.spec.constraints.is_empty();
-    let end = |o: &Objective| {
-        refined
-            .iter()
-            .find(|row| {
-                row.constrained == constrained
-                    && row.refined.exact
-                    && row.refined.objective.name == o.name
-            })
-            .map(|row| row.refined.optimum)
-    };
-    let exact = match (end(c), end(r)) {
-        (Some(a), Some(b)) => {
-            result.spec.parallelism.install(|| exact_front_from(result, EXACT_LEVELS, [a, b]))
-        }
-        _ => result.spec.parallelism.install(|| exact_front(result, EXACT_LEVELS)),
-    };
-    fronts.push(exact??);
-    write_fronts(result, &fronts, dpi, dir)?;
-    let path = dir.join("summary.md");
-    let mut md = summary(result, &rows);
-    refined_table(&mut md, result, &refined);
-    fs::write(&path, md).map_err(|e| io_err(&path, e))?;
-    let mut files: Vec<String> =
-        vec!["optimum.csv".into(), "refined.csv".into(), "pareto.csv".into()];
-    if cfg!(feature = "figures") {
-        files.extend(["figures/pareto.png".into(), "figures/pareto.svg".into()]);
-    }
-    files.push("summary.md".into());
-    Ok(files)
-}
-
-/// ε-levels of the passive car's exact front (between its two refined optima).
-const EXACT_LEVELS: usize = 32;
-
-/// pareto.csv and figures/pareto.{png,svg} (with the `figures` feature): every law's front
-/// of comfort against road holding from its cells, and the passive car's exact front
-/// refined between them.
-#[cfg_attr(not(feature = "figures"), allow(unused_variables))]
-fn write_fronts(
-    result: &MapResult,
-    fronts: &[Front],
-    dpi: u32,
-    dir: &Path,
-) -> Result<(), SimError> {
-    let (c, r) = pair(&result.spec);
-    let physical = result.spec.road.physical();
-    let path = dir.join("pareto.csv");
-    let mut text =
-        format!("controller,exact,refined,k_s,c_s,{0},{0}_se,{1},{1}_se", c.name, r.name);
-    if physical {
-        text += ",travel_rms";
-    }
-    text.push('\n');
-    for f in fronts {
-        for p in &f.points {
-            let _ = write!(
-                text,
-                "{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
-                f.law,
-                f.exact,
-                f.refined,
-                p.ks,
-                p.cs,
-                p.comfort.value,
-                p.comfort.se,
-                p.road.value,
-                p.road.se
-            );
-            if let Some(t) = p.travel {
-                let _ = write!(text, ",{t:e}");
-            }
-            text.push('\n');
-        }
-    }
-    fs::write(&path, text).map_err(|e| io_err(&path, e))?;
-    #[cfg(feature = "figures")]
-    pareto_figure(result, fronts, dpi, dir)?;
-    Ok(())
-}
-
-/// figures/pareto.{png,svg}: the fronts of pareto.csv.
-#[cfg(feature = "figures")]
-fn pareto_figure(
-    result: &MapResult,
-    fronts: &[Front],
-    dpi: u32,
-    dir: &Path,
-) -> Result<(), SimError> {
-    let (c, r) = pair(&result.spec);
-    let sub = dir.join("figures");
-    fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
-    let lines = fronts
-        .iter()
-        .map(|f| {
-            let name = if f.exact { format!("{}, exact", f.law) } else { f.law.to_string() };
-            // At most 200 markers a line.
-            let every = f.points.len().div_ceil(200).max(1);
-            let pts: Vec<(f64, f64)> = f
-                .points
-                .iter()
-                .enumerate()
-                .filter(|(i, _)| i % every == 0 || *i + 1 == f.points.len())
-                .map(|(_, p)| (p.comfort.value, p.road.value))
-                .collect();
-            (name, pts)
-        })
-        .collect();
-    let panel = figures::Panel { label: format!("{} ({})", r.name, r.unit), log: true, lines };
-    let constrained = if result.spec.constraints.is_empty() {
-        String::new()
-    } else {
-        format!(", {}", result.spec.constraints.describe())
-    };
-    figures::lines(
-        &format!(
-            "Pareto fronts: {} against {}{constrained} (lower left is better)",
-            r.name, c.name
-        ),
-        &format!("{} ({})", c.name, c.unit),
-        &[panel],
-        &sub,
-        "pareto",
-        dpi,
-    )
-    .map_err(|e| io_err(&sub, e))
-}
-
-/// refined.csv: each refined optimum beside the map's best cell it started from.
-fn write_refined(rows: &[RefinedRow], dir: &Path) -> Result<(), SimError> {
-    let path = dir.join("refined.csv");
-    let mut w = csv::Writer::from_path(&path).map_err(|e| io_err(&path, e))?;
-    w.write_record([
-        "controller",
-        "objective",
-        "constrained",
-        "exact",
-        "k_s",
-        "c_s",
-        "value",
-        "value_se",
-        "cell_k_s",
-        "cell_c_s",
-        "cell_value",
-        "cell_value_se",
-        "points",
-        "converged",
-        "on_boundary",
-        "final_runs",
-        "simulated_s",
-    ])
-    .map_err(|e| io_err(&path, e))?;
-    for row in rows {
-        let r = &row.refined;
-        w.write_record([
-            r.law.name().to_string(),
-            r.objective.name.to_string(),
-            row.constrained.to_string(),
-            r.exact.to_string(),
-            format!("{:e}", r.optimum.ks),
-            format!("{:e}", r.optimum.cs),
-            format!("{:e}", r.optimum.value),
-            format!("{:e}", r.optimum.se),
-            format!("{:e}", r.start.ks),
-            format!("{:e}", r.start.cs),
-            format!("{:e}", r.start.value),
-            format!("{:e}", r.start.se),
-            r.evaluations.to_string(),
-            (r.termination == Termination::Converged).to_string(),
-            r.on_boundary.to_string(),
-            r.final_runs.to_string(),
-            format!("{:e}", r.simulated_s.iter().sum::<f64>()),
-        ])
-        .map_err(|e| io_err(&path, e))?;
-    }
-    w.flush().map_err(|e| io_err(&path, e))
-}
-
-/// The summary's table of refined optima beside the best cells.
-fn refined_table(md: &mut String, result: &MapResult, rows: &[RefinedRow]) {
-    if rows.is_empty() {
-        return;
-    }
-    let _ = writeln!(
-        md,
-        "\n## Refined optima: Nelder–Mead over (ln k_s, ln c_s) inside the grid's box from the \
-         best cell\n\nExact rows minimise the passive car's exact value; simulated rows minimise \
-         the estimate over the map's {} roads (the same roads at every point, no variance \
-         reduction) and report the value over {} roads (the map's and more) at the optimum \
-         found: the best cell's value is the least of many noisy cells and so biased low, the \
-         refined one much less so. An optimum on the grid's edge is marked \"edge\".\n",
-        result.spec.runs,
-        4 * result.spec.runs
-    );
-    let _ = writeln!(
-        md,
-        "| controller | objective | best cell (k_s, c_s): value | refined (k_s, c_s): value | points |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|");
-    for row in rows {
-        let r = &row.refined;
-        let se = |v: f64| if r.exact { String::new() } else { format!(" ± {}", sig(v, 2)) };
-        let law = if r.exact { format!("{}, exact", r.law) } else { r.law.to_string() };
-        let what = if row.constrained {
-            format!("{} (constrained)", r.objective.name)
-        } else {
-            r.objective.name.to_string()
-        };
-        let _ = writeln!(
-            md,
-            "| {law} | {what} | ({}, {}): {}{} | ({}, {}): {}{}{} | {} |",
-            sig(r.start.ks, 4),
-            sig(r.start.cs, 4),
-            sig(r.start.value, 6),
-            se(r.start.se),
-            sig(r.optimum.ks, 6),
-            sig(r.optimum.cs, 6),
-            sig(r.optimum.value, 6),
-            se(r.optimum.se),
-            if r.on_boundary { ", edge" } else { "" },
-            r.evaluations
-        );
-    }
-}
-
-/// ISO 2631-1:1997 Annex C's likely reactions of passengers to a weighted RMS acceleration
-/// (m/s²), as the standard's overlapping ranges: every label whose range holds `a`.
-pub fn comfort(a: f64) -> String {
-    const RANGES: [(f64, f64, &str); 6] = [
-        (0.0, 0.315, "not uncomfortable"),
-        (0.315, 0.63, "a little uncomfortable"),
-        (0.5, 1.0, "fairly uncomfortable"),
-        (0.8, 1.6, "uncomfortable"),
-        (1.25, 2.5, "very uncomfortable"),
-        (2.0, f64::INFINITY, "extremely uncomfortable"),
-    ];
-    let labels: Vec<&str> =
-        RANGES.iter().filter(|(lo, hi, _)| a >= *lo && a < *hi).map(|r| r.2).collect();
-    labels.join(" / ")
-}
-
-/// The summary's text: settings, one line per law, and the optima tables (constrained ones
-/// too, with the comfort and design figures at each law's constrained comfort optimum).
-fn summary(result: &MapResult, rows: &[OptimumRow]) -> String {
-    let spec = &result.spec;
-    let set = result.objectives();
-    let (ks, cs) = (&spec.grid.ks, &spec.grid.cs);
-    let objectives: Vec<&str> = minimised(set).map(|o| o.name).collect();
-    let physical = spec.road.physical();
-    let mut md = String::new();
-    let _ = writeln!(md, "# ridemap response maps — summary\n");
-    let _ = writeln!(
-        md,
-        "{} × {} log grid, k_s ∈ [{:e}, {:e}] N/m, c_s ∈ [{:e}, {:e}] N·s/m; {} at dt = {} s; \
-         {} runs per cell; bounds {} / {}; seed {}; road: {}. Values ± one standard error over \
-         runs. Objectives: {}.\n",
-        ks.len(),
-        cs.len(),
-        ks.at(0),
-        ks.at(ks.len() - 1),
-        cs.at(0),
-        cs.at(cs.len() - 1),
-        spec.scheme.name(),
-        spec.dt,
-        spec.runs,
-        spec.bounds.floor(),
-        spec.bounds.ceiling(),
-        spec.seed,
-        spec.road.describe(),
-        set.iter()
-            .map(|o| format!("`{}` ({}) {}", o.name, o.unit, o.meaning))
-            .collect::<Vec<_>>()
-            .join("; ")
-    );
-    let corrected: Vec<&str> = set.iter().filter(|o| o.control_variate()).map(|o| o.name).collect();
-    for m in &result.maps {
-        let how = match (m.max_hz, m.resolution_hz) {
-            (Some(hz), Some(bins)) => format!(
-                "spectral objectives up to {hz:.1} Hz on {bins:.4} Hz bins; thread time {:.1} s \
-                 simulation, {:.1} s road decimation, {:.1} s spectral ({:.0} % decimation + \
-                 spectral)",
-                m.timing.simulate_s,
-                m.timing.decimate_s,
-                m.timing.spectral_s,
-                100.0 * m.timing.spectral_fraction()
-            ),
-            _ => format!(
-                "weighted acceleration from x_s records at {} Hz; thread time {:.1} s \
-                 simulation, {:.1} s records and Wk filter",
-                sig(
-                    1.0 / (ridemap_engine::physical::record_factor(spec.dt).unwrap_or(1) as f64
-                        * spec.dt),
-                    4
-                ),
-                m.timing.simulate_s,
-                m.timing.spectral_s
-            ),
-        };
-        let per_run = if spec.precision.is_some() {
-            format!("runs of at most {} s (each cell's length below)", m.duration)
-        } else {
-            format!("{} s per run (burn-in {} s)", m.duration, m.burn_in)
-        };
-        let how = if spec.precision.is_some() {
-            how.replace(" Hz bins;", " Hz bins at the longest runs;")
-        } else {
-            how
-        };
-        let _ = writeln!(
-            md,
-            "- {}: {per_run}, {how}{}",
-            m.control.name(),
-            if m.reference.is_some() {
-                format!(
-                    "; {} corrected by the passive control variate (semi − β (passive − exact \
-                     passive), β per cell over its runs; their % of passive against the passive \
-                     scheme's exact answer)",
-                    corrected.join(", ")
-                )
-            } else {
-                String::new()
-            }
-        );
-        if let Some(p) = &spec.precision {
-            precision_line(&mut md, result, m, p);
-        }
-        if let Some(t) = &m.transient {
-            let _ = writeln!(
-                md,
-                "  - **start-up bias**: at (k_s, c_s) = ({}, {}) the car settles from rest in {} s, \
-                 so {} s runs estimate `{}` {:+.1} % off its long-run value (exact for the passive \
-                 car); runs of at least {} s let it settle within their burn-in",
-                sig(t.ks, 4),
-                sig(t.cs, 4),
-                sig(t.settling_s, 3),
-                m.duration,
-                t.output,
-                100.0 * t.bias,
-                sig(10.0 * t.settling_s, 3)
-            );
-        }
-    }
-    let laws: Vec<Control> = result.maps.iter().map(|m| m.control).collect();
-    let tables = |md: &mut String, constrained: bool, label: Option<&str>| {
-        let heading = |text: &str| match label {
-            None => text[..1].to_uppercase() + &text[1..],
-            Some(l) => format!("{l}: {text}"),
-        };
-        let pick: Vec<&OptimumRow> = rows.iter().filter(|r| r.constrained == constrained).collect();
-        let row_of =
-            |law: Control, o: &str| pick.iter().find(|r| r.control == law && r.objective.name == o);
-        // One row per law, one column per minimised objective.
-        let grid = |md: &mut String, title: String, cell: &dyn Fn(Control, &str) -> String| {
-            let _ = writeln!(md, "\n## {title}\n");
-            let _ = writeln!(md, "| controller | {} |", objectives.join(" | "));
-            let _ = writeln!(md, "|---|{}", "---|".repeat(objectives.len()));
-            for &law in &laws {
-                let cells: Vec<String> = objectives.iter().map(|o| cell(law, o)).collect();
-                let _ = writeln!(md, "| {law} | {} |", cells.join(" | "));
-            }
-        };
-        let value = heading(
-            "value at each controller's minimum, as % of the passive value at the same (k_s, c_s)",
-        );
-        grid(md, value, &|law, o| {
-            row_of(law, o)
-                .and_then(|r| r.percent)
-                .map_or("-".to_string(), |p| format!("{:.2} ± {:.2} %", p.value, p.se))
-        });
-        let position = heading("position (k_s N/m, c_s N·s/m) and value of each minimum");
-        grid(md, position, &|law, o| {
-            row_of(law, o).map_or("-".to_string(), |r| {
-                format!(
-                    "({}, {}): {} ± {}",
-                    sig(r.k_s, 4),
-                    sig(r.c_s, 4),
-                    sig(r.value.value, 5),
-                    sig(r.value.se, 2)
-                )
-            })
-        });
-        let exact = exact_optima(result, constrained);
-        if !exact.is_empty() {
-            let cells: Vec<String> = objectives
-                .iter()
-                .map(|o| {
-                    exact.iter().find(|(e, _)| e.name == *o).map_or("-".to_string(), |(_, a)| {
-                        format!("({}, {}): {}", sig(a.ks, 4), sig(a.cs, 4), sig(a.value, 5))
-                    })
-                })
-                .collect();
-            let _ = writeln!(md, "| passive, exact | {} |", cells.join(" | "));
-        }
-    };
-    // The study's headings as they were; the physical study's say which optima they are.
-    tables(&mut md, false, physical.then_some("Unconstrained"));
-    if !spec.constraints.is_empty() {
-        let _ = writeln!(
-            md,
-            "\n## Constraints: {} (feasible cells judged on each law's own estimates; the exact \
-             passive row on its exact values)",
-            spec.constraints.describe()
-        );
-        tables(&mut md, true, Some("Constrained"));
-    }
-    if physical {
-        comfort_table(&mut md, result, rows);
-    }
-    active_table(&mut md, result, rows);
-    md
-}
-
-/// The law's (constrained) comfort optimum, the minimum of `acc_w_rms`.
-fn comfort_row(rows: &[OptimumRow], law: Control, constrained: bool) -> Option<&OptimumRow> {
-    rows.iter().find(|r| {
-        r.control == law && r.objective.name == ACC_W_RMS.name && r.constrained == constrained
-    })
-}
-
-/// The ideal active suspension (`active-lqr`, exact) as the upper reference: at each law's
-/// (constrained) comfort optimum's `k_s`, the LQR car's cost `J` beside the law's own, and
-/// its a_w, travel and tyre load; on the white displacement road, where `J` is infinite, at
-/// each law's `rms_h1` optimum's `k_s`, the LQR car's exact study objectives.
-fn active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
-    let _ = writeln!(md, "\n## Reference: the ideal active suspension (active-lqr, exact)\n");
-    if !result.spec.road.physical() {
-        white_active_table(md, result, rows);
-        return;
-    }
-    let _ = writeln!(
-        md,
-        "Full-state feedback over the car and the road filter (the damper replaced by an \
-         ideal force), minimising J = E[a_s²] + E[(k_t (x_u − z)/M_s)²] + E[(k_s (x_s − x_u)/M_s)²] \
-         ((m/s²)²); no law that sees the same state does better on J. Each row: a law's \
-         comfort optimum{} and the LQR car with the same k_s.\n",
-        if result.spec.constraints.is_empty() { "" } else { " within the constraints" }
-    );
-    let _ = writeln!(
-        md,
-        "J of the law is simulated (its mean over the map's runs ± one standard error); for the \
-         passive car its exact value is beside it. Every active-lqr column is exact.\n"
-    );
-    let _ = writeln!(
-        md,
-        "| controller | k_s (N/m) | J of the law, simulated ((m/s²)²) | J of the law, exact | J of active-lqr, exact | active-lqr a_w (m/s²) | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | RMS force (N) |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
-    let constrained = !result.spec.constraints.is_empty();
-    let v = result.spec.vehicle;
-    let cells = result.spec.grid.cells();
-    for m in &result.maps {
-        let Some(r) = comfort_row(rows, m.control, constrained) else { continue };
-        let Some(cell) = cell_at(m, r) else { continue };
-        let Ok(car) = v.at(r.k_s, r.c_s).build() else { continue };
-        let Ok(lqr) = active_lqr(&car, &*result.spec.road) else { continue };
-        let scale = car.kt() / ((car.ms() + car.mu()) * 9.81);
-        let j_of = |acc: f64, tyre: f64, travel: f64| {
-            active_cost(&car, acc.powi(2), (tyre / scale).powi(2), travel.powi(2))
-        };
-        let (acc, tyre, travel) =
-            (cell.get(&ACC_RMS), cell.get(&TYRE_LOAD_RMS), cell.get(&TRAVEL_RMS));
-        // The objectives' values are the square roots of the runs' mean mean squares, so J of
-        // the values is the mean of the runs' J; its standard error is their spread's.
-        let j = j_of(acc.value, tyre.value, travel.value);
-        let per_run = (0..acc.per_run.len().min(tyre.per_run.len()).min(travel.per_run.len()))
-            .map(|k| j_of(acc.per_run[k], tyre.per_run[k], travel.per_run[k]));
-        let (_, j_se) = ridemap_engine::mean_se(per_run);
-        let exact = (m.control == Control::Passive)
-            .then(|| cells.iter().position(|&(ks, cs)| ks == r.k_s && cs == r.c_s))
-            .flatten()
-            .map_or("—".to_string(), |i| {
-                let e = &result.exact[i];
-                sig(j_of(e[&ACC_RMS], e[&TYRE_LOAD_RMS], e[&TRAVEL_RMS]), 4)
-            });
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} ± {} | {} | {} | {} | {} | {} | {} |",
-            m.control,
-            sig(r.k_s, 4),
-            sig(j, 4),
-            sig(j_se, 2),
-            exact,
-            sig(lqr.cost, 4),
-            sig(lqr.acc_w_rms, 4),
-            sig(TRAVEL_SIGMAS * lqr.travel_rms, 4),
-            sig(lqr.tyre_load_rms, 4),
-            sig(lqr.force_rms, 4),
-        );
-    }
-}
-
-/// [`active_table`] on the white displacement road: the LQR car's exact `rms_h1`, `ms_acc`
-/// and `roadhold` at each law's `rms_h1` optimum's `k_s`, beside the law's own there.
-fn white_active_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
-    let _ = writeln!(
-        md,
-        "Full-state feedback (the damper replaced by an ideal force), its gains minimising \
-         J = E[a_s²] + E[(k_t (x_u − z)/M_s)²] + E[(k_s (x_s − x_u)/M_s)²] without the tyre's \
-         E[z²] (infinite on this road, and no feedback changes it). J weighs acceleration, \
-         tyre and spring forces, not the body's displacement: the LQR car is no reference \
-         for `rms_h1`. Exact by Lyapunov, per unit road PSD. Each row: a law's `rms_h1` \
-         optimum and the LQR car with the same k_s.\n"
-    );
-    let _ = writeln!(
-        md,
-        "The law's columns are simulated (the mean over the map's runs ± one standard error); \
-         the active-lqr ones exact.\n"
-    );
-    let _ = writeln!(
-        md,
-        "| controller | k_s (N/m) | rms_h1 of the law, simulated (rad/s) | active-lqr rms_h1, exact | ms_acc of the law, simulated (rad/s⁵) | active-lqr ms_acc, exact | active-lqr roadhold, exact (-) |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
-    let pm = |value: f64, se: f64| format!("{} ± {}", sig(value, 4), sig(se, 2));
-    let search = ridemap_engine::model::PeakSearch::default();
-    for m in &result.maps {
-        let Some(r) = rows
-            .iter()
-            .find(|r| r.control == m.control && r.objective.name == RMS_H1.name && !r.constrained)
-        else {
-            continue;
-        };
-        let Some(cell) = cell_at(m, r) else { continue };
-        let Ok(car) = result.spec.vehicle.at(r.k_s, r.c_s).build() else { continue };
-        let Ok(lqr) = ridemap_engine::exact::active_white(&car, &search) else { continue };
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            m.control,
-            sig(r.k_s, 4),
-            pm(r.value.value, r.value.se),
-            sig(lqr.rms_h1, 4),
-            pm(cell.get(&MS_ACC).value, cell.get(&MS_ACC).se),
-            sig(lqr.ms_acc, 4),
-            sig(lqr.roadhold, 4),
-        );
-    }
-}
-
-/// At each law's (constrained, where there are constraints) comfort optimum — the minimum of
-/// `acc_w_rms` — its comfort label and design figures.
-fn comfort_table(md: &mut String, result: &MapResult, rows: &[OptimumRow]) {
-    let constrained = !result.spec.constraints.is_empty();
-    let _ = writeln!(
-        md,
-        "\n## Comfort optimum of each controller{}: ISO 2631-1 a_w, its comfort label \
-         (Annex C), and the design figures there\n",
-        if constrained { " within the constraints" } else { "" }
-    );
-    let _ = writeln!(
-        md,
-        "| controller | k_s (N/m) | c_s (N·s/m) | a_w (m/s²) | comfort | {TRAVEL_SIGMAS} × travel_rms (m) | tyre_load_rms (-) | lift_off (-) | sag (m) |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
-    let pm = |e: &ridemap_engine::ObjectiveEstimate, k: f64| {
-        format!("{} ± {}", sig(k * e.value, 4), sig(k * e.se, 2))
-    };
-    for m in &result.maps {
-        let Some(r) = comfort_row(rows, m.control, constrained) else {
-            let _ = writeln!(md, "| {} | no feasible cell | | | | | | | |", m.control);
-            continue;
-        };
-        let Some(cell) = cell_at(m, r) else { continue };
-        let get = |o: &Objective| cell.get(o);
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            m.control,
-            sig(r.k_s, 4),
-            sig(r.c_s, 4),
-            pm(get(&ACC_W_RMS), 1.0),
-            comfort(get(&ACC_W_RMS).value),
-            pm(get(&TRAVEL_RMS), TRAVEL_SIGMAS),
-            pm(get(&TYRE_LOAD_RMS), 1.0),
-            pm(get(&LIFT_OFF), 1.0),
-            sig(get(&SAG).value, 4),
-        );
-    }
-}
-
-/// The cell of `m` an optimum row lies at.
-fn cell_at<'m>(
-    m: &'m ControllerMap,
-    r: &OptimumRow,
-) -> Option<&'m ridemap_engine::cells::CellEstimate> {
-    m.cells.iter().find(|c| c.ks == r.k_s && c.cs == r.c_s)
-}
-
-/// The heat maps and surfaces of every objective (with the `figures` feature).
-#[cfg(feature = "figures")]
-fn write_figures(result: &MapResult, dpi: u32, dir: &Path) -> Result<Vec<String>, SimError> {
-    let sub = dir.join("figures");
-    fs::create_dir_all(&sub).map_err(|e| io_err(&sub, e))?;
-    let mut files = Vec::new();
-    let mut pairs = Vec::new();
-    let fig_err = |e: figures::FigureError| io_err(&sub, e);
-    let mut both = |fig: &Figure, stem: &str| -> Result<(), SimError> {
-        figures::heatmap(fig, &sub, &format!("{stem}_top"), dpi).map_err(fig_err)?;
-        figures::surface(fig, &sub, &format!("{stem}_iso"), dpi).map_err(fig_err)?;
-        for v in ["top", "iso"] {
-            for ext in ["png", "svg"] {
-                files.push(format!("figures/{stem}_{v}.{ext}"));
-            }
-        }
-        Ok(())
-    };
-    let grid = result.grid();
-    let constraints = result.spec.constraints;
-    let exact_feasible: Option<Vec<bool>> = (!constraints.is_empty())
-        .then(|| result.exact.iter().map(|e| constraints.feasible_exact(e)).collect());
-    for m in &result.maps {
-        let feasible: Option<Vec<bool>> = (!constraints.is_empty())
-            .then(|| m.cells.iter().map(|c| constraints.feasible(c)).collect());
-        let runs_text = match &result.spec.precision {
-            Some(p) => {
-                let plan = precision_plan(result, m)?;
-                let seconds: Vec<f64> = m
-                    .cells
-                    .iter()
-                    .enumerate()
-                    .map(|(i, c)| cell_runs(c) as f64 * (plan.burn_in_of(i) + plan.duration(i)))
-                    .collect();
-                let title = format!(
-                    "{} simulated time per cell to ±{} % (95 %), burn-in included",
-                    m.control.name(),
-                    sig(100.0 * p.target, 3)
-                );
-                let fig = Figure {
-                    title,
-                    label: "simulated time (s)".into(),
-                    grid,
-                    values: &seconds,
-                    mark_min: false,
-                    linear: false,
-                    range: None,
-                    feasible: None,
-                    axes: figures::KS_CS,
-                };
-                both(&fig, &format!("{}_simulated_time", m.control.name()))?;
-                format!("to ±{} % (95 %)", sig(100.0 * p.target, 3))
-            }
-            None => format!("{} × {} s", result.spec.runs, m.duration),
-        };
-        for o in result.objectives().iter().filter(|o| o.figure) {
-            let (name, unit) = (o.name, o.unit);
-            let values: Vec<f64> = m.cells.iter().map(|c| c.get(o).value).collect();
-            let label = format!("{name} ({unit})");
-            let title = format!("{} {name}, {runs_text}", m.control.name());
-            both(
-                &Figure {
-                    title,
-                    label: label.clone(),
-                    grid,
-                    values: &values,
-                    mark_min: o.minimised,
-                    linear: false,
-                    range: None,
-                    feasible: feasible.as_deref(),
-                    axes: figures::KS_CS,
-                },
-                &format!("{}_{name}", m.control.name()),
-            )?;
-            if m.control == Control::Passive {
-                let exact_v: Vec<f64> = result.exact.iter().map(|e| e[o]).collect();
-                let title = format!("passive {name}, exact (analytic)");
-                both(
-                    &Figure {
-                        title,
-                        label,
-                        grid,
-                        values: &exact_v,
-                        mark_min: o.minimised,
-                        linear: false,
-                        range: None,
-                        feasible: exact_feasible.as_deref(),
-                        axes: figures::KS_CS,
-                    },
-                    &format!("passive_{name}_exact"),
-                )?;
-                let numerical = Figure {
-                    title: format!("passive {name}, numerical"),
-                    label: format!("{name} ({unit})"),
-                    grid,
-                    values: &values,
-                    mark_min: o.minimised,
-                    linear: false,
-                    range: None,
-                    feasible: None,
-                    axes: figures::KS_CS,
-                };
-                let analytic = Figure {
-                    title: format!("passive {name}, exact (analytic)"),
-                    values: &exact_v,
-                    ..numerical.clone()
-                };
-                let stem = format!("passive_{name}_exact_vs_numerical");
-                figures::side_by_side(&analytic, &numerical, &sub, &stem, dpi).map_err(fig_err)?;
-                pairs.extend(["png", "svg"].map(|e| format!("figures/{stem}.{e}")));
-                let rel: Vec<f64> =
-                    values.iter().zip(&exact_v).map(|(n, e)| 100.0 * (n / e - 1.0)).collect();
-                let title = format!("passive {name}: numerical vs exact");
-                let label = "relative difference (%)".to_string();
-                both(
-                    &Figure {
-                        title,
-                        label,
-                        grid,
-                        values: &rel,
-                        mark_min: false,
-                        linear: true,
-                        range: None,
-                        feasible: None,
-                        axes: figures::KS_CS,
-                    },
-                    &format!("passive_{name}_reldiff"),
-                )?;
-            }
-        }
-    }
-    files.extend(pairs);
-    Ok(files)
-}
-
-fn write_manifest(
-    result: &MapResult,
-    config: &MapConfig,
-    provenance: &Provenance,
-    dir: &Path,
-) -> Result<String, SimError> {
+/// The text of `manifest.json` for a product whose formats wrote `wrote` (the manifest's
+/// own entry among them): the report shows the same text.
+pub(crate) fn manifest_text(p: &MapProduct, wrote: &[Wrote]) -> String {
+    let (result, config, provenance) = (p.result, p.config, p.provenance);
     let mut units = serde_json::Map::new();
     units.insert("k_s".into(), json!("N/m"));
     units.insert("c_s".into(), json!("N·s/m"));
@@ -1199,9 +519,38 @@ fn write_manifest(
             })),
         })).collect::<Vec<_>>(),
         "seconds": result.seconds,
+        "formats": wrote.iter().map(|w| (w.format.to_string(), json!(w.files))).collect::<serde_json::Map<_, _>>(),
     });
-    let path = dir.join("manifest.json");
-    fs::write(&path, serde_json::to_string_pretty(&manifest).expect("JSON of plain data"))
-        .map_err(|e| io_err(&path, e))?;
-    Ok("manifest.json".into())
+    serde_json::to_string_pretty(&manifest).expect("JSON of plain data")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The list's names are distinct, the manifest is among them and always chosen, and a
+    /// choice keeps the list's order.
+    #[test]
+    fn the_writers_list_and_a_choice_of_formats() {
+        let names: Vec<&str> = WRITERS.iter().map(|w| w.name()).collect();
+        for (i, n) in names.iter().enumerate() {
+            assert!(!names[..i].contains(n), "{n} twice in {names:?}");
+            assert!(!WRITERS[i].describe().is_empty());
+        }
+        assert_eq!(names.last(), Some(&MANIFEST), "the manifest is written last");
+        assert_eq!(Formats::named(None).unwrap(), Formats::all());
+        assert_eq!(Formats::all().names(), &names[..]);
+        let f = Formats::named(Some(&["netcdf".into(), " csv".into()])).unwrap();
+        assert_eq!(f.names(), &["csv", "netcdf", MANIFEST]);
+        assert!(f.reads_dataset() && !f.reads_analysis());
+        let f = Formats::named(Some(&["summary".into()])).unwrap();
+        assert!(f.reads_analysis() && !f.reads_dataset());
+        assert_eq!(Formats::named(Some(&["manifest".into()])).unwrap().names(), &[MANIFEST]);
+        let e = Formats::named(Some(&["csv".into(), "xml".into()])).unwrap_err();
+        assert!(e.is_input_error());
+        let e = e.to_string();
+        assert!(e.contains("`formats` = xml") && e.contains(&names.join(", ")), "{e}");
+        let e = Formats::named(Some(&[" ".into()])).unwrap_err().to_string();
+        assert!(e.contains("`formats` = []"), "{e}");
+    }
 }
