@@ -4,9 +4,11 @@
 //! ([`run`]: install, plan, run, assemble, write — for a map, a speed sweep, a resumed run,
 //! a shard and a merge), the `optimize` and `bounds` runs ([`optimize`], [`bounds`]), work
 //! units on disk ([`units`]), output directories ([`target`]), the memory guard
-//! ([`memory`]), the continuous optimum's search ([`optimum`]), the products and their
-//! writers (CSV, NPY, NetCDF, Markdown, JSON, HTML and, with the `figures` feature, PNG/SVG
-//! figures), number formatting ([`format`]) and readable messages ([`say`]).
+//! ([`memory`]), the continuous optimum's search ([`optimum`]), a map's computed product
+//! ([`map::MapProduct`]: the optima, refinements and fronts, computed once) and its
+//! writers, pure functions of it behind one trait in one list ([`map::WRITERS`]: CSV, NPY,
+//! NetCDF, summary, figures with the `figures` feature, report, manifest; `formats` chooses
+//! among them), number formatting ([`format`]) and readable messages ([`say`]).
 //!
 //! *Invariant: the app never prints and knows no terminal or argument crate* (no clap, no
 //! indicatif): what a run has to tell the user goes through a [`run::Observer`] that the
