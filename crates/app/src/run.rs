@@ -295,7 +295,8 @@ fn run_sweep(
 /// `force`): checks that they are one split of one configuration, complete, assembles the
 /// map and writes what one run of the map would, bit for bit: its product is computed once,
 /// here (the shards hold cells only). It writes the formats of the shards' configuration
-/// (`map --formats … --shard I/N`), or `formats` where given (`merge --formats`).
+/// (`map --formats … --shard I/N`; the first shard's, where they were run with different
+/// ones), or `formats` where given (`merge --formats`).
 ///
 /// # Errors
 /// An input error naming the shard (another configuration or version, one missing or
@@ -313,7 +314,9 @@ pub fn merge(
         dirs.iter().map(|d| units::read_shard(d)).collect::<Result<_, _>>()?;
     let first = &shards[0];
     for s in &shards[1..] {
-        if s.fingerprint != first.fingerprint || s.config != first.config || s.count != first.count
+        if s.fingerprint != first.fingerprint
+            || without_formats(&s.config) != without_formats(&first.config)
+            || s.count != first.count
         {
             return Err(invalid(
                 "shard",
@@ -368,6 +371,16 @@ pub fn merge(
     let product = MapProduct::new(&result, &cfg, &provenance, observer)?;
     let files = map::write(&product, target)?;
     Ok(Merged { out, shards: n, files })
+}
+
+/// A shard's configuration less its `formats`: which files a shard's run would have
+/// written changes no number, so shards run with other `--formats` are one map.
+fn without_formats(config: &serde_json::Value) -> serde_json::Value {
+    let mut c = config.clone();
+    if let Some(o) = c.as_object_mut() {
+        o.remove("formats");
+    }
+    c
 }
 
 /// The checkpoints a `--resume` continues from: the sound ones of `plan` in `dir`. A damaged

@@ -174,6 +174,11 @@ fn merge_writes_the_shards_formats_or_its_own() {
     ok(&ridemap_in(&d, &["merge", "s0", "s1", "--formats", "netcdf", "--out", "nc"]));
     let want: BTreeSet<String> = ["map.nc", "manifest.json", "files.json"].map(String::from).into();
     assert_eq!(files(&d.join("nc")), want);
+    // Shards run with other formats are still one map: the merge writes the first's.
+    let other = ["map", "--points", "3", "--runs", "2", "--duration", "12", "--formats", "npy"];
+    ok(&ridemap_in(&d, &[&other[..], &["--shard", "1/2", "--out", "t1"]].concat()));
+    ok(&ridemap_in(&d, &["merge", "s0", "t1", "--out", "mixed"]));
+    assert_eq!(files(&d.join("mixed")), files(&d.join("whole")));
     let r = ridemap_in(&d, &["merge", "s0", "s1", "--formats", "xml", "--out", "bad"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("`formats` = xml"));
