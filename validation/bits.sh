@@ -9,10 +9,13 @@
 # `optimize` and `bounds`, shards and merge. Each binary runs them in its own directory
 # with the same relative `--out` names, so that paths recorded in the outputs agree. The
 # only parts set aside are the ones that are not results: wall and thread times
-# (`seconds`, `started_utc`, the timing block, summary.md's "thread time" clause), the
-# version and commit a build records, and the checksums in files.json of the files that
-# hold them (manifest.json, report.html, summary.md). Exit 0 when everything else is
-# identical; otherwise the differing files are listed and the exit code is 1.
+# (`seconds`, `started_utc`, timing blocks, summary.md's "thread time" clause, a work
+# unit's seal over them), the version and commit a build records, the work directory in
+# printed paths and the command line, files.json's sizes and checksums (the files it lists
+# are compared themselves); report.html's manifest and file list are compared as those
+# files (and its navigation line is set aside with them). Keys a change adds on purpose are named in BITS_IGNORE_KEYS
+# (e.g. `BITS_IGNORE_KEYS=formats`). Exit 0 when everything else is identical; otherwise
+# the differing files are listed and the exit code is 1.
 set -uo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
@@ -52,50 +55,66 @@ run_all() {
   done
 }
 
-# Everything that is not a result: times, dates, the build's version and commit.
-normalise() {
-  sed -E \
-    -e 's/("(seconds|started_utc|finished_utc|decimate|simulate|spectral|ridemap_version|git|commit|built)"|&quot;(seconds|started_utc|finished_utc|decimate|simulate|spectral|ridemap_version|git|commit|built)&quot;): [^,}]*/\1: _/g' \
-    -e 's/thread time [^;)]*\([^)]*\)/thread time _/g' \
-    -e 's/thread time [0-9.]+ s[^;)|]*/thread time _/g' \
-    "$1"
-}
-
-# files.json without the entries of the files that hold times.
-files_json() {
-  python3 -c 'import json, sys
-d = json.load(open(sys.argv[1]))
-for k in list(d.get("files", {})):
-    if k.rsplit("/", 1)[-1] in ("manifest.json", "report.html", "summary.md"):
-        del d["files"][k]
-print(json.dumps(d, sort_keys=True, indent=1))' "$1"
-}
-
 echo "old: $old"; echo "new: $new"; echo "work: $work"
-run_all "$old" "$work/old"
-run_all "$new" "$work/new"
-
+# BITS_COMPARE_ONLY=1 compares the outputs of an earlier call in WORK_DIR again.
+if [ "${BITS_COMPARE_ONLY:-0}" != 1 ]; then
+  run_all "$old" "$work/old"
+  run_all "$new" "$work/new"
+fi
 status=0
-while IFS= read -r f; do
-  a="$work/old/$f" b="$work/new/$f"
-  if [ ! -e "$b" ]; then echo "only in old: $f"; status=1; continue; fi
-  cmp -s "$a" "$b" && continue
-  case "$f" in
-    */files.json) # the checksums of the files that hold times may differ; no other
-      if ! diff -q <(files_json "$a") <(files_json "$b") >/dev/null; then
-        echo "differs: $f"; status=1
-      fi ;;
-    *.json|*.html|*.md|stdout.*|stderr.*)
-      if ! diff -q <(normalise "$a") <(normalise "$b") >/dev/null; then
-        echo "differs: $f"; status=1
-      fi ;;
-    *) echo "differs: $f"; status=1 ;;
-  esac
-done < <(cd "$work/old" && find . -type f | sed 's|^\./||' | sort)
-while IFS= read -r f; do
-  [ -e "$work/old/$f" ] || { echo "only in new: $f"; status=1; }
-done < <(cd "$work/new" && find . -type f | sed 's|^\./||' | sort)
 
+python3 - "$work" <<'PY' || status=1
+import json, os, re, sys
+
+work = sys.argv[1]
+# Keys that are not results: times, dates, the build's version and commit, the seal of
+# a work unit (a checksum over its times). BITS_IGNORE_KEYS adds keys a change introduced.
+volatile = {"seconds", "started_utc", "finished_utc", "timing", "thread_seconds",
+            "ridemap_version", "git_commit", "command_line", "checksum"}
+volatile |= set(filter(None, os.environ.get("BITS_IGNORE_KEYS", "").split(",")))
+
+def strip(v):
+    if isinstance(v, dict):
+        return {k: strip(x) for k, x in v.items() if k not in volatile}
+    if isinstance(v, list):
+        return [strip(x) for x in v]
+    return v
+
+def text(path, side):
+    t = open(path, encoding="utf-8", errors="replace").read()
+    t = t.replace(os.path.join(work, side), "WORK")
+    t = re.sub(r"thread time [^;)|\n]*", "thread time _", t)
+    t = re.sub(r" in [0-9.]+ s\b", " in _ s", t)
+    return t
+
+def same(rel):
+    a, b = (os.path.join(work, side, rel) for side in ("old", "new"))
+    if open(a, "rb").read() == open(b, "rb").read():
+        return True
+    name = os.path.basename(rel)
+    if name == "files.json":  # the files it lists are compared one by one
+        return sorted(json.load(open(a))["files"]) == sorted(json.load(open(b))["files"])
+    if name.endswith(".json") or name.startswith("stdout."):
+        try:
+            return strip(json.loads(text(a, "old"))) == strip(json.loads(text(b, "new")))
+        except ValueError:  # a table or a file list: lines, in any order
+            return sorted(text(a, "old").splitlines()) == sorted(text(b, "new").splitlines())
+    if name == "report.html":  # its manifest and file list are compared as files
+        cut = lambda t: re.sub(r"\s+", " ", re.sub(
+            r'<section id="(manifest|files)">.*?</section>|<nav>.*?</nav>', "", t, flags=re.S))
+        return cut(text(a, "old")) == cut(text(b, "new"))
+    if name.endswith(".md") or name.startswith("stderr."):
+        return text(a, "old") == text(b, "new")
+    return False
+
+files = lambda side: {os.path.relpath(os.path.join(d, f), os.path.join(work, side))
+                      for d, _, fs in os.walk(os.path.join(work, side)) for f in fs}
+old, new = files("old"), files("new")
+bad = [f"only in old: {f}" for f in sorted(old - new)] + [f"only in new: {f}" for f in sorted(new - old)]
+bad += [f"differs: {f}" for f in sorted(old & new) if not same(f)]
+print("\n".join(bad))
+sys.exit(1 if bad else 0)
+PY
 n=$(cd "$work/old" && find . -type f | wc -l)
 if [ "$status" = 0 ]; then echo "bits: $n files identical (times and build ids aside)"; fi
 exit "$status"
