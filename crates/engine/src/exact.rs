@@ -895,19 +895,22 @@ mod tests {
         let iso = Iso8608Road::class('C', 80.0 / 3.6, 0.011).unwrap();
         let white = WhiteRoad::new(0.01).unwrap();
         let lqr = active_lqr(&c, &iso).unwrap();
-        let on = Exact::new(Control::ActiveLqr, c, &iso, Family::Physical, &search).unwrap();
+        // The families as the planner picks them.
+        let family = |road: &dyn RoadModel| crate::plan::Planner::new(road).estimator().family();
+        let (physical, study) = (family(&iso), family(&white));
+        let on = Exact::new(Control::ActiveLqr, c, &iso, physical, &search).unwrap();
         assert!(on.covers(&ACC_RMS));
         assert_eq!(on.value(&ACC_RMS), Some(lqr.acc_rms));
         assert_eq!(on.value(&ACC_W_RMS), lqr.value(&ACC_W_RMS));
-        let off = Exact::new(Control::ActiveLqr, c, &white, Family::Study, &search).unwrap();
+        let off = Exact::new(Control::ActiveLqr, c, &white, study, &search).unwrap();
         assert!(!off.covers(&MS_ACC) && off.value(&MS_ACC).is_none());
-        let passive = Exact::new(Control::Passive, c, &white, Family::Study, &search).unwrap();
-        let sol = PassiveSolution::new(c, &white, Family::Study, &search);
+        let passive = Exact::new(Control::Passive, c, &white, study, &search).unwrap();
+        let sol = PassiveSolution::new(c, &white, study, &search);
         for o in STUDY {
             assert!(passive.covers(o));
             assert_eq!(passive.value(o), sol.value(o).ok(), "{}", o.name);
         }
-        let sky = Exact::new(Control::Skyhook, c, &iso, Family::Physical, &search).unwrap();
+        let sky = Exact::new(Control::Skyhook, c, &iso, physical, &search).unwrap();
         assert!(PHYSICAL.iter().all(|o| !sky.covers(o) && sky.value(o).is_none()));
     }
 
