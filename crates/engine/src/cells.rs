@@ -346,15 +346,27 @@ impl CellJob for LawJob {
         (self.burn_steps, self.steps)
     }
 
+    /// Every objective of the cells `pts`, calling `progress(lane_steps)` after each run,
+    /// with the thread time this batch took (also added to the job's clocks).
     fn run(
         &self,
         pts: &[(f64, f64)],
         gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        LawJob::run(self, pts, gains, progress)
+        let mut work = Work::new(self, pts, gains);
+        let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
+        let all: Vec<usize> = (0..pts.len()).collect();
+        for r in 0..self.params.runs {
+            work.run(self, r, &all, &mut states, progress)?;
+        }
+        work.finish(self, states)
     }
 
+    /// [`CellJob::run`] to `precision` (see [`Precision`]): each cell's runs until every
+    /// targeted objective's 95 % half-width is within the target, or the most runs.
+    /// `bias` holds each cell's computed bias of its estimates ([`crate::precision::Plan`]),
+    /// which the half-width must leave room for.
     fn run_precise(
         &self,
         pts: &[(f64, f64)],
@@ -363,7 +375,25 @@ impl CellJob for LawJob {
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        LawJob::run_precise(self, pts, gains, bias, precision, progress)
+        let work = Work::new(self, pts, gains);
+        let states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
+        let max = precision.max_runs.min(self.params.runs);
+        let mut ctx = (work, states);
+        sample(
+            &mut ctx,
+            pts.len(),
+            precision,
+            max,
+            |(work, states), r, cells| work.run(self, r, cells, states, progress),
+            |(work, states), i| {
+                let t = Instant::now();
+                let worst = self.worst_ratio(&states[i], pts[i], bias[i], precision);
+                work.spectral.add(t);
+                worst
+            },
+        )?;
+        let (work, states) = ctx;
+        work.finish(self, states)
     }
 
     fn shared_s(&self) -> f64 {
@@ -734,56 +764,6 @@ impl LawJob {
 }
 
 impl LawJob {
-    /// Every objective of the cells `pts`, calling `progress(lane_steps)` after each run,
-    /// with the thread time this batch took (also added to the job's clocks).
-    pub(crate) fn run(
-        &self,
-        pts: &[(f64, f64)],
-        gains: Option<&[[f64; 5]]>,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut work = Work::new(self, pts, gains);
-        let mut states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
-        let all: Vec<usize> = (0..pts.len()).collect();
-        for r in 0..self.params.runs {
-            work.run(self, r, &all, &mut states, progress)?;
-        }
-        work.finish(self, states)
-    }
-
-    /// [`LawJob::run`] to `precision` (see [`Precision`]): each cell's runs until every
-    /// targeted objective's 95 % half-width is within the target, or the most runs.
-    /// `bias` holds each cell's computed bias of its estimates ([`crate::precision::Plan`]),
-    /// which the half-width must leave room for.
-    pub(crate) fn run_precise(
-        &self,
-        pts: &[(f64, f64)],
-        gains: Option<&[[f64; 5]]>,
-        bias: &[&PerObjective<f64>],
-        precision: &Precision,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let work = Work::new(self, pts, gains);
-        let states: Vec<CellState> = pts.iter().map(|_| CellState::new(self)).collect();
-        let max = precision.max_runs.min(self.params.runs);
-        let mut ctx = (work, states);
-        sample(
-            &mut ctx,
-            pts.len(),
-            precision,
-            max,
-            |(work, states), r, cells| work.run(self, r, cells, states, progress),
-            |(work, states), i| {
-                let t = Instant::now();
-                let worst = self.worst_ratio(&states[i], pts[i], bias[i], precision);
-                work.spectral.add(t);
-                worst
-            },
-        )?;
-        let (work, states) = ctx;
-        work.finish(self, states)
-    }
-
     /// The largest ratio of Stein's half-width to what the target leaves it after the
     /// cell's computed `bias` ([`room`]) over the targeted objectives of
     /// a cell's runs so far (≤ 1: within the target).

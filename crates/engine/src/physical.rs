@@ -313,15 +313,29 @@ impl CellJob for PhysicalJob {
         PhysicalJob::steps(self)
     }
 
+    /// Every physical objective of the cells `pts`, calling `progress(lane_steps)` after
+    /// each run, with the thread time this batch took.
     fn run(
         &self,
         pts: &[(f64, f64)],
         gains: Option<&[[f64; 5]]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        PhysicalJob::run(self, pts, gains, progress)
+        let mut timing = Timing::default();
+        let mut runs = Vec::with_capacity(self.params.runs);
+        for r in 0..self.params.runs {
+            let (ms, t) = self.run_one(pts, gains, r)?;
+            timing.simulate_s += t.simulate_s;
+            timing.spectral_s += t.spectral_s;
+            progress((self.burn_steps + self.steps) * pts.len() as u64);
+            runs.push(ms);
+        }
+        Ok((self.cells(pts, &runs)?, timing))
     }
 
+    /// [`CellJob::run`] to `precision` (see [`Precision`]): each cell's runs until
+    /// every targeted objective's half-width is within the target, or the most runs; the
+    /// runs go one road at a time over the cells still short (full chunks).
     fn run_precise(
         &self,
         pts: &[(f64, f64)],
@@ -330,7 +344,39 @@ impl CellJob for PhysicalJob {
         precision: &Precision,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        PhysicalJob::run_precise(self, pts, gains, precision, progress)
+        let runs: Vec<Vec<PhysicalRun>> = pts.iter().map(|_| Vec::new()).collect();
+        let max = precision.max_runs.min(self.params.runs);
+        let one = |i: usize, runs: &[PhysicalRun]| -> Result<CellEstimate, SimError> {
+            let per: Vec<Vec<PhysicalRun>> = runs.iter().map(|m| vec![*m]).collect();
+            Ok(self.cells(&[pts[i]], &per)?.remove(0))
+        };
+        let mut ctx = (runs, Timing::default());
+        sample(
+            &mut ctx,
+            pts.len(),
+            precision,
+            max,
+            |(runs, timing), r, active| {
+                let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
+                let gains = gains.map(|g| active.iter().map(|&i| g[i]).collect::<Vec<_>>());
+                let (ms, t) = self.run_one(&cells, gains.as_deref(), r)?;
+                timing.simulate_s += t.simulate_s;
+                timing.spectral_s += t.spectral_s;
+                progress((self.burn_steps + self.steps) * cells.len() as u64);
+                for (&i, m) in active.iter().zip(ms) {
+                    runs[i].push(m);
+                }
+                Ok(())
+            },
+            |(runs, _), i| {
+                let est = one(i, &runs[i])?;
+                Ok(precision
+                    .worst_ratio(est.objectives.iter().map(|(o, e)| (o, e.value, &e.per_run[..]))))
+            },
+        )?;
+        let (runs, timing) = ctx;
+        let out = (0..pts.len()).map(|i| one(i, &runs[i])).collect::<Result<Vec<_>, _>>()?;
+        Ok((out, timing))
     }
 
     fn shared_s(&self) -> f64 {
@@ -452,71 +498,6 @@ impl PhysicalJob {
     /// Burn-in steps and accumulated steps per run.
     pub(crate) fn steps(&self) -> (u64, u64) {
         (self.burn_steps, self.steps)
-    }
-
-    /// Every physical objective of the cells `pts`, calling `progress(lane_steps)` after
-    /// each run, with the thread time this batch took.
-    pub(crate) fn run(
-        &self,
-        pts: &[(f64, f64)],
-        gains: Option<&[[f64; 5]]>,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let mut timing = Timing::default();
-        let mut runs = Vec::with_capacity(self.params.runs);
-        for r in 0..self.params.runs {
-            let (ms, t) = self.run_one(pts, gains, r)?;
-            timing.simulate_s += t.simulate_s;
-            timing.spectral_s += t.spectral_s;
-            progress((self.burn_steps + self.steps) * pts.len() as u64);
-            runs.push(ms);
-        }
-        Ok((self.cells(pts, &runs)?, timing))
-    }
-
-    /// [`PhysicalJob::run`] to `precision` (see [`Precision`]): each cell's runs until
-    /// every targeted objective's half-width is within the target, or the most runs; the
-    /// runs go one road at a time over the cells still short (full chunks).
-    pub(crate) fn run_precise(
-        &self,
-        pts: &[(f64, f64)],
-        gains: Option<&[[f64; 5]]>,
-        precision: &Precision,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<(Vec<CellEstimate>, Timing), SimError> {
-        let runs: Vec<Vec<PhysicalRun>> = pts.iter().map(|_| Vec::new()).collect();
-        let max = precision.max_runs.min(self.params.runs);
-        let one = |i: usize, runs: &[PhysicalRun]| -> Result<CellEstimate, SimError> {
-            let per: Vec<Vec<PhysicalRun>> = runs.iter().map(|m| vec![*m]).collect();
-            Ok(self.cells(&[pts[i]], &per)?.remove(0))
-        };
-        let mut ctx = (runs, Timing::default());
-        sample(
-            &mut ctx,
-            pts.len(),
-            precision,
-            max,
-            |(runs, timing), r, active| {
-                let cells: Vec<(f64, f64)> = active.iter().map(|&i| pts[i]).collect();
-                let gains = gains.map(|g| active.iter().map(|&i| g[i]).collect::<Vec<_>>());
-                let (ms, t) = self.run_one(&cells, gains.as_deref(), r)?;
-                timing.simulate_s += t.simulate_s;
-                timing.spectral_s += t.spectral_s;
-                progress((self.burn_steps + self.steps) * cells.len() as u64);
-                for (&i, m) in active.iter().zip(ms) {
-                    runs[i].push(m);
-                }
-                Ok(())
-            },
-            |(runs, _), i| {
-                let est = one(i, &runs[i])?;
-                Ok(precision
-                    .worst_ratio(est.objectives.iter().map(|(o, e)| (o, e.value, &e.per_run[..]))))
-            },
-        )?;
-        let (runs, timing) = ctx;
-        let out = (0..pts.len()).map(|i| one(i, &runs[i])).collect::<Result<Vec<_>, _>>()?;
-        Ok((out, timing))
     }
 
     /// Run `r` of the cells `pts` (`gains[i]` the feedback gains at `pts[i]`): per lane the
