@@ -11,13 +11,13 @@ use std::collections::HashMap;
 
 use pyo3::exceptions::{PyRuntimeWarning, PyValueError};
 use pyo3::prelude::*;
-use ridemap_app::map::MapConfig;
+use ridemap_app::map::{DurationFlags, MapConfig};
 use ridemap_app::memory::Memory;
-use ridemap_engine::control::{Bounds, Control};
-use ridemap_engine::integrators::Scheme;
+use ridemap_app::simulate::SimulateConfig;
+use ridemap_engine::control::Control;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::plan::Planner;
-use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, Vehicle, evaluate};
+use ridemap_engine::{Parallelism, SimError, Vehicle, evaluate};
 use serde_json::{Value, json};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -39,15 +39,6 @@ fn number(v: &Value) -> Option<f64> {
         "inf" => Some(f64::INFINITY),
         "-inf" => Some(f64::NEG_INFINITY),
         _ => None,
-    }
-}
-
-/// Whether `v` holds a non-finite number anywhere.
-fn has_non_finite(v: &Value) -> bool {
-    match v {
-        Value::Object(o) => number(v).is_some() || o.values().any(has_non_finite),
-        Value::Array(a) => a.iter().any(has_non_finite),
-        _ => false,
     }
 }
 
@@ -86,48 +77,22 @@ fn settings(text: &str) -> PyResult<(serde_json::Map<String, Value>, Memory)> {
     Ok((over, memory))
 }
 
-/// The CLI's defaults with `over` (TOML keys) laid over them; unknown keys are errors, as
-/// in a TOML file (`ValueError` with serde's message naming the key), and every value is
-/// checked as the command line checks it.
-fn config(mut over: serde_json::Map<String, Value>) -> PyResult<MapConfig> {
-    // `duration` is every law's run length, as the command line's `--duration` (the TOML
-    // key leaves Groundhook its study's 1200 s).
-    let mut defaults = MapConfig::default();
-    let mut non_finite = None;
+/// `base` (the CLI's defaults for the command) with `over` (TOML keys) laid over them by
+/// the app's own [`MapConfig::over`], as a TOML file's keys are: unknown keys are errors
+/// (`ValueError` with serde's message naming the key), and every value is checked as the
+/// command line checks it. `duration` is every law's run length, as the command line's
+/// `--duration` (the TOML key leaves Groundhook its study's 1200 s).
+fn config(mut over: serde_json::Map<String, Value>, mut base: MapConfig) -> PyResult<MapConfig> {
     if let Some(d) = over.remove("duration") {
         let seconds =
             number(&d).ok_or_else(|| value_error(format!("`duration` = {d}: a number")))?;
-        if seconds.is_finite() {
-            defaults.set_every_duration(seconds);
-        } else {
-            // JSON cannot hold it: set below, where the checks name it.
-            non_finite = Some(seconds);
-        }
+        DurationFlags { duration: Some(seconds), ..DurationFlags::default() }.apply(&mut base);
     }
-    let mut base = serde_json::to_value(&defaults).map_err(value_error)?;
-    if let Value::Object(b) = &mut base {
-        for (k, v) in over {
-            if let (Some(Value::Object(r)), Value::Object(v)) = (b.get_mut(&k), &v)
-                && k == "road"
-            {
-                r.extend(v.clone());
-                continue;
-            }
-            b.insert(k, v);
-        }
-    }
-    let mut cfg: MapConfig = if has_non_finite(&base) {
-        // Through TOML, which holds them, so that the value is checked and named as a
-        // TOML file's or a flag's would be.
-        let table = to_toml(&base).unwrap_or(toml::Value::Table(Default::default()));
-        table.try_into().map_err(|e| value_error(format!("settings: {e}")))?
-    } else {
-        serde_json::from_value(base).map_err(|e| value_error(format!("settings: {e}")))?
+    let keys = match to_toml(&Value::Object(over)) {
+        Some(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
     };
-    if let Some(seconds) = non_finite {
-        cfg.set_every_duration(seconds);
-    }
-    Ok(cfg)
+    base.over(keys).map_err(|e| value_error(format!("settings: {e}")))
 }
 
 /// Every exact passive objective on `settings`' road (a JSON object with `road`, `ms`,
@@ -138,7 +103,7 @@ fn analytic(
     points: Vec<(f64, f64)>,
     settings: &str,
 ) -> PyResult<HashMap<String, Vec<f64>>> {
-    let cfg = config(self::settings(settings)?.0)?;
+    let cfg = config(self::settings(settings)?.0, MapConfig::default())?;
     py.detach(|| -> Result<_, SimError> {
         let road = cfg.road_at(0)?;
         let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
@@ -166,53 +131,17 @@ fn simulate(
     points: Vec<(f64, f64)>,
     settings: &str,
 ) -> PyResult<HashMap<String, Vec<f64>>> {
-    let (mut raw, memory) = self::settings(settings)?;
-    // The command line's `simulate` defaults: the study's settings, as for a map.
-    let study = MapConfig::default();
-    let mut take = |k: &str, default: Value| raw.remove(k).unwrap_or(default);
-    let control = take("control", json!(Control::Passive.name()));
-    let runs = take("runs", json!(study.runs));
-    let duration = take("duration", json!(study.duration));
-    let dt = take("dt", json!(study.dt));
-    let integrator = take("integrator", json!(study.integrator));
-    let seed = take("seed", json!(study.seed));
-    let burn_in = take("burn_in", json!("auto"));
-    let floor = take("floor", json!(study.floor));
-    let ceiling = take("ceiling", json!(study.ceiling));
-    let alpha = take("alpha", json!(study.alpha));
-    let cfg = config(raw)?;
-    let num = |field: &str, v: &Value| {
-        number(v).ok_or_else(|| value_error(format!("`{field}` = {v}: a number")))
+    let (raw, memory) = self::settings(settings)?;
+    // The command line's `simulate` settings, read as its flags are (`ridemap_app::simulate`).
+    let keys = match to_toml(&Value::Object(raw)) {
+        Some(toml::Value::Table(t)) => t,
+        _ => toml::Table::new(),
     };
-    let text = |field: &str, v: &Value| -> PyResult<String> {
-        v.as_str().map(String::from).ok_or_else(|| value_error(format!("`{field}` = {v}: text")))
-    };
-    let control: Control = text("control", &control)?.parse().map_err(value_error)?;
-    let scheme: Scheme = text("integrator", &integrator)?.parse().map_err(value_error)?;
-    let burn_in = match burn_in.as_str() {
-        Some("auto") => BurnIn::Auto,
-        _ => BurnIn::Seconds(num("burn_in", &burn_in)?),
-    };
-    let whole = |field: &str, v: &Value| {
-        v.as_u64().ok_or_else(|| value_error(format!("`{field}` = {v}: a whole number")))
-    };
-    let alpha = num("alpha", &alpha)?;
-    let bounds = Bounds::new(num("floor", &floor)?, num("ceiling", &ceiling)?)
-        .and_then(|b| b.with_alpha(alpha))
-        .map_err(value_error)?;
-    let params = SimParams {
-        control,
-        bounds,
-        scheme,
-        dt: num("dt", &dt)?,
-        duration: num("duration", &duration)?,
-        burn_in,
-        runs: whole("runs", &runs)? as usize,
-        seed: whole("seed", &seed)?,
-        road: cfg.road_at(0).map_err(value_error)?,
-        parallelism: Parallelism::Global,
-    };
-    let vehicle = Vehicle { ms: cfg.ms, mu: cfg.mu, kt: cfg.kt };
+    let cfg =
+        SimulateConfig::default().over(keys).map_err(|e| value_error(format!("settings: {e}")))?;
+    let control = cfg.control;
+    let params = cfg.params(Parallelism::Global).map_err(value_error)?;
+    let vehicle = cfg.vehicle();
     let (out, scheme_bias) = py
         .detach(|| -> Result<_, SimError> {
             for &(k, c) in &points {
@@ -258,7 +187,7 @@ fn simulate(
 fn map(py: Python<'_>, settings: &str) -> PyResult<(String, HashMap<String, Vec<f64>>)> {
     use ridemap_app::map::dataset::{Attr, dataset};
     let (settings, memory) = self::settings(settings)?;
-    let cfg = config(settings)?;
+    let cfg = config(settings, MapConfig::default())?;
     py.detach(|| -> Result<_, SimError> {
         cfg.validate()?;
         if cfg.is_sweep() {
@@ -331,11 +260,7 @@ fn optimize(
     use ridemap_app::optimum::{START_POINTS, describe, search};
     let law: Control = control.parse().map_err(value_error)?;
     let settings = self::settings(settings)?.0;
-    let has_points = settings.contains_key("points");
-    let mut cfg = config(settings)?;
-    if !has_points {
-        cfg.points = START_POINTS;
-    }
+    let cfg = config(settings, MapConfig { points: START_POINTS, ..MapConfig::default() })?;
     py.detach(|| -> Result<_, SimError> {
         let (spec, rs) = search(&cfg, law, objective, exact, final_runs, Parallelism::Global)?;
         Ok(describe(&ridemap_engine::refine::refine(&rs)?, &spec).to_string())

@@ -55,7 +55,7 @@ pub fn spec(cfg: &MapConfig, law: Control, parallelism: Parallelism) -> Result<M
     if cfg.is_sweep() {
         return Err(invalid("speed", "a list", "must be one speed for bounds"));
     }
-    let cfg = MapConfig { controllers: vec![law.name().to_string()], ..cfg.clone() };
+    let cfg = MapConfig { controllers: vec![law], ..cfg.clone() };
     cfg.to_spec(parallelism)
 }
 

@@ -33,7 +33,7 @@ pub fn search(
     if cfg.is_sweep() {
         return Err(invalid("speed", "a list", "must be one speed for optimize"));
     }
-    let cfg = MapConfig { controllers: vec![law.name().to_string()], ..cfg.clone() };
+    let cfg = MapConfig { controllers: vec![law], ..cfg.clone() };
     let spec: MapSpec = cfg.to_spec(parallelism)?;
     let o = minimised_named(objective, Planner::new(&*spec.road).estimator().objectives())?;
     let run = LawRun { law, duration: spec.laws[0].duration };

@@ -10,6 +10,7 @@ use ridemap_app::map::MapConfig;
 use ridemap_app::memory::Memory;
 use ridemap_app::run::{MapRun, Message, Observer, Written, merge, run_map};
 use ridemap_engine::Parallelism;
+use ridemap_engine::control::Control;
 
 /// Records what a run tells it.
 #[derive(Debug, Default)]
@@ -61,7 +62,7 @@ fn memory() -> Memory {
 fn a_map_tells_its_observer_its_progress_and_messages() {
     let dir = scratch("map");
     let cfg =
-        MapConfig { refine: true, controllers: vec!["passive".into()], ..small(&dir.join("m")) };
+        MapConfig { refine: true, controllers: vec![Control::Passive], ..small(&dir.join("m")) };
     let seen = Record::default();
     let written =
         run_map(&cfg, &MapRun::default(), Parallelism::Threads(2), memory(), &seen).unwrap();

@@ -4,13 +4,13 @@
 use std::fmt::Write as _;
 
 use ridemap_app::bounds::{self, BoundsRun};
+use ridemap_app::map::MapConfig;
 use ridemap_app::optimum::START_POINTS;
 use ridemap_engine::control::Control;
 use ridemap_engine::optimize::LogAxis;
 use ridemap_engine::{Parallelism, SimError, invalid};
 
 use crate::args::MapArgs;
-use crate::commands::map_config;
 use crate::terminal::Terminal;
 
 /// `ridemap bounds`'s own flags.
@@ -66,22 +66,12 @@ fn axis(field: &str, text: &Option<String>, default: LogAxis) -> Result<LogAxis,
 /// Bad settings (named), or the engine's errors.
 pub fn run(args: &BoundsArgs, parallelism: Parallelism) -> Result<String, SimError> {
     let m = &args.map;
-    for (field, set) in [
-        ("controllers", m.controllers.is_some()),
-        ("resume", m.resume),
-        ("shard", m.shard.is_some()),
-        ("refine", m.refine),
-        ("variance-reduction", m.variance_reduction.is_some()),
-    ] {
-        if set {
-            return Err(invalid(field, "given", "applies to `map` only"));
-        }
-    }
+    m.refuse(
+        &["controllers", "formats", "resume", "shard", "refine", "variance_reduction"],
+        "applies to `map` only",
+    )?;
     bounds::check_law(args.control)?;
-    let mut cfg = map_config(m)?;
-    if m.points.is_none() {
-        cfg.points = START_POINTS;
-    }
+    let cfg = m.config(MapConfig { points: START_POINTS, ..MapConfig::default() })?;
     let spec = bounds::spec(&cfg, args.control, parallelism)?;
     let run = BoundsRun {
         law: args.control,

@@ -9,122 +9,19 @@ use ridemap_app::map::{self, MapConfig};
 use ridemap_app::memory::Memory;
 use ridemap_app::run::{self, MapRun, Written};
 use ridemap_app::say::transient_text;
-use ridemap_engine::control::{Bounds, Control};
+use ridemap_app::simulate::SimulateConfig;
 use ridemap_engine::integrators::OutputSet;
 use ridemap_engine::model::PeakSearch;
 use ridemap_engine::objectives::ACC_W_RMS;
 use ridemap_engine::plan::Planner;
-use ridemap_engine::{BurnIn, Parallelism, SimError, SimParams, invalid};
+use ridemap_engine::{Parallelism, SimError, invalid};
 use serde_json::json;
 
-use crate::args::{CarArgs, Kernel, MapArgs, MergeArgs, RoadArgs, SimulateArgs};
+use crate::args::{
+    CarArgs, Given, Kernel, MapArgs, MergeArgs, OptimizeArgs, PointArgs, SimulateArgs,
+};
 use crate::output;
 use crate::terminal::Terminal;
-
-/// The map's settings: the TOML file's, then the flags over them.
-pub(crate) fn map_config(args: &MapArgs) -> Result<MapConfig, SimError> {
-    let mut cfg = match &args.config {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(|e| {
-                invalid("config", path.display(), format!("a readable TOML file ({e})"))
-            })?;
-            MapConfig::from_toml(&text, &path.display().to_string())?
-        }
-        None => MapConfig::default(),
-    };
-    if let Some(v) = args.points {
-        cfg.points = v;
-    }
-    if let Some(v) = args.runs {
-        cfg.runs = v;
-    }
-    if let Some(v) = args.duration {
-        cfg.set_every_duration(v);
-    }
-    if let Some(v) = args.groundhook_duration {
-        // The older flag sets the older key (so its errors name it), over the file's table.
-        cfg.durations.remove(Control::Groundhook.name());
-        cfg.groundhook_duration = Some(v);
-    }
-    for pair in &args.law_duration {
-        let bad = |why: String| invalid("law-duration", pair, why);
-        let (law, seconds) = pair
-            .split_once('=')
-            .ok_or_else(|| bad("must be LAW=SECONDS, e.g. groundhook=1200".into()))?;
-        let law: Control = law.trim().parse().map_err(bad)?;
-        let seconds: f64 = match seconds.trim().parse() {
-            Ok(v) if f64::is_finite(v) && v > 0.0 => v,
-            _ => return Err(bad("the seconds must be a finite number > 0".into())),
-        };
-        cfg.durations.insert(law.name().to_string(), seconds);
-    }
-    if let Some(v) = &args.controllers {
-        cfg.controllers = v.clone();
-    }
-    if let Some(v) = args.seed {
-        cfg.seed = v;
-    }
-    if let Some(v) = &args.out {
-        cfg.out = v.clone();
-    }
-    if let Some(v) = args.dpi {
-        cfg.dpi = v;
-    }
-    if let Some(v) = &args.formats {
-        cfg.formats = Some(v.clone());
-    }
-    if let Some(v) = &args.variance_reduction {
-        cfg.variance_reduction = v.clone();
-    }
-    if let Some(v) = &args.precision {
-        cfg.precision = Some(map::PrecisionText::Text(v.clone()));
-    }
-    if let Some(v) = args.min_runs {
-        cfg.min_runs = v;
-    }
-    if let Some(v) = args.max_runs {
-        cfg.max_runs = v;
-    }
-    if let Some(v) = &args.precision_objectives {
-        cfg.precision_objectives = v.clone();
-    }
-    if let Some(v) = &args.road {
-        cfg.road.model = v.clone();
-    }
-    if let Some(v) = &args.speed {
-        let list: Vec<map::SpeedText> = v.iter().map(|s| map::SpeedText::Text(s.clone())).collect();
-        cfg.road.speed = Some(if list.len() == 1 {
-            map::Speeds::One(list[0].clone())
-        } else {
-            map::Speeds::Many(list)
-        });
-    }
-    if let Some(v) = args.cutoff {
-        cfg.road.cutoff = Some(v);
-    }
-    if let Some(v) = args.gd0 {
-        cfg.road.gd0 = Some(v);
-    }
-    if let Some(v) = args.waviness {
-        cfg.road.waviness = Some(v);
-    }
-    if let Some(v) = args.max_sag {
-        cfg.max_sag = Some(v);
-    }
-    if let Some(v) = args.max_travel {
-        cfg.max_travel = Some(v);
-    }
-    if let Some(v) = args.max_lift_off {
-        cfg.max_lift_off = Some(v);
-    }
-    if args.refine {
-        cfg.refine = true;
-    }
-    if let Some(v) = args.alpha {
-        cfg.alpha = v;
-    }
-    Ok(cfg)
-}
 
 /// `ridemap map`: the settings, then the app's run (a map, a speed sweep, a resumed run or
 /// a shard) with the terminal as its observer; the files written, for stdout.
@@ -133,7 +30,7 @@ pub(crate) fn run_map(
     parallelism: Parallelism,
     memory: Memory,
 ) -> Result<String, SimError> {
-    let cfg = map_config(args)?;
+    let cfg = args.config(MapConfig::default())?;
     let how = MapRun { force: args.force, resume: args.resume, shard: args.shard.clone() };
     let mut text = String::new();
     match run::run_map(&cfg, &how, parallelism, memory, &Terminal::new())? {
@@ -239,11 +136,13 @@ pub(crate) fn bench(
 
 pub(crate) fn analytic(
     args: &CarArgs,
-    road_args: &RoadArgs,
+    road_args: &Given<map::RoadConfig>,
     json: bool,
 ) -> Result<String, SimError> {
     let car = args.params().build()?;
-    let road = road_args.road()?;
+    let mut road = map::RoadConfig::default();
+    road_args.lay_over(&mut road)?;
+    let road = road.one()?;
     let search = PeakSearch::default();
     let estimator = Planner::new(&*road).estimator();
     let values = estimator.passive(car, &*road, &search).values()?;
@@ -275,7 +174,7 @@ pub(crate) fn analytic(
     }
     let mut text = format!(
         "Passive quarter car, k_s = {} N/m, c_s = {} N·s/m (M_s = {} kg, M_u = {} kg, k_u = {} N/m)\n",
-        args.ks, args.cs, args.ms, args.mu, args.kt
+        args.point.ks, args.point.cs, args.ms, args.mu, args.kt
     );
     text.push_str(&estimator.heading(&*road, true));
     let rows: Vec<Vec<String>> = values
@@ -309,34 +208,15 @@ pub(crate) fn simulate(
     parallelism: Parallelism,
     memory: Memory,
 ) -> Result<String, SimError> {
-    let burn_in = if args.burn_in == "auto" {
-        BurnIn::Auto
-    } else {
-        let v: f64 = args
-            .burn_in
-            .parse()
-            .map_err(|_| invalid("burn-in", &args.burn_in, "a number of seconds ≥ 0, or `auto`"))?;
-        BurnIn::Seconds(v)
-    };
-    let params = SimParams {
-        control: args.control,
-        bounds: Bounds::new(args.floor, args.ceiling)?.with_alpha(args.alpha)?,
-        scheme: args.integrator,
-        dt: args.dt,
-        duration: args.duration,
-        burn_in,
-        runs: args.runs,
-        seed: args.seed,
-        road: args.road.road()?,
-        parallelism,
-    };
-    let car = args.car.params().build()?;
-    params.validate()?;
+    let mut cfg = SimulateConfig::default();
+    args.settings.lay_over(&mut cfg)?;
+    let params = cfg.params(parallelism)?;
+    let PointArgs { ks, cs } = args.point;
+    let car = cfg.vehicle().at(ks, cs).build()?;
     memory.check(ridemap_engine::simulate::memory_bytes(1, &params))?;
-    let info =
-        ridemap_engine::simulate(args.car.vehicle(), &[(args.car.ks, args.car.cs)], &params)?;
+    let info = ridemap_engine::simulate(cfg.vehicle(), &[(ks, cs)], &params)?;
     if let Some(t) = info.transient {
-        crate::say!("warning: {}", transient_text(&t, args.duration));
+        crate::say!("warning: {}", transient_text(&t, cfg.duration));
     }
     if let Some(b) = info.scheme_bias {
         crate::say!("warning: {b}");
@@ -344,7 +224,7 @@ pub(crate) fn simulate(
     let p = &info.points[0];
     let search = PeakSearch::default();
     let estimator = Planner::new(&*params.road).estimator();
-    let known = estimator.exact(args.control, car, &*params.road, &search)?;
+    let known = estimator.exact(cfg.control, car, &*params.road, &search)?;
     let estimates: Vec<_> =
         p.estimates.iter().filter_map(|(o, e)| e.as_ref().map(|e| (o, e))).collect();
     if args.json {
@@ -360,15 +240,15 @@ pub(crate) fn simulate(
     }
     let mut text = format!(
         "{} damper, k_s = {} N/m, c_s = {} N·s/m; {} at dt = {} s; {} runs × {} s after a {} s burn-in; seed {}\n",
-        args.control.name(),
-        args.car.ks,
-        args.car.cs,
-        args.integrator,
-        args.dt,
-        args.runs,
-        args.duration,
+        cfg.control.name(),
+        ks,
+        cs,
+        cfg.integrator,
+        cfg.dt,
+        cfg.runs,
+        cfg.duration,
         info.burn_in,
-        args.seed
+        cfg.seed
     );
     text.push_str(&estimator.heading(&*params.road, false));
     let mut rows = Vec::new();
@@ -388,4 +268,31 @@ pub(crate) fn simulate(
 /// A JSON value as pretty text with a final newline.
 fn json_text(v: &impl serde::Serialize) -> String {
     serde_json::to_string_pretty(v).expect("JSON of plain data") + "\n"
+}
+
+/// `ridemap optimize`: the start map's settings (its grid, 9 × 9 unless `points` is set in
+/// the file or by a flag, is the search's box), then the app's search and run.
+pub(crate) fn optimize(args: &OptimizeArgs, parallelism: Parallelism) -> Result<String, SimError> {
+    use ridemap_app::optimum::{START_POINTS, search};
+    let m = &args.map;
+    m.refuse(
+        &[
+            "controllers",
+            "out",
+            "dpi",
+            "formats",
+            "force",
+            "resume",
+            "shard",
+            "variance_reduction",
+            "refine",
+        ],
+        "applies to `map` only (optimize takes one --control and writes no files)",
+    )?;
+    let cfg = m.config(MapConfig { points: START_POINTS, ..MapConfig::default() })?;
+    let (spec, mut rs) =
+        search(&cfg, args.control, &args.objective, args.exact, args.final_runs, parallelism)?;
+    rs.octave_limits.extend(args.octave_limits.iter().copied());
+    let optimized = ridemap_app::optimize::run(spec, &rs)?;
+    Ok(if args.json { optimized.json() } else { optimized.table() })
 }

@@ -11,7 +11,6 @@ use crate::args::{Cli, Command, Kernel};
 mod args;
 mod bounds;
 mod commands;
-mod optimize;
 mod output;
 mod say;
 mod terminal;
@@ -33,7 +32,7 @@ fn main() -> ExitCode {
             }
             Command::Map(args) => commands::run_map(&args, parallelism, memory),
             Command::Merge(args) => commands::merge(&args, parallelism),
-            Command::Optimize(args) => optimize::run(&args, parallelism),
+            Command::Optimize(args) => commands::optimize(&args, parallelism),
             Command::Bounds(args) => bounds::run(&args, parallelism),
         }
     });

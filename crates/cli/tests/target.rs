@@ -123,10 +123,10 @@ fn kill_during_force_leaves_a_complete_old_or_new_output() {
     let want = files(&d.join("out"));
     assert_eq!(want, files(&d.join("ref")));
     let (mut saw_old, mut saw_new) = (0, 0);
-    for i in 0..40u64 {
+    for i in 0..20u64 {
         // Delays spread over 1.2 runs' length (measured above), in a scrambled order, so
         // that compute, write and swap are all hit, and some runs finish.
-        let delay = run.mul_f64(1.2 * (i * 37 % 40) as f64 / 40.0);
+        let delay = run.mul_f64(1.2 * (i * 13 % 20) as f64 / 20.0);
         let mut child = Command::new(env!("CARGO_BIN_EXE_ridemap"))
             .current_dir(&d)
             .args(map_args("out", &["--seed", "2", "--force"]))

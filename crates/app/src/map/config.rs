@@ -18,6 +18,10 @@ use ridemap_engine::{
 };
 use serde::{Deserialize, Serialize};
 
+use crate::setting::{self, Fraction};
+#[cfg(feature = "clap")]
+use crate::setting::{count, real, whole};
+
 /// The PNGs' resolution by default, dots per inch (a top view 900 × 700 pixels).
 pub const DEFAULT_DPI: u32 = 100;
 
@@ -25,158 +29,232 @@ pub const DEFAULT_DPI: u32 = 100;
 /// line art (a top view at 600 dpi is 5400 × 4200 pixels).
 pub const DPI_RANGE: std::ops::RangeInclusive<u32> = 50..=600;
 
-/// Every setting of a response map. A TOML file may set any of them (unknown keys are
-/// errors); command-line flags override the file.
+/// Every setting of a response map, defined once: a TOML file's keys (serde), the flags of
+/// `ridemap map` (clap, with the `clap` feature: each field's doc is its `--help`) and the
+/// Python package's keywords all read this struct; unknown keys are errors; flags override
+/// the file, and the file the defaults ([`MapConfig::default`], the study's). Each doc
+/// states the unit and the default; [`MapConfig::validate`] the ranges.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, default)]
 pub struct MapConfig {
-    /// Grid points per axis. By default, 41.
+    /// Grid points per axis, in [2, 501]. By default, 41.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = whole("points", 2)))]
     pub points: usize,
-    /// Lowest suspension stiffness, N/m. By default, 1e2.
+    /// Lowest suspension stiffness k_s of the grid, N/m (log-spaced). By default, 1e2.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("ks_min", "finite and > 0 (N/m)")))]
     pub ks_min: f64,
     /// Highest suspension stiffness, N/m. By default, 1e5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("ks_max", "finite and > ks_min (N/m)")))]
     pub ks_max: f64,
-    /// Lowest nominal damping, N·s/m. By default, 1e2.
+    /// Lowest nominal damping c_s of the grid, N·s/m (log-spaced). By default, 1e2.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("cs_min", "finite and > 0 (N·s/m)")))]
     pub cs_min: f64,
     /// Highest nominal damping, N·s/m. By default, 1e5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("cs_max", "finite and > cs_min (N·s/m)")))]
     pub cs_max: f64,
-    /// Independent runs (roads) per cell. By default, 7 (the study's).
+    /// Independent runs (roads) per cell, ≥ 2 (≥ 3 with the control variate). By default,
+    /// 7 (the study's).
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = whole("runs", 2)))]
     pub runs: usize,
     /// Simulated time per run, s, for every law without a duration of its own (in
-    /// `durations`, or the study's: Groundhook 1200 s). By default, 600 s.
+    /// `durations`, or the study's: Groundhook 1200 s). By default, 600 s. (The flag
+    /// `--duration` sets every law's: [`DurationFlags`].)
+    #[cfg_attr(feature = "clap", arg(skip))]
     pub duration: f64,
     /// Simulated time per run per law, s: `durations = { groundhook = 1200 }`. A law not
     /// listed runs its study duration (Groundhook 1200 s), else `duration`.
+    #[cfg_attr(feature = "clap", arg(skip))]
     pub durations: BTreeMap<String, f64>,
     /// Groundhook's simulated time per run, s: the older spelling of
     /// `durations.groundhook`, still accepted.
+    #[cfg_attr(feature = "clap", arg(skip))]
     pub groundhook_duration: Option<f64>,
-    /// Time step, s. By default, 1e-4 s.
+    /// Time step, s, in (0, 0.02] (records of ≥ 50 Hz hold the 20 Hz spectral band at any
+    /// dt); on a physical road at most 2.5e-3 s (Wk-weighted records of ≥ 400 Hz). By
+    /// default, 1e-4 s.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("dt", "in (0, 0.1] s")))]
     pub dt: f64,
     /// Integrator, `euler` or `rk4`. By default, `euler` (the study's).
-    pub integrator: String,
-    /// Laws to map, in report order. By default, the study's three: passive, skyhook, groundhook.
-    pub controllers: Vec<String>,
-    /// Semi-active floor, factor of c_s. By default, 0.5.
+    #[serde(with = "setting::one")]
+    #[cfg_attr(feature = "clap", arg(long, required = false, value_parser = setting::flag::<Scheme>))]
+    pub integrator: Scheme,
+    /// Laws to map, in report order, comma-separated (`map --help` lists every law). By
+    /// default, the study's three: passive, skyhook, groundhook.
+    #[serde(with = "setting::list")]
+    #[cfg_attr(feature = "clap", arg(long, required = false, value_delimiter = ',', value_parser = setting::flag::<Control>))]
+    pub controllers: Vec<Control>,
+    /// Semi-active floor, a factor of c_s. By default, 0.5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("floor", "finite and > 0 (a factor of c_s)")))]
     pub floor: f64,
-    /// Semi-active ceiling, factor of c_s. By default, 1.5.
+    /// Semi-active ceiling, a factor of c_s, ≥ floor. By default, 1.5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("ceiling", "finite and ≥ floor (a factor of c_s)")))]
     pub ceiling: f64,
-    /// The `hybrid` law's blend α in [0, 1]. By default, 0.5.
+    /// The `hybrid` law's blend α in [0, 1]: α Skyhook + (1 − α) Groundhook. By default,
+    /// 0.5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("alpha", "in [0, 1] (1: Skyhook, 0: Groundhook)")))]
     pub alpha: f64,
-    /// Seed of the road streams. By default, 1.
+    /// Seed of the road streams, a whole number in [0, 2^64). By default, 1.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = setting::seed))]
     pub seed: u64,
-    /// Sprung mass, kg. By default, 250.
+    /// Sprung mass M_s, kg. By default, 250.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("ms", "finite and > 0 (kg)")))]
     pub ms: f64,
-    /// Unsprung mass, kg. By default, 25.
+    /// Unsprung mass M_u, kg. By default, 25.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("mu", "finite and > 0 (kg)")))]
     pub mu: f64,
-    /// Tyre stiffness, N/m. By default, 1e5.
+    /// Tyre stiffness k_u, N/m. By default, 1e5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = real("kt", "finite and > 0 (N/m)")))]
     pub kt: f64,
     /// Variance reduction of the semi-active maps: `none`, or `control-variate` — each
     /// semi-active `ms_disp` and `ms_acc` corrected by the passive car on the same roads,
     /// `semi − β (passive − exact passive)`, with β fitted per cell over its runs and the
     /// passive scheme's exact answers (measured against the paired ratio in
     /// validation/README.md). By default, `none`.
-    pub variance_reduction: String,
+    #[serde(with = "setting::one")]
+    #[cfg_attr(feature = "clap", arg(long, required = false, value_parser = setting::flag::<VarianceReduction>))]
+    pub variance_reduction: VarianceReduction,
     /// The road: `[road]` with `model` (`white`, `iso8608:A` … `iso8608:H`, `iso8608`),
     /// `speed`, `cutoff`, `gd0` and `waviness`. By default, the study's white road.
+    #[cfg_attr(feature = "clap", command(flatten))]
     pub road: RoadConfig,
-    /// Most static deflection M_s g / k_s, m (a physical road's constraint). By default,
-    /// none.
+    /// Most static deflection M_s g / k_s, m (a physical road's constraint): constrained
+    /// optima beside the others. By default, none.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("max_sag", "finite and > 0 m")))]
     pub max_sag: Option<f64>,
     /// Working space, m: 3 × `travel_rms` must fit it (a physical road's constraint). By
     /// default, none.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("max_travel", "finite and > 0 m")))]
     pub max_travel: Option<f64>,
-    /// Most Gaussian lift-off probability `lift_off` (a physical road's constraint). By
-    /// default, none.
+    /// Most Gaussian probability that the tyre lifts off, `lift_off` (a physical road's
+    /// constraint). By default, none.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("max_lift_off", "a probability in (0, 1)")))]
     pub max_lift_off: Option<f64>,
     /// Also refine each law's optimum of each minimised objective by simulation
-    /// (Nelder–Mead on the map's roads, then 4 × the runs at the optimum); the passive
-    /// car's exact optima are refined in every map. By default, false.
+    /// (Nelder–Mead over (ln k_s, ln c_s) from the best cell on the map's roads, then 4 ×
+    /// the runs at the optimum: refined.csv, summary.md); the passive car's exact optima
+    /// are refined in every map. By default, false.
+    #[cfg_attr(feature = "clap", arg(long, required = false, num_args = 0..=1, require_equals = true, default_missing_value = "true", value_name = "BOOL", action = clap::ArgAction::Set, value_parser = setting::yes("refine")))]
     pub refine: bool,
-    /// Precision-targeted sampling: the relative 95 % half-width every minimised objective
-    /// of every cell must reach, `"20%"` or `0.2`; `runs` is then unused (cells run
-    /// `min_runs` to `max_runs` roads). By default, none.
-    pub precision: Option<PrecisionText>,
-    /// Runs of a precision-targeted cell before its first check. By default, 5.
+    /// Precision-targeted sampling: the relative 95 % half-width every targeted objective
+    /// of every cell must reach, `20%` or `0.2`; `runs` is then unused (cells run
+    /// `min_runs` roads, then more up to `max_runs`). By default, none.
+    #[cfg_attr(feature = "clap", arg(long, value_parser = Fraction::flag))]
+    pub precision: Option<Fraction>,
+    /// With a precision target: runs of every cell before its first check, in [3, 10000].
+    /// By default, 5.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = count::<usize>("min_runs", "in [3, 10000]")))]
     pub min_runs: usize,
-    /// Most runs of a precision-targeted cell. By default, 64.
+    /// With a precision target: the most runs a cell takes, in [min_runs, 10000]. By
+    /// default, 64.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = count::<usize>("max_runs", "in [min_runs, 10000]")))]
     pub max_runs: usize,
-    /// The objectives a precision target applies to: `study` (comfort and road holding:
-    /// rms_h1 and roadhold, the study's f1 and f2, or acc_w_rms and tyre_load_rms on a
-    /// physical road) or `all` (every minimised objective). By default, `study`.
-    pub precision_objectives: String,
-    /// Output directory. By default, `ridemap-out`.
+    /// With a precision target: the objectives it applies to, `study` (comfort and road
+    /// holding: rms_h1 and roadhold, the study's f1 and f2, or acc_w_rms and tyre_load_rms
+    /// on a physical road) or `all` (every minimised objective). By default, `study`.
+    #[serde(with = "setting::one")]
+    #[cfg_attr(feature = "clap", arg(long, required = false, value_parser = setting::flag::<Targets>))]
+    pub precision_objectives: Targets,
+    /// Output directory; an existing one is refused without `--force`. By default,
+    /// `ridemap-out`.
+    #[cfg_attr(feature = "clap", arg(long, required = false))]
     pub out: String,
-    /// The PNG figures' resolution, dots per inch: a top view is 9 × 7 in, 900 × 700
-    /// pixels at 100 dpi, 2700 × 2100 at 300 (the SVGs are the same at any). By default,
-    /// 100.
+    /// The PNG figures' resolution, dots per inch, in [50, 600]: a top view is 9 × 7 in,
+    /// 900 × 700 pixels at 100 dpi, 2700 × 2100 at 300 for print (the SVGs are the same at
+    /// any). By default, 100.
+    #[cfg_attr(feature = "clap", arg(long, required = false, allow_negative_numbers = true, value_parser = count::<u32>("dpi", "in [50, 600] dots per inch")))]
     pub dpi: u32,
-    /// The output formats to write, `formats = ["csv", "netcdf"]`: any of csv, npy,
-    /// netcdf, summary, figures, report (manifest.json is always written). By default,
-    /// every one.
+    /// The output formats to write, comma-separated (TOML: `formats = ["csv", "netcdf"]`):
+    /// any of csv, npy, netcdf, summary, figures, report (manifest.json is always written).
+    /// By default, every one.
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ','))]
     pub formats: Option<Vec<String>>,
 }
 
-/// A precision as written: `"20%"`, `"0.2"` or a number.
+/// The `[road]` table of a map's settings (flags `--road`, `--speed`, `--cutoff`, `--gd0`,
+/// `--waviness`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum PrecisionText {
-    /// A fraction.
-    Number(f64),
-    /// A percentage (`20%`) or a fraction as text.
-    Text(String),
-}
-
-impl PrecisionText {
-    /// The fraction.
-    ///
-    /// # Errors
-    /// [`SimError::InvalidSetting`] naming `precision`.
-    pub fn fraction(&self) -> Result<f64, SimError> {
-        let bad = |v: &dyn std::fmt::Display| {
-            invalid("precision", v, "must be a relative half-width in (0, 1], e.g. 20% or 0.2")
-        };
-        let v = match self {
-            PrecisionText::Number(v) => *v,
-            PrecisionText::Text(t) => {
-                let t = t.trim();
-                match t.strip_suffix('%') {
-                    Some(p) => p.trim().parse::<f64>().map_err(|_| bad(&t))? / 100.0,
-                    None => t.parse::<f64>().map_err(|_| bad(&t))?,
-                }
-            }
-        };
-        if !(v.is_finite() && v > 0.0 && v <= 1.0) {
-            return Err(bad(&match self {
-                PrecisionText::Number(v) => v.to_string(),
-                PrecisionText::Text(t) => t.clone(),
-            }));
-        }
-        Ok(v)
-    }
-}
-
-/// The `[road]` table of a map's settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(deny_unknown_fields, default)]
 pub struct RoadConfig {
-    /// The road model. By default, `white` (the study's).
+    /// Road model: `white` (the study's), `iso8608:A` … `iso8608:H` (ISO 8608 classes at
+    /// the speed), or `iso8608` with `gd0` (a measured road). By default, `white`.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long = "road", id = "road", value_name = "ROAD", required = false)
+    )]
     pub model: String,
     /// Vehicle speed over an ISO 8608 road: `80km/h`, `22.2m/s` or a number of m/s; a
-    /// list maps each speed (a speed sweep). By default, 80 km/h.
+    /// list (comma-separated) maps each speed (a speed sweep). By default, 80 km/h.
+    #[cfg_attr(feature = "clap", arg(long, value_parser = Speeds::flag))]
     pub speed: Option<Speeds>,
-    /// Low-frequency cut-off of an ISO 8608 road, cycle/m (0: the pure velocity-white
-    /// road). By default, 0.011.
+    /// Low-frequency cut-off of an ISO 8608 road, cycle/m, in [0, 1] (0: the pure
+    /// velocity-white road). By default, 0.011.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("cutoff", "finite, ≥ 0 and ≤ 1 (cycle/m)")))]
     pub cutoff: Option<f64>,
-    /// Gd(n0) of the road `iso8608` (a measured road), m³.
+    /// Gd(n0) of the road `iso8608` (a measured road), m³ at n0 = 0.1 cycle/m, in (0, 1].
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("gd0", "finite, > 0 and ≤ 1 (m³)")))]
     pub gd0: Option<f64>,
-    /// ISO 8608 waviness w. By default, 2 (the standard's); 1 … 3.5 for a measured road.
+    /// ISO 8608 waviness w, Gd(n) ∝ n^-w: 2 (the standard's), or 1 … 3.5 for a measured
+    /// road (a bank of first-order states). By default, 2.
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("waviness", "2 (the standard's) or 1 … 3.5")))]
     pub waviness: Option<f64>,
 }
 
 impl Default for RoadConfig {
     fn default() -> Self {
         Self { model: "white".into(), speed: None, cutoff: None, gd0: None, waviness: None }
+    }
+}
+
+impl RoadConfig {
+    /// The road at one speed (`analytic`, `simulate`): a list of speeds is refused, and so
+    /// is a setting that does not apply to the road's family (the planner's
+    /// `check_applies`).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidSetting`] naming the setting, or the road model's own errors.
+    pub fn one(&self) -> Result<std::sync::Arc<dyn RoadModel>, SimError> {
+        if let Some(Speeds::Many(list)) = &self.speed
+            && list.len() > 1
+        {
+            let text: Vec<String> = list
+                .iter()
+                .map(|s| match s {
+                    SpeedText::Text(t) => t.clone(),
+                    SpeedText::Mps(v) => v.to_string(),
+                })
+                .collect();
+            return Err(invalid(
+                "speed",
+                text.join(","),
+                "must be one speed here (a sweep is for `map`)",
+            ));
+        }
+        let cfg = MapConfig { road: self.clone(), ..MapConfig::default() };
+        let road = cfg.road_at(0)?;
+        Planner::new(&*road).estimator().check_applies(&self.given(), &self.model, "")?;
+        Ok(road)
+    }
+
+    /// The settings given beside the model, as written: what the planner checks apply to
+    /// the road's family.
+    fn given(&self) -> Vec<(&'static str, String)> {
+        let number = |v: Option<f64>| v.map(|v| v.to_string());
+        let speed = self.speed.as_ref().map(|s| match &s.list()[..] {
+            [SpeedText::Text(t)] => t.clone(),
+            [SpeedText::Mps(v)] => v.to_string(),
+            list => format!("{} speeds", list.len()),
+        });
+        [
+            ("speed", speed),
+            ("cutoff", number(self.cutoff)),
+            ("gd0", number(self.gd0)),
+            ("waviness", number(self.waviness)),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| v.map(|v| (k, v)))
+        .collect()
     }
 }
 
@@ -242,11 +320,77 @@ impl SpeedText {
 }
 
 impl Speeds {
+    /// A flag's speeds: one, or a comma-separated list (a sweep). Each is checked where
+    /// the road is made ([`SpeedText::parse`]), as a file's.
+    ///
+    /// # Errors
+    /// None: the text is kept as written.
+    pub fn flag(text: &str) -> Result<Speeds, String> {
+        let list: Vec<SpeedText> = text.split(',').map(|s| SpeedText::Text(s.into())).collect();
+        Ok(match <[SpeedText; 1]>::try_from(list) {
+            Ok([one]) => Speeds::One(one),
+            Err(list) => Speeds::Many(list),
+        })
+    }
+
     /// Every speed as written.
     pub fn list(&self) -> Vec<SpeedText> {
         match self {
             Speeds::One(s) => vec![s.clone()],
             Speeds::Many(v) => v.clone(),
+        }
+    }
+}
+
+/// The flags that set run lengths with a meaning of their own (`--duration` is every law's,
+/// where a file's `duration` leaves Groundhook its study's 1200 s).
+#[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+pub struct DurationFlags {
+    /// Simulated time per run, s, for every law (by default 600; Groundhook 1200).
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("duration", "finite and > 0 s")))]
+    pub duration: Option<f64>,
+    /// One law's simulated time per run, LAW=SECONDS (repeatable, or comma-separated).
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ',', value_parser = law_duration))]
+    pub law_duration: Vec<(Control, f64)>,
+    /// Groundhook's simulated time per run, s (the same as `--law-duration
+    /// groundhook=S`).
+    #[cfg_attr(feature = "clap", arg(long, allow_negative_numbers = true, value_parser = real("groundhook_duration", "finite and > 0 s")))]
+    pub groundhook_duration: Option<f64>,
+}
+
+/// A parser of `LAW=SECONDS`.
+///
+/// # Errors
+/// Not a law and a finite number > 0, named as `law-duration`.
+pub fn law_duration(pair: &str) -> Result<(Control, f64), String> {
+    let bad = |why: String| invalid("law-duration", pair, why).to_string();
+    let (law, seconds) = pair
+        .split_once('=')
+        .ok_or_else(|| bad("must be LAW=SECONDS, e.g. groundhook=1200".into()))?;
+    let law: Control = law.trim().parse().map_err(bad)?;
+    match seconds.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok((law, v)),
+        _ => Err(bad("the seconds must be a finite number > 0".into())),
+    }
+}
+
+impl DurationFlags {
+    /// Lays the flags over `cfg`: `--duration` first (every law), then
+    /// `--groundhook-duration` (the older key, over the file's table), then each
+    /// `--law-duration`.
+    pub fn apply(&self, cfg: &mut MapConfig) {
+        if let Some(v) = self.duration {
+            cfg.set_every_duration(v);
+        }
+        if let Some(v) = self.groundhook_duration {
+            // The older flag sets the older key (so its errors name it), over the file's
+            // table.
+            cfg.durations.remove(Control::Groundhook.name());
+            cfg.groundhook_duration = Some(v);
+        }
+        for &(law, seconds) in &self.law_duration {
+            cfg.durations.insert(law.name().to_string(), seconds);
         }
     }
 }
@@ -265,8 +409,8 @@ impl Default for MapConfig {
             durations: BTreeMap::new(),
             groundhook_duration: None,
             dt: spec.dt,
-            integrator: spec.scheme.name().into(),
-            controllers: Control::STUDY.iter().map(|c| c.name().to_string()).collect(),
+            integrator: spec.scheme,
+            controllers: Control::STUDY.to_vec(),
             floor: spec.bounds.floor(),
             ceiling: spec.bounds.ceiling(),
             alpha: spec.bounds.alpha(),
@@ -274,7 +418,7 @@ impl Default for MapConfig {
             ms: spec.vehicle.ms,
             mu: spec.vehicle.mu,
             kt: spec.vehicle.kt,
-            variance_reduction: "none".into(),
+            variance_reduction: VarianceReduction::None,
             road: RoadConfig::default(),
             max_sag: None,
             max_travel: None,
@@ -283,16 +427,13 @@ impl Default for MapConfig {
             precision: None,
             min_runs: Precision::default().min_runs,
             max_runs: Precision::default().max_runs,
-            precision_objectives: "study".into(),
+            precision_objectives: Targets::Study,
             out: "ridemap-out".into(),
             dpi: DEFAULT_DPI,
             formats: None,
         }
     }
 }
-
-const VARIANCE_REDUCTIONS: [(&str, VarianceReduction); 2] =
-    [("none", VarianceReduction::None), ("control-variate", VarianceReduction::ControlVariate)];
 
 impl MapConfig {
     /// Parses a TOML file's text. A setting out of range is reported with the line it is
@@ -301,7 +442,16 @@ impl MapConfig {
     /// # Errors
     /// [`SimError::InvalidSetting`] (syntax, unknown key, wrong type, or out of range).
     pub fn from_toml(text: &str, file: &str) -> Result<Self, SimError> {
-        let cfg: MapConfig = toml::from_str(text).map_err(|e| {
+        Self::from_toml_over(&Self::default(), text, file)
+    }
+
+    /// As [`MapConfig::from_toml`], the file's keys laid over `base` (a command's own
+    /// defaults: `optimize`'s 9 × 9 start map) instead of the study's.
+    ///
+    /// # Errors
+    /// As [`MapConfig::from_toml`].
+    pub fn from_toml_over(base: &MapConfig, text: &str, file: &str) -> Result<Self, SimError> {
+        let syntax = |e: toml::de::Error| {
             // The parser quotes the offending line: cut it, so that a huge line does not
             // fill the terminal.
             let mut message = e.to_string().trim_end().to_string();
@@ -309,7 +459,11 @@ impl MapConfig {
                 message = message.chars().take(600).collect::<String>() + " …";
             }
             invalid("config", file, format!("a valid ridemap map TOML file: {message}"))
-        })?;
+        };
+        // Read alone first, so that a syntax, key or type error is quoted at its line.
+        toml::from_str::<MapConfig>(text).map_err(syntax)?;
+        let table: toml::Table = toml::from_str(text).map_err(syntax)?;
+        let cfg = base.over(table).map_err(|e| invalid("config", file, e))?;
         cfg.validate().map_err(|e| {
             // Every error that names a field gets the line that sets it.
             let (field, value, allowed) = match e {
@@ -347,6 +501,17 @@ impl MapConfig {
             SimError::InvalidSetting { field, value, allowed: format!("{allowed}{line}") }
         })?;
         Ok(cfg)
+    }
+
+    /// These settings with `keys` (a TOML file's, or the Python package's keywords) laid
+    /// over them: a key replaces the value, a table (`[road]`, `[durations]`) is laid over
+    /// key by key. Unknown keys are refused; ranges are checked by
+    /// [`MapConfig::validate`].
+    ///
+    /// # Errors
+    /// serde's message naming an unknown key or a value of the wrong type.
+    pub fn over(&self, keys: toml::Table) -> Result<MapConfig, String> {
+        setting::lay_over(self, keys)
     }
 
     /// Sets every law's duration (the `--duration` flag): `duration` and every per-law
@@ -426,9 +591,6 @@ impl MapConfig {
         // The records' step: the spectral band's (dt ≤ 0.02 s) on the white road, the
         // weighted acceleration's (dt ≤ 2.5e-3 s) on a physical one.
         estimator.check_dt(self.dt, &SpectralSpec::default())?;
-        if self.integrator.parse::<Scheme>().is_err() {
-            return Err(invalid("integrator", &self.integrator, "must be `euler` or `rk4`"));
-        }
         if self.controllers.is_empty() {
             return Err(invalid(
                 "controllers",
@@ -436,25 +598,11 @@ impl MapConfig {
                 format!("must name at least one of {}", Control::names()),
             ));
         }
-        for (i, c) in self.controllers.iter().enumerate() {
-            let Ok(law) = c.parse::<Control>() else {
-                return Err(invalid(
-                    "controllers",
-                    c,
-                    format!("each must be {}", Control::names()),
-                ));
-            };
+        for (i, law) in self.controllers.iter().enumerate() {
             // As the engine's spec checks it, here so that a file's error gets its line.
-            if self.controllers[..i].iter().any(|d| d.parse::<Control>().ok() == Some(law)) {
-                return Err(invalid("controllers", c, "must name each law at most once"));
+            if self.controllers[..i].contains(law) {
+                return Err(invalid("controllers", law, "must name each law at most once"));
             }
-        }
-        if !VARIANCE_REDUCTIONS.iter().any(|(n, _)| *n == self.variance_reduction) {
-            return Err(invalid(
-                "variance_reduction",
-                &self.variance_reduction,
-                "must be `none` or `control-variate`",
-            ));
         }
         Bounds::new(self.floor, self.ceiling)?.with_alpha(self.alpha)?;
         if let Some(p) = self.precision()? {
@@ -469,24 +617,17 @@ impl MapConfig {
         }
         let constraints = self.constraints();
         constraints.validate()?;
-        let speed = self.road.speed.as_ref().map(|s| match &s.list()[..] {
-            [SpeedText::Text(t)] => t.clone(),
-            [SpeedText::Mps(v)] => v.to_string(),
-            list => format!("{} speeds", list.len()),
-        });
         let number = |v: Option<f64>| v.map(|v| v.to_string());
-        let set: Vec<(&str, String)> = [
-            ("speed", speed),
-            ("cutoff", number(self.road.cutoff)),
-            ("gd0", number(self.road.gd0)),
-            ("waviness", number(self.road.waviness)),
-            ("max_sag", number(self.max_sag)),
-            ("max_travel", number(self.max_travel)),
-            ("max_lift_off", number(self.max_lift_off)),
-        ]
-        .into_iter()
-        .filter_map(|(k, v)| v.map(|v| (k, v)))
-        .collect();
+        let mut set = self.road.given();
+        set.extend(
+            [
+                ("max_sag", number(self.max_sag)),
+                ("max_travel", number(self.max_travel)),
+                ("max_lift_off", number(self.max_lift_off)),
+            ]
+            .into_iter()
+            .filter_map(|(k, v)| v.map(|v| (k, v))),
+        );
         estimator.check_applies(
             &set,
             &self.road.model,
@@ -573,24 +714,11 @@ impl MapConfig {
     /// # Errors
     /// A precision that is not a fraction in (0, 1].
     pub fn precision(&self) -> Result<Option<Precision>, SimError> {
-        let targets = [Targets::Study, Targets::Minimised]
-            .into_iter()
-            .find(|t| t.name() == self.precision_objectives)
-            .ok_or_else(|| {
-                invalid(
-                    "precision_objectives",
-                    &self.precision_objectives,
-                    "must be `study` or `all`",
-                )
-            })?;
-        self.precision
-            .as_ref()
-            .map(|p| {
-                Ok(Precision::new(p.fraction()?)
-                    .with_runs(self.min_runs, self.max_runs)
-                    .with_objectives(targets))
-            })
-            .transpose()
+        Ok(self.precision.map(|p| {
+            Precision::new(p.0)
+                .with_runs(self.min_runs, self.max_runs)
+                .with_objectives(self.precision_objectives)
+        }))
     }
 
     /// The engine's typed specification at the `i`-th speed of a sweep.
@@ -605,10 +733,7 @@ impl MapConfig {
         let laws = self
             .controllers
             .iter()
-            .map(|c| {
-                let law: Control = c.parse().expect("validated");
-                LawRun { law, duration: self.duration_of(law) }
-            })
+            .map(|&law| LawRun { law, duration: self.duration_of(law) })
             .collect();
         let spec = MapSpec {
             grid: Grid {
@@ -618,17 +743,13 @@ impl MapConfig {
             vehicle: Vehicle { ms: self.ms, mu: self.mu, kt: self.kt },
             laws,
             runs: self.runs,
-            scheme: self.integrator.parse().expect("validated"),
+            scheme: self.integrator,
             dt: self.dt,
             bounds: Bounds::new(self.floor, self.ceiling)?.with_alpha(self.alpha)?,
             road: self.road_at(i)?,
             spectral: SpectralSpec::default(),
             seed: self.seed,
-            variance_reduction: VARIANCE_REDUCTIONS
-                .iter()
-                .find(|(n, _)| *n == self.variance_reduction)
-                .expect("validated")
-                .1,
+            variance_reduction: self.variance_reduction,
             constraints: self.constraints(),
             parallelism,
             precision: self.precision()?,
@@ -680,6 +801,43 @@ mod tests {
         let e =
             MapConfig::from_toml("[durations]\nskyhook = -1\n", "m.toml").unwrap_err().to_string();
         assert!(e.contains("`durations.skyhook` = -1") && e.contains("line 2"), "{e}");
+    }
+
+    /// A file's keys lie over a command's own defaults (`optimize`'s 9 × 9 start map): a
+    /// key the file sets wins, one it leaves keeps the base's; `[road]` is laid key by
+    /// key; the typed values come out typed.
+    #[test]
+    fn a_file_lies_over_a_base() {
+        let base = MapConfig { points: 9, runs: 4, ..MapConfig::default() };
+        let c = MapConfig::from_toml_over(&base, "runs = 3\n", "m.toml").unwrap();
+        assert_eq!((c.points, c.runs), (9, 3));
+        let c = MapConfig::from_toml_over(&base, "points = 5\n", "m.toml").unwrap();
+        assert_eq!((c.points, c.runs), (5, 4));
+        let base = MapConfig {
+            road: RoadConfig {
+                model: "iso8608:C".into(),
+                cutoff: Some(0.0),
+                ..RoadConfig::default()
+            },
+            ..MapConfig::default()
+        };
+        let text = "integrator = \"rk4\"\ncontrollers = [\"skyhook\"]\nprecision = \"5%\"\n\
+                    variance_reduction = \"control-variate\"\n[road]\nwaviness = 2.5\n";
+        let c = MapConfig::from_toml_over(&base, text, "m.toml").unwrap();
+        assert_eq!(c.integrator, Scheme::Rk4);
+        assert_eq!(c.controllers, vec![Control::Skyhook]);
+        assert_eq!(c.precision, Some(Fraction(0.05)));
+        assert_eq!(c.variance_reduction, VarianceReduction::ControlVariate);
+        assert_eq!(
+            (c.road.model.as_str(), c.road.cutoff, c.road.waviness),
+            ("iso8608:C", Some(0.0), Some(2.5))
+        );
+        // Written out and read back, the settings are the same (a manifest's settings).
+        let text = toml::to_string(&c).unwrap();
+        assert_eq!(MapConfig::from_toml(&text, "again.toml").unwrap(), c);
+        let e = MapConfig::default()
+            .over(toml::Table::from_iter([("pionts".to_string(), toml::Value::Integer(3))]));
+        assert!(e.unwrap_err().contains("pionts"));
     }
 
     #[test]

@@ -17,7 +17,9 @@ mod summary;
 pub mod sweep;
 mod write;
 
-pub use config::{DEFAULT_DPI, DPI_RANGE, MapConfig, PrecisionText, RoadConfig, SpeedText, Speeds};
+pub use config::{
+    DEFAULT_DPI, DPI_RANGE, DurationFlags, MapConfig, RoadConfig, SpeedText, Speeds, law_duration,
+};
 pub use product::{Active, Analysis, LqrRow, MapProduct, WhiteRow};
 pub use provenance::Provenance;
 pub use summary::comfort;
