@@ -114,7 +114,15 @@ pub fn continuous_guarded(
 ) -> Result<Solution, ModelError> {
     let n = a.nrows();
     let worst = |s: &Solution| outputs.iter().map(|c| s.error_bound(c)).fold(0.0, f64::max);
-    let plain = Solution { p: continuous(a, q)?, kappa: kronecker_condition(a) };
+    // First with a cheap upper bound of the condition number: where the bound already
+    // meets the accuracy, so does the condition number itself — the decision the singular
+    // values would give, without them (they cost ten times the solve on a physical road's
+    // larger systems).
+    let bounded = Solution { p: continuous(a, q)?, kappa: kronecker_condition_bound(a) };
+    if worst(&bounded) <= ACCURACY {
+        return Ok(bounded);
+    }
+    let plain = Solution { p: bounded.p, kappa: kronecker_condition(a) };
     if worst(&plain) <= ACCURACY {
         return Ok(plain);
     }
@@ -144,6 +152,17 @@ fn kronecker_sum(a: &Mat<f64>) -> Mat<f64> {
         }
         v
     })
+}
+
+/// An upper bound of the 2-norm condition number of `K = I ⊗ A + A ⊗ I`: `‖K‖_F ‖K⁻¹‖_F`
+/// (a Frobenius norm bounds the 2-norm), from one LU, at most `n²` times the condition
+/// number; infinite where `K` is singular.
+fn kronecker_condition_bound(a: &Mat<f64>) -> f64 {
+    let k = kronecker_sum(a);
+    let n = k.nrows();
+    let inverse = k.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+    let bound = k.norm_l2() * inverse.norm_l2();
+    if bound.is_finite() { bound } else { f64::INFINITY }
 }
 
 /// The 2-norm condition number of `I ⊗ A + A ⊗ I`, from its singular values.
@@ -228,6 +247,30 @@ pub fn expm(a: &Mat<f64>, t: f64) -> Mat<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cheap bound of the condition number lies between the singular values' condition
+    /// number and `n²` times it (the norms' equivalence), on matrices from well to badly
+    /// conditioned (poles spread over up to eight decades); for the scalar `a`, `K = 2a`
+    /// and both are 1.
+    #[test]
+    fn the_condition_bound_bounds_the_condition_number() {
+        let one = Mat::from_fn(1, 1, |_, _| -3.0);
+        assert_eq!((kronecker_condition(&one), kronecker_condition_bound(&one)), (1.0, 1.0));
+        for (n, spread) in [(2, 1e1_f64), (4, 1e3), (6, 1e6), (8, 1e8)] {
+            // Lower triangular, poles −spread^(i/(n−1)), couplings of mixed signs.
+            let a = Mat::from_fn(n, n, |i, j| match i.cmp(&j) {
+                std::cmp::Ordering::Equal => -spread.powf(i as f64 / (n - 1) as f64),
+                std::cmp::Ordering::Greater => 0.3 * (((i * 7 + j * 3) % 5) as f64 - 2.0),
+                std::cmp::Ordering::Less => 0.0,
+            });
+            let (kappa, bound) = (kronecker_condition(&a), kronecker_condition_bound(&a));
+            let dim = (n * n) as f64;
+            assert!(
+                bound >= kappa * (1.0 - 1e-12) && bound <= dim * kappa * (1.0 + 1e-12),
+                "n = {n}: κ = {kappa:e}, bound {bound:e}"
+            );
+        }
+    }
 
     /// Scalar case: `2 a p + q = 0` ⇒ `p = -q / (2a)`; discrete `p = q / (1 - φ²)`.
     #[test]
