@@ -13,8 +13,12 @@ fn main() {
     };
     let commit = match git(&["rev-parse", "HEAD"]) {
         Some(c) if !c.is_empty() => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            // `--no-optional-locks`: a plain `git status` refreshes and rewrites
+            // .git/index (on a fresh clone, at its first run), which this script watches,
+            // so the next cargo command would run it and rebuild the app and the CLI again.
+            let dirty =
+                git(&["--no-optional-locks", "status", "--porcelain", "--untracked-files=no"])
+                    .is_some_and(|s| !s.is_empty());
             if dirty { format!("{c}-dirty") } else { c }
         }
         _ => "unknown".into(),
